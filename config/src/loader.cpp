@@ -1,7 +1,6 @@
 // Configuration loader [DESIGN §9]. Each top-level section is one pair of functions
-// (load_<section>, write_<section>) listed in kSections; a new section (control, drivers, ipc)
-// adds a member to Configuration, its two functions and one table row. Keys not read by any
-// section function are reported as unknown.
+// (load_<section>, write_<section>) listed in kSections; see section.hpp for how a section is
+// added. Keys not read by any section function are reported as unknown.
 
 #include "teleassist/config/loader.hpp"
 
@@ -13,52 +12,14 @@
 #include <string>
 #include <vector>
 
+#include "section.hpp"
 #include "teleassist/config/yaml_reader.hpp"
 
 namespace teleassist::config {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-// Finite and ≥ 0 (norms, thresholds, hysteresis widths).
-constexpr Range kNonNegative = Range::closed_open(0.0, kInf);
-constexpr Range kPositive = Range::open(0.0, kInf);
-constexpr Range kNegative = Range::open(-kInf, 0.0);
-
-struct LoadContext {
-  std::filesystem::path directory;  // of the config file, for relative paths
-};
-
-// ---------------------------------------------------------------------------------------------
-// Small checks shared by the sections
-
-// Reports the second occurrence of any repeated element of the sequence `seq`.
-template <class T>
-bool check_unique(const NodeReader& seq, const std::vector<T>& values, std::string_view what) {
-  bool ok = true;
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    for (std::size_t j = 0; j < i; ++j) {
-      if (values[j] == values[i]) {
-        NodeReader element = seq.element(i, seq.node()[i]);
-        element.error(fmt::format("each {} at most once", what),
-                      fmt::format("{} again (also element {})", element.describe_value(), j));
-        ok = false;
-        break;
-      }
-    }
-  }
-  return ok;
-}
-
-std::optional<AxisSelection> read_axes(MapReader& map) {
-  auto node = map.optional("axes");
-  if (!node) return std::nullopt;
-  auto indices = node->as_enum_indices(kAxisNames, Length::between(1, 3));
-  if (!indices || !check_unique(*node, *indices, "axis")) return std::nullopt;
-  AxisSelection axes{false, false, false};
-  for (auto i : *indices) axes[i] = true;
-  return axes;
-}
+using namespace detail;  // NOLINT(google-build-using-namespace): the section toolkit
 
 // ---------------------------------------------------------------------------------------------
 // scenario
@@ -243,74 +204,6 @@ void load_agreement(MapReader& m, Configuration& c, const LoadContext&) {
 // ---------------------------------------------------------------------------------------------
 // YAML output
 
-std::string number(double v) {
-  return fmt::format("{}", v);
-}
-
-std::string quoted(const std::string& text) {
-  std::string out = "\"";
-  for (char ch : text) {
-    if (ch == '"' || ch == '\\') out += '\\';
-    out += ch;
-  }
-  out += '"';
-  return out;
-}
-
-template <class T, class Format>
-std::string flow(const std::vector<T>& values, Format format) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (i > 0) out += ", ";
-    out += format(values[i]);
-  }
-  return out + "]";
-}
-
-std::string flow_numbers(const std::vector<double>& values) {
-  return flow(values, number);
-}
-
-std::string flow_axes(const AxisSelection& axes) {
-  std::vector<std::string_view> names;
-  for (std::size_t i = 0; i < axes.size(); ++i) {
-    if (axes[i]) names.push_back(kAxisNames[i]);
-  }
-  return flow(names, [](std::string_view n) { return std::string(n); });
-}
-
-std::string boolean(bool v) {
-  return v ? "true" : "false";
-}
-
-// Indented block YAML with a trailing comment per key.
-class YamlWriter {
- public:
-  void begin(std::string_view key, std::string_view comment = {}) {
-    line(fmt::format("{}:", key), comment);
-    ++depth_;
-  }
-  void end() { --depth_; }
-  void value(std::string_view key, const std::string& text, std::string_view comment = {}) {
-    line(fmt::format("{}: {}", key, text), comment);
-  }
-  void comment(std::string_view text) { line(fmt::format("# {}", text), {}); }
-  [[nodiscard]] std::string str() && { return std::move(out_); }
-
- private:
-  void line(const std::string& text, std::string_view comment) {
-    out_.append(static_cast<std::size_t>(depth_) * 2, ' ');
-    out_ += text;
-    if (!comment.empty()) {
-      out_ += "  # ";
-      out_ += comment;
-    }
-    out_ += '\n';
-  }
-  std::string out_;
-  int depth_ = 0;
-};
-
 void write_scenario(const Configuration& c, YamlWriter& w) {
   w.value("name", std::string(to_string(c.scenario.name)), "hard_drive | sliding_object_1dof");
   w.value("sample_rate_hz", number(c.scenario.sample_rate_hz), "Hz, [10, 10000]");
@@ -404,8 +297,8 @@ struct Section {
   std::string_view key;
   bool required;
   std::string_view comment;
-  void (*load)(MapReader&, Configuration&, const LoadContext&);
-  void (*write)(const Configuration&, YamlWriter&);
+  SectionLoader load;
+  SectionWriter write;
 };
 
 // Order matters: later sections may depend on earlier ones (agreement reads the sample rate).
