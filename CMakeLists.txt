@@ -23,9 +23,13 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
 
 add_subdirectory(config)
 add_subdirectory(classifier_service)
+add_subdirectory(drivers)
+add_subdirectory(rt_core)
+add_subdirectory(hil_mocks)
 
 if(TELEASSIST_BUILD_TESTS)
   enable_testing()

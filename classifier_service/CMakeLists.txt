@@ -1,4 +1,15 @@
-teleassist_module(classifier_service DEPS teleassist::config Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt)
+# The RT-safe part that rt_core links (DESIGN §2: never the HMM trainer): feature extraction.
+add_library(teleassist_feature_extraction src/feature_extraction.cpp)
+add_library(teleassist::feature_extraction ALIAS teleassist_feature_extraction)
+target_include_directories(teleassist_feature_extraction PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(teleassist_feature_extraction PUBLIC teleassist::config
+  PRIVATE teleassist_warnings)
+target_compile_features(teleassist_feature_extraction PUBLIC cxx_std_20)
+
+teleassist_module(classifier_service DEPS teleassist::config teleassist::feature_extraction
+  Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt EXCLUDE feature_extraction.cpp)
 
 add_executable(teleassist app/teleassist_main.cpp app/hmm_commands.cpp)
 target_link_libraries(teleassist PRIVATE teleassist::classifier_service teleassist::config

@@ -20,11 +20,23 @@ if(TELEASSIST_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# teleassist_module(NAME <module> [DEPS ...]): one CMake library per module folder,
-# public headers under <module>/include/teleassist/<module>/, sources under <module>/src/.
+# teleassist_module(NAME <module> [DEPS ...] [PRIVATE_DEPS ...] [EXCLUDE src-file ...]): one CMake
+# library per module folder, public headers under <module>/include/teleassist/<module>/,
+# sources under <module>/src/ (minus EXCLUDE, which another target of the folder builds).
 function(teleassist_module name)
-  cmake_parse_arguments(ARG "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "DEPS;PRIVATE_DEPS;EXCLUDE" ${ARGN})
   file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  foreach(_excluded IN LISTS ARG_EXCLUDE)
+    list(REMOVE_ITEM _sources ${CMAKE_CURRENT_SOURCE_DIR}/src/${_excluded})
+  endforeach()
+  if(NOT _sources)  # a module that is headers only (so far)
+    add_library(teleassist_${name} INTERFACE)
+    target_include_directories(teleassist_${name} INTERFACE
+      $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+    target_link_libraries(teleassist_${name} INTERFACE ${ARG_DEPS})
+    add_library(teleassist::${name} ALIAS teleassist_${name})
+    return()
+  endif()
   add_library(teleassist_${name} ${_sources})
   add_library(teleassist::${name} ALIAS teleassist_${name})
   target_include_directories(teleassist_${name} PUBLIC

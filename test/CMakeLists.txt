@@ -21,6 +21,9 @@ target_link_libraries(teleassist_test_support PRIVATE teleassist_warnings)
 function(teleassist_module_tests module)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(NOT _sources)
+    return()
+  endif()
   add_executable(test_${module} ${_sources})
   target_link_libraries(test_${module} PRIVATE ${ARG_DEPS} teleassist_test_support
     teleassist_warnings GTest::gtest GTest::gmock GTest::gtest_main)
@@ -34,6 +37,9 @@ endfunction()
 
 teleassist_module_tests(config DEPS teleassist::config yaml-cpp)
 teleassist_module_tests(classifier DEPS teleassist::classifier_service teleassist_ghmm)
+teleassist_module_tests(drivers DEPS teleassist::drivers)
+teleassist_module_tests(rt_core DEPS teleassist::rt_core)
+teleassist_module_tests(hil_mocks DEPS teleassist::hil_mocks)
 
 add_subdirectory(fuzz)
 

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "teleassist/config/can.hpp"
 #include "teleassist/config/enum_names.hpp"
 #include "teleassist/config/recognition_modes.hpp"
 
@@ -190,6 +191,7 @@ struct Configuration {
   ScenarioParameters scenario;
   RecognitionParameters recognition;
   AgreementParameters agreement;
+  CanParameters can;  // DESIGN §5: buses, JR3 sensors and drives (section_can.cpp)
   friend bool operator==(const Configuration&, const Configuration&) = default;
 };
 

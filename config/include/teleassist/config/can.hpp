@@ -1,0 +1,70 @@
+#pragma once
+// CAN buses and the devices on them [DESIGN §5]: which bus each JR3 sensor and each CiA 402
+// drive is on, its node ID, and the protocol timing. Plain data, SI units; ranges are checked by
+// the `can` section of the loader (section_can.cpp) and listed in docs/configuration.md.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "teleassist/config/enum_names.hpp"
+
+namespace teleassist::config {
+
+// The two devices of the teleoperator (DESIGN §1).
+enum class DeviceRole { master, slave };
+inline constexpr EnumName<DeviceRole> kDeviceRoleNames[] = {
+    {DeviceRole::master, "master"},
+    {DeviceRole::slave, "slave"},
+};
+
+struct CanBusParameters {
+  std::string name;                    // referenced by jr3[].bus and drives[].bus; unique
+  std::string uri;                     // socketcan:IFACE | shm:NAME | mem:NAME
+  std::int64_t bitrate_bps = 1000000;  // nominal bit rate for the bit-time budget; [10k, 1M]
+  std::int64_t data_bitrate_bps = 0;   // CAN FD data phase; 0 = classic CAN only
+  int rx_queue_frames = 256;           // per-endpoint RX queue of the userspace bus; [8, 65536]
+  int tx_queue_frames = 64;            // userspace bus TX backlog before send() says busy
+  int socket_rcvbuf_bytes = 0;         // SocketCAN SO_RCVBUF; 0 = kernel default
+  friend bool operator==(const CanBusParameters&, const CanBusParameters&) = default;
+};
+
+// A JR3 force/torque sensor on the JR3 Mbed CAN firmware protocol (DESIGN §5 table).
+struct Jr3Parameters {
+  DeviceRole device = DeviceRole::master;
+  std::string bus;
+  int node_id = 0;                 // 1–127, different from every drive on the same bus
+  double cutoff_hz = 100.0;        // firmware low-pass (sent in 0.01 Hz); (0, 655.35]
+  double sample_period_s = 0.001;  // START_ASYNC period; 1 kHz default
+  double ack_timeout_s = 0.1;      // per command during start-up
+  double settle_s = 0.5;           // wait after start before zeroing
+  int stale_cycles = 5;            // no fresh force/moment pair for this many cycles = stale
+  friend bool operator==(const Jr3Parameters&, const Jr3Parameters&) = default;
+};
+
+// One CiA 402 drive (one joint) on CANopen.
+struct DriveParameters {
+  DeviceRole device = DeviceRole::master;
+  int joint = 0;  // joint index in the device's kinematic chain (0-based)
+  std::string bus;
+  int node_id = 0;                    // 1–127, unique on its bus
+  double counts_per_unit = 1.0e5;     // encoder counts per rad (revolute) or per m (prismatic)
+  double heartbeat_period_s = 0.1;    // 0x1017 producer time the drive is configured with
+  double heartbeat_timeout_s = 0.25;  // consumer: no heartbeat for this long = heartbeat loss
+  double sdo_timeout_s = 0.1;         // per SDO transfer during configuration
+  int stale_cycles = 5;               // no TPDO for this many cycles = stale
+  friend bool operator==(const DriveParameters&, const DriveParameters&) = default;
+};
+
+struct CanParameters {
+  std::vector<CanBusParameters> buses;
+  std::vector<Jr3Parameters> jr3;
+  std::vector<DriveParameters> drives;
+  friend bool operator==(const CanParameters&, const CanParameters&) = default;
+};
+
+[[nodiscard]] constexpr std::string_view to_string(DeviceRole v) noexcept {
+  return enum_name<DeviceRole>(kDeviceRoleNames, v);
+}
+
+}  // namespace teleassist::config

@@ -1,0 +1,60 @@
+#pragma once
+// The CAN transport seen by every driver [DESIGN §5]: a non-blocking port that sends and
+// receives CanFrames. Implementations: SocketCanPort (Linux raw socket, `socketcan:can0`) and
+// ShmCanPort (userspace bus in shared memory, `shm:NAME`; or in-process `mem:NAME`).
+//
+// RT contract: send(), receive(), state() and counters() are noexcept, never block, never
+// allocate. Opening and configuring a port is non-RT and may throw.
+
+#include <cstdint>
+#include <string_view>
+
+#include "teleassist/drivers/can_frame.hpp"
+
+namespace teleassist::drivers {
+
+enum class CanIo : std::uint8_t {
+  ok,       // one frame sent / received
+  empty,    // receive: nothing pending
+  busy,     // send: TX queue full (SocketCAN ENOBUFS/EAGAIN, userspace budget exhausted)
+  bus_off,  // the controller is bus-off; nothing is sent
+  invalid,  // send: the frame is malformed (length, FD on a classic port)
+  error,    // any other failure (the port is unusable until reopened)
+};
+
+// ISO 11898 fault confinement states, as decoded from error frames / the controller.
+enum class CanBusState : std::uint8_t { error_active, error_warning, error_passive, bus_off };
+
+struct CanPortCounters {
+  std::uint64_t tx_frames = 0;
+  std::uint64_t rx_frames = 0;     // data frames delivered by receive()
+  std::uint64_t tx_busy = 0;       // send() returned busy
+  std::uint64_t rx_dropped = 0;    // frames lost because the RX queue was full
+  std::uint64_t tx_delayed = 0;    // frames delayed by the bit-time budget (userspace bus)
+  std::uint64_t error_frames = 0;  // error frames received (decoded into state())
+  std::uint64_t bus_off_events = 0;
+};
+
+class CanPort {
+ public:
+  CanPort() = default;
+  CanPort(const CanPort&) = delete;
+  CanPort& operator=(const CanPort&) = delete;
+  CanPort(CanPort&&) = delete;
+  CanPort& operator=(CanPort&&) = delete;
+  virtual ~CanPort() = default;
+
+  // RT-safe. Queues one frame for transmission.
+  virtual CanIo send(const CanFrame& frame) noexcept = 0;
+  // RT-safe. Takes the oldest received data frame (with timestamp_ns set). Error frames are
+  // consumed by the port: they update state() and counters() and are not returned.
+  virtual CanIo receive(CanFrame& frame) noexcept = 0;
+  [[nodiscard]] virtual CanBusState state() const noexcept = 0;
+  [[nodiscard]] virtual CanPortCounters counters() const noexcept = 0;
+  // Whether CAN FD frames (length > 8 or kCanFdFrame) may be sent.
+  [[nodiscard]] virtual bool fd_enabled() const noexcept = 0;
+  // The URI the port was opened with, e.g. "socketcan:can0" or "shm:teleassist-can0".
+  [[nodiscard]] virtual std::string_view uri() const noexcept = 0;
+};
+
+}  // namespace teleassist::drivers
