@@ -14,6 +14,7 @@ add_library(teleassist_ghmm_stubs STATIC support/ghmm_lapack_stubs.c)
 # Test support: malloc-counting hooks (a replacement operator new/malloc that counts while armed).
 add_library(teleassist_test_support STATIC support/alloc_counter.cpp)
 target_include_directories(teleassist_test_support PUBLIC support)
+target_link_libraries(teleassist_test_support PUBLIC teleassist::drivers)
 target_link_libraries(teleassist_test_support PRIVATE teleassist_warnings)
 
 # teleassist_module_tests(<module> [DEPS ...]): all test/<module>/*.cpp in one GoogleTest
