@@ -3,7 +3,7 @@
 // simulated node), and the router that shares one CanPort between several of them.
 //
 // Each control cycle the owner calls CanNodeRouter::receive_all() (drain the port, hand every
-// frame to the first node that accepts it), runs its control step, then
+// frame to every node that accepts it — broadcasts such as SYNC and NMT reach all of them), runs its control step, then
 // CanNodeRouter::transmit_all() (every node queues its frames for this cycle). All of it is
 // RT-safe: noexcept, fixed capacity, no allocation.
 
@@ -60,7 +60,7 @@ class CanNodeRouter {
       ++n;
       ++counters_.frames;
       bool claimed = false;
-      for (std::size_t i = 0; i < count_ && !claimed; ++i) {
+      for (std::size_t i = 0; i < count_; ++i) {
         if (nodes_[i]->accepts(frame)) {
           nodes_[i]->on_frame(frame, now_ns);
           claimed = true;
