@@ -3,9 +3,9 @@
 // simulated node), and the router that shares one CanPort between several of them.
 //
 // Each control cycle the owner calls CanNodeRouter::receive_all() (drain the port, hand every
-// frame to every node that accepts it — broadcasts such as SYNC and NMT reach all of them), runs its control step, then
-// CanNodeRouter::transmit_all() (every node queues its frames for this cycle). All of it is
-// RT-safe: noexcept, fixed capacity, no allocation.
+// frame to every node that accepts it — broadcasts such as SYNC and NMT reach all of them), runs
+// its control step, then CanNodeRouter::transmit_all() (every node queues its frames for this
+// cycle). All of it is RT-safe: noexcept, fixed capacity, no allocation.
 
 #include <array>
 #include <cstddef>
