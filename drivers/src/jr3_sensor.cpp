@@ -181,10 +181,7 @@ void Jr3Sensor::handle_ack(const Jr3Message& ack, std::int64_t now_ns) noexcept 
         pair_since_running_ = false;
       }
       break;
-    case Jr3Opcode::set_filter:
-      accepted = ready;
-      break;
-    default:
+    default:  // SET_FILTER, or ZERO_OFFS requested at run time
       accepted = ready;
       break;
   }
