@@ -134,7 +134,7 @@ void Jr3Sensor::begin_startup() noexcept {
   moment_scales_known_ = false;
   pair_since_cycle_ = false;
   pair_since_running_ = false;
-  filter_requested_ = false;  // the next START_ASYNC carries the current cutoff anyway
+  filter_requested_ = false;  // the next START_ASYNC carries the current cutoff
   zero_requested_ = false;    // start-up zeroes
   restart_requested_ = false;
 }
@@ -244,6 +244,7 @@ void Jr3Sensor::send_command(Jr3Opcode opcode, std::int64_t now_ns, CanPort& tx,
   Jr3Message m = jr3_command(opcode, node_id_);
   if (opcode == Jr3Opcode::start_async) {
     m = jr3_start_async(node_id_, status_.cutoff_centihz, period_us_);
+    filter_requested_ = false;  // this START carries the latest cutoff
   } else if (opcode == Jr3Opcode::set_filter) {
     m = jr3_set_filter(node_id_, status_.cutoff_centihz);
   }
@@ -342,7 +343,8 @@ void Jr3Sensor::on_cycle(std::int64_t now_ns, CanPort& tx) noexcept {
 bool Jr3Sensor::set_filter(double cutoff_hz) noexcept {
   if (!(cutoff_hz > 0.0 && cutoff_hz <= 655.35)) return false;
   status_.cutoff_centihz = jr3_cutoff_centihz(cutoff_hz);
-  if (status_.state == Jr3SensorState::running) filter_requested_ = true;
+  // Served in running; a START_ASYNC sent after this call carries it instead.
+  filter_requested_ = true;
   return true;
 }
 

@@ -521,6 +521,28 @@ TEST(Jr3Sensor, SetFilterAndZeroAtRunTime) {
   EXPECT_EQ(b.sensor.status().counters.acks, 7U);
 }
 
+TEST(Jr3Sensor, ASetFilterAfterTheStartIsSentOnceRunning) {
+  Bench b;
+  std::vector<Jr3Message> sent;
+  for (int i = 0; i < 300 && b.sensor.state() != Jr3SensorState::running; ++i) {
+    b.cycle();
+    for (const Jr3Message& c : b.commands()) {
+      sent.push_back(c);
+      b.answer(c);
+    }
+    if (b.sensor.state() == Jr3SensorState::settle) b.sensor.set_filter(7.5);
+  }
+  ASSERT_EQ(b.sensor.state(), Jr3SensorState::running);
+  // START_ASYNC went out before the request; SET_FILTER follows in the first running cycle.
+  ASSERT_EQ(sent.size(), 6U);
+  EXPECT_EQ(sent[1], jr3_start_async(kNode, 10000, 1000));
+  EXPECT_EQ(sent[4], jr3_command(Jr3Opcode::zero_offsets, kNode));
+  EXPECT_EQ(sent[5], jr3_set_filter(kNode, 750));
+  b.cycle();
+  EXPECT_TRUE(b.commands().empty());
+  EXPECT_EQ(b.sensor.status().counters.acks, 6U);
+}
+
 TEST(Jr3Sensor, BusOffDuringStartupEndsInFault) {
   Bench b(test_params(), 1);
   b.host.set_state(CanBusState::bus_off);

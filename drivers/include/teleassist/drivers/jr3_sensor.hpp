@@ -96,7 +96,8 @@ class Jr3Sensor final : public CanNode {
   void on_cycle(std::int64_t now_ns, CanPort& tx) noexcept override;
 
   // RT-safe requests, served by the next on_cycle calls.
-  // New filter cutoff: sent as SET_FILTER when running, else used by the next START_ASYNC.
+  // New filter cutoff: carried by the next START_ASYNC if start-up has not sent it yet,
+  // otherwise sent as SET_FILTER once running.
   // Returns false (and changes nothing) unless 0 < cutoff_hz ≤ 655.35.
   bool set_filter(double cutoff_hz) noexcept;
   // Re-zero the offsets (ZERO_OFFS) with the current load. Returns false unless running.
