@@ -306,6 +306,8 @@ constexpr Section kSections[] = {
     {"scenario", true, "", load_scenario, write_scenario},
     {"recognition", false, "THMS §IV", load_recognition, write_recognition},
     {"agreement", false, "AGR §2.4-2.5", load_agreement, write_agreement},
+    {"safety", false, "DESIGN §4, docs/safety.md", load_safety, write_safety},
+    {"runtime", false, "DESIGN §4, docs/realtime.md", load_runtime, write_runtime},
 };
 
 Configuration load_document(const YamlDocument& document, const std::filesystem::path& file) {

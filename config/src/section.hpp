@@ -141,5 +141,9 @@ using SectionWriter = void (*)(const Configuration&, YamlWriter&);
 
 // Sections defined in their own section_<key>.cpp (scenario, recognition and agreement live in
 // loader.cpp). Add one pair per new section here and one row in kSections.
+void load_safety(MapReader& m, Configuration& c, const LoadContext& context);
+void write_safety(const Configuration& c, YamlWriter& w);
+void load_runtime(MapReader& m, Configuration& c, const LoadContext& context);
+void write_runtime(const Configuration& c, YamlWriter& w);
 
 }  // namespace teleassist::config::detail

@@ -14,6 +14,8 @@
 #include "teleassist/config/can.hpp"
 #include "teleassist/config/enum_names.hpp"
 #include "teleassist/config/recognition_modes.hpp"
+#include "teleassist/config/runtime.hpp"
+#include "teleassist/config/safety.hpp"
 
 namespace teleassist::config {
 
@@ -192,6 +194,8 @@ struct Configuration {
   RecognitionParameters recognition;
   AgreementParameters agreement;
   CanParameters can;  // DESIGN §5: buses, JR3 sensors and drives (section_can.cpp)
+  SafetyParameters safety;    // DESIGN §4: safety supervisor limits (section_safety.cpp)
+  RuntimeParameters runtime;  // DESIGN §4: RT thread set-up (section_runtime.cpp)
   friend bool operator==(const Configuration&, const Configuration&) = default;
 };
 
