@@ -3,3 +3,11 @@
 # Links only the RT-safe recognition part of classifier_service (feature extraction).
 teleassist_module(rt_core DEPS teleassist::config teleassist::drivers
   teleassist::feature_extraction Eigen3::Eigen PRIVATE_DEPS fmt::fmt)
+
+# The counting allocator (allocation_hook.hpp) for programs that report allocations after start
+# (teleassist-rt, benchmarks). An object library, so its malloc/operator new replacements are
+# always linked in; never part of teleassist::rt_core itself.
+add_library(teleassist_counting_allocator OBJECT alloc_hook/counting_allocator.cpp)
+add_library(teleassist::counting_allocator ALIAS teleassist_counting_allocator)
+target_include_directories(teleassist_counting_allocator PRIVATE include)
+target_link_libraries(teleassist_counting_allocator PRIVATE teleassist_warnings)

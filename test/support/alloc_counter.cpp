@@ -1,5 +1,6 @@
 #include "alloc_counter.hpp"
 
+#include <cstdint>
 #include <cstdlib>
 #include <new>
 
@@ -18,13 +19,21 @@ void __libc_free(void* ptr);
 namespace {
 thread_local int armed_depth = 0;
 thread_local std::size_t armed_allocations = 0;
+thread_local std::uint64_t thread_allocations = 0;  // armed or not
 
 void note_allocation() noexcept {
+  ++thread_allocations;
   if (armed_depth > 0) {
     ++armed_allocations;
   }
 }
 }  // namespace
+
+// The counter rt_core's allocation_hook.hpp looks for (a weak reference there), so the RT loop
+// can report allocations after start in test binaries too.
+extern "C" std::uint64_t teleassist_thread_allocation_count() noexcept {
+  return thread_allocations;
+}
 
 namespace teleassist::test {
 std::size_t allocations_while_armed() noexcept {

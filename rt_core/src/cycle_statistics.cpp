@@ -1,0 +1,229 @@
+// Cycle statistics [DESIGN §4]: seqlock-published histograms and counters (docs/realtime.md).
+#include "teleassist/rt_core/cycle_statistics.hpp"
+
+#include <fmt/format.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+
+namespace teleassist::rt_core {
+
+namespace {
+
+// The writer is the only thread that stores these, so a relaxed load + store is an increment.
+void bump(std::atomic<std::uint64_t>& a, std::uint64_t by = 1) noexcept {
+  a.store(a.load(std::memory_order_relaxed) + by, std::memory_order_relaxed);
+}
+
+std::uint64_t faults(int who) noexcept {
+  rusage usage{};
+  if (::getrusage(who, &usage) != 0) return 0;
+  return static_cast<std::uint64_t>(usage.ru_minflt) + static_cast<std::uint64_t>(usage.ru_majflt);
+}
+
+}  // namespace
+
+std::uint64_t process_page_faults() noexcept {
+  return faults(RUSAGE_SELF);
+}
+std::uint64_t thread_page_faults() noexcept {
+  return faults(RUSAGE_THREAD);
+}
+
+std::uint64_t HistogramSnapshot::percentile_ns(double q) const noexcept {
+  if (count == 0) return 0;
+  if (!(q > 0.0)) return min_ns;
+  if (q >= 1.0) return max_ns;
+  const auto rank = std::max<std::uint64_t>(
+      1, static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count))));
+  std::uint64_t cumulative = 0;
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    cumulative += counts[i];
+    if (cumulative >= rank) {
+      return std::clamp(HistogramLayout::upper(i), min_ns, max_ns);
+    }
+  }
+  return max_ns;
+}
+
+double HistogramSnapshot::mean_ns() const noexcept {
+  return count == 0 ? 0.0 : static_cast<double>(sum_ns) / static_cast<double>(count);
+}
+
+void CycleStatistics::LiveHistogram::add(std::uint64_t ns) noexcept {
+  bump(counts[HistogramLayout::index(ns)]);
+  const std::uint64_t n = count.load(std::memory_order_relaxed);
+  if (n == 0 || ns < min_ns.load(std::memory_order_relaxed)) {
+    min_ns.store(ns, std::memory_order_relaxed);
+  }
+  if (ns > max_ns.load(std::memory_order_relaxed)) max_ns.store(ns, std::memory_order_relaxed);
+  count.store(n + 1, std::memory_order_relaxed);
+  bump(sum_ns, ns);
+}
+
+void CycleStatistics::LiveHistogram::copy_to(HistogramSnapshot& out) const noexcept {
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    out.counts[i] = counts[i].load(std::memory_order_relaxed);
+  }
+  out.count = count.load(std::memory_order_relaxed);
+  out.min_ns = min_ns.load(std::memory_order_relaxed);
+  out.max_ns = max_ns.load(std::memory_order_relaxed);
+  out.sum_ns = sum_ns.load(std::memory_order_relaxed);
+}
+
+CycleStatistics::CycleStatistics(std::int64_t period_ns) noexcept : period_ns_(period_ns) {}
+
+void CycleStatistics::record(const CycleSample& sample) noexcept {
+  // Seqlock writer: odd sequence while the fields change (Boehm, "Can seqlocks get along with
+  // programming language memory models?", 2012: relaxed data, release fence after the odd store).
+  const std::uint64_t seq = sequence_.load(std::memory_order_relaxed);
+  sequence_.store(seq + 1, std::memory_order_relaxed);
+  std::atomic_thread_fence(std::memory_order_release);
+
+  bump(cycles_);
+  if (sample.overrun) bump(overruns_);
+  if (sample.skipped_periods > 0) bump(skipped_, sample.skipped_periods);
+  if (sample.consecutive_overruns > max_consecutive_.load(std::memory_order_relaxed)) {
+    max_consecutive_.store(sample.consecutive_overruns, std::memory_order_relaxed);
+  }
+  if (sample.overrun_limit_reached) bump(limit_events_);
+  allocations_.store(sample.allocations_after_start, std::memory_order_relaxed);
+  wake_.add(static_cast<std::uint64_t>(std::max<std::int64_t>(0, sample.wake_latency_ns)));
+  compute_.add(static_cast<std::uint64_t>(std::max<std::int64_t>(0, sample.compute_ns)));
+
+  sequence_.store(seq + 2, std::memory_order_release);
+}
+
+void CycleStatistics::mark_started(std::uint64_t process_page_faults,
+                                   bool allocation_counting) noexcept {
+  process_faults_at_start_.store(process_page_faults, std::memory_order_relaxed);
+  allocation_counting_.store(allocation_counting, std::memory_order_relaxed);
+  started_.store(true, std::memory_order_release);
+}
+
+void CycleStatistics::mark_finished(std::uint64_t rt_thread_page_faults) noexcept {
+  rt_thread_faults_.store(rt_thread_page_faults, std::memory_order_relaxed);
+  finished_.store(true, std::memory_order_release);
+}
+
+void CycleStatistics::snapshot(StatisticsSnapshot& out) const {
+  out.period_ns = period_ns_;
+  std::uint64_t allocations = 0;
+  for (;;) {
+    const std::uint64_t before = sequence_.load(std::memory_order_acquire);
+    if ((before & 1U) != 0) continue;  // a cycle is being recorded (takes well under 1 µs)
+    out.cycles = cycles_.load(std::memory_order_relaxed);
+    out.overruns = overruns_.load(std::memory_order_relaxed);
+    out.skipped_periods = skipped_.load(std::memory_order_relaxed);
+    out.max_consecutive_overruns = max_consecutive_.load(std::memory_order_relaxed);
+    out.overrun_limit_events = limit_events_.load(std::memory_order_relaxed);
+    allocations = allocations_.load(std::memory_order_relaxed);
+    wake_.copy_to(out.wake_latency);
+    compute_.copy_to(out.compute);
+    std::atomic_thread_fence(std::memory_order_acquire);
+    if (sequence_.load(std::memory_order_relaxed) == before) break;
+  }
+  const bool started = started_.load(std::memory_order_acquire);
+  out.allocations_after_start.reset();
+  if (started && allocation_counting_.load(std::memory_order_relaxed)) {
+    out.allocations_after_start = allocations;
+  }
+  out.page_faults_after_start.reset();
+  if (started) {
+    out.page_faults_after_start =
+        process_page_faults() - process_faults_at_start_.load(std::memory_order_relaxed);
+  }
+  out.rt_thread_page_faults_after_start.reset();
+  if (finished_.load(std::memory_order_acquire)) {
+    out.rt_thread_page_faults_after_start = rt_thread_faults_.load(std::memory_order_relaxed);
+  }
+}
+
+StatisticsSnapshot CycleStatistics::snapshot() const {
+  StatisticsSnapshot out;
+  snapshot(out);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// JSON
+
+namespace {
+
+std::string optional_count(const std::optional<std::uint64_t>& v) {
+  return v ? fmt::format("{}", *v) : std::string("null");
+}
+
+std::string microseconds(std::uint64_t ns) {
+  return fmt::format("{}", static_cast<double>(ns) / 1000.0);
+}
+
+std::string histogram_json(const HistogramSnapshot& h) {
+  return fmt::format(
+      "{{\"p50\": {}, \"p99\": {}, \"p999\": {}, \"max\": {}, \"min\": {}, \"mean\": {}, "
+      "\"samples\": {}}}",
+      microseconds(h.percentile_ns(0.5)), microseconds(h.percentile_ns(0.99)),
+      microseconds(h.percentile_ns(0.999)), microseconds(h.max_ns), microseconds(h.min_ns),
+      h.mean_ns() / 1000.0, h.count);
+}
+
+}  // namespace
+
+std::string statistics_json(const StatisticsSnapshot& s) {
+  std::string out = "{\n";
+  out += fmt::format("  \"period_us\": {},\n", static_cast<double>(s.period_ns) / 1000.0);
+  out += fmt::format("  \"cycles\": {},\n", s.cycles);
+  out += fmt::format("  \"overruns\": {},\n", s.overruns);
+  out += fmt::format("  \"skipped_periods\": {},\n", s.skipped_periods);
+  out += fmt::format("  \"max_consecutive_overruns\": {},\n", s.max_consecutive_overruns);
+  out += fmt::format("  \"overrun_limit_events\": {},\n", s.overrun_limit_events);
+  out += fmt::format("  \"allocations_after_start\": {},\n",
+                     optional_count(s.allocations_after_start));
+  out += fmt::format("  \"page_faults_after_start\": {},\n",
+                     optional_count(s.page_faults_after_start));
+  out += fmt::format("  \"rt_thread_page_faults_after_start\": {},\n",
+                     optional_count(s.rt_thread_page_faults_after_start));
+  out += fmt::format("  \"histogram_relative_resolution\": {},\n",
+                     1.0 / static_cast<double>(HistogramLayout::kSubBuckets));
+  out += fmt::format("  \"wake_latency_us\": {},\n", histogram_json(s.wake_latency));
+  out += fmt::format("  \"compute_us\": {}\n", histogram_json(s.compute));
+  out += "}\n";
+  return out;
+}
+
+void write_statistics_json(const StatisticsSnapshot& snapshot, const std::filesystem::path& path) {
+  const std::string text = statistics_json(snapshot);
+  std::filesystem::path tmp = path;
+  tmp += fmt::format(".tmp.{}", ::getpid());
+  std::FILE* file = std::fopen(tmp.c_str(), "wb");
+  if (file == nullptr) {
+    throw std::runtime_error(
+        fmt::format("cannot write statistics to {}: {}", tmp.string(), std::strerror(errno)));
+  }
+  const bool written = std::fwrite(text.data(), 1, text.size(), file) == text.size() &&
+                       std::fflush(file) == 0 && ::fsync(::fileno(file)) == 0;
+  const int error = errno;
+  const bool closed = std::fclose(file) == 0;
+  if (!written || !closed) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(fmt::format("cannot write statistics to {}: {}", tmp.string(),
+                                         std::strerror(written ? errno : error)));
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(
+        fmt::format("cannot rename {} to {}: {}", tmp.string(), path.string(), ec.message()));
+  }
+}
+
+}  // namespace teleassist::rt_core
