@@ -65,3 +65,27 @@ agreement:                        # agreement criterion and correction, AGR §2.
     axes: [x, y, z]
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]   # AGR §3.1, per axis
     lowpass_hz: 8.0               # AGR §3.1
+
+safety:                           # safety supervisor, DESIGN §4; behaviour in docs/safety.md
+  max_human_force_n: 150.0        # |f_h| above this latches a safe stop (AGR DT is 17.8/19.8 N)
+  max_environment_force_n: 200.0  # |f_e| at the slave's JR3
+  max_velocity_m_per_s: 1.0       # |ẋ| measured and commanded, per device
+  workspace:                      # end-effector position, world frame of each chain
+    master: {shape: box, center_m: [0.0, 0.0, 0.0], half_extent_m: [0.5, 0.5, 0.5]}
+    slave: {shape: box, center_m: [0.0, 0.0, 0.0], half_extent_m: [0.5, 0.5, 0.5]}
+  stale_sensor_cycles: 10         # cycles in a row without a fresh JR3 force/moment pair
+  stale_drive_cycles: 10          # cycles in a row without a TPDO from a drive
+  stop_deceleration_m_per_s2: 5.0 # safe-stop ramp: 1 m/s comes to rest in 0.2 s
+  max_consecutive_overruns: 10    # RT-loop overruns in a row that stop the robot
+  require_deadman: true           # DESIGN §4: a released deadman is a latched safe stop
+  fault_reset_timeout_s: 0.5      # recovery waits this long for the drives' fault reset
+
+runtime:                          # RT thread set-up, DESIGN §4; docs/realtime.md
+  policy: warn                    # enforce: refuse to start when a step fails (--rt-policy)
+  priority: 80                    # SCHED_FIFO, 1–99
+  cpu_affinity: []                # e.g. [3] for an isolated core (isolcpus); [] = not pinned
+  lock_memory: true               # mlockall(MCL_CURRENT | MCL_FUTURE)
+  tune_malloc: true               # mallopt: never trim, never mmap
+  prefault_stack_kib: 256         # RT thread stack touched before the first cycle
+  prefault_heap_mib: 32           # heap allocated, touched and freed at set-up
+  cpu_dma_latency: true           # hold /dev/cpu_dma_latency at 0 µs (no deep C-states)

@@ -59,3 +59,27 @@ agreement:
     axes: [x]
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]
     lowpass_hz: 8.0
+
+safety:                           # safety supervisor, DESIGN §4; docs/safety.md
+  max_human_force_n: 100.0        # |f_h|; the 3 kg object needs about 15 N to break away
+  max_environment_force_n: 200.0  # the rendered object has no slave JR3; kept for the schema
+  max_velocity_m_per_s: 0.5       # the linear axis
+  workspace:                      # one prismatic joint along x
+    master: {shape: box, center_m: [0.0, 0.0, 0.0], half_extent_m: [0.3, 0.01, 0.01]}
+    slave: {shape: box, center_m: [0.0, 0.0, 0.0], half_extent_m: [0.3, 0.01, 0.01]}
+  stale_sensor_cycles: 10
+  stale_drive_cycles: 10
+  stop_deceleration_m_per_s2: 2.5 # 0.5 m/s comes to rest in 0.2 s
+  max_consecutive_overruns: 10
+  require_deadman: true
+  fault_reset_timeout_s: 0.5
+
+runtime:                          # docs/realtime.md
+  policy: warn
+  priority: 80
+  cpu_affinity: []
+  lock_memory: true
+  tune_malloc: true
+  prefault_stack_kib: 256
+  prefault_heap_mib: 32
+  cpu_dma_latency: true
