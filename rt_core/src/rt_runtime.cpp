@@ -280,9 +280,9 @@ void RtLoop::thread_main() noexcept {
 void RtLoop::run_cycles() noexcept {
   const std::int64_t period = options_.period_ns;
   const bool counting = allocation_counting_available();
-  const std::uint64_t thread_faults_at_start = thread_page_faults();
   statistics_.mark_started(process_page_faults(), counting);
   const std::uint64_t allocations_at_start = thread_allocation_count();
+  const std::uint64_t thread_faults_at_start = thread_page_faults();
 
   const std::int64_t start = now_ns();
   const std::int64_t end_ns =

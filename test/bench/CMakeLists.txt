@@ -3,3 +3,9 @@ find_package(benchmark REQUIRED)
 add_executable(bench_hmm bench_hmm.cpp)
 target_link_libraries(bench_hmm PRIVATE teleassist::classifier_service teleassist_ghmm teleassist_test_support
   teleassist_warnings benchmark::benchmark)
+
+# RtLoop wake-up latency next to cyclictest (rt-tests) in the same run; the counting allocator
+# makes it report allocations after start like teleassist-rt does.
+add_executable(bench_rt_runtime bench_rt_runtime.cpp)
+target_link_libraries(bench_rt_runtime PRIVATE teleassist::rt_core teleassist::counting_allocator
+  fmt::fmt teleassist_warnings)
