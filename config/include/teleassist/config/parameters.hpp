@@ -194,8 +194,10 @@ struct Configuration {
   RecognitionParameters recognition;
   AgreementParameters agreement;
   CanParameters can;  // DESIGN §5: buses, JR3 sensors and drives (section_can.cpp)
-  SafetyParameters safety;    // DESIGN §4: safety supervisor limits (section_safety.cpp)
-  RuntimeParameters runtime;  // DESIGN §4: RT thread set-up (section_runtime.cpp)
+  // DESIGN §4: safety supervisor limits (section_safety.cpp)
+  SafetyParameters safety;
+  // DESIGN §4: RT thread set-up (section_runtime.cpp)
+  RuntimeParameters runtime;
   friend bool operator==(const Configuration&, const Configuration&) = default;
 };
 
