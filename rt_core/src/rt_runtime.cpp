@@ -164,6 +164,11 @@ RtLoop::RtLoop(const RtLoopOptions& options, CycleStatistics& statistics)
     : options_(options), statistics_(statistics) {
   if (options_.period_ns <= 0) throw std::invalid_argument("RtLoop: period must be > 0");
   if (!(options_.duration_s >= 0.0)) throw std::invalid_argument("RtLoop: duration must be >= 0");
+  if (statistics.period_ns() != options_.period_ns) {
+    throw std::invalid_argument(
+        fmt::format("RtLoop: statistics kept for a period of {} ns, loop period {} ns",
+                    statistics.period_ns(), options_.period_ns));
+  }
 }
 
 RtLoop::~RtLoop() {

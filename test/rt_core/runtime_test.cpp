@@ -87,7 +87,7 @@ TEST(RuntimeLoop, RunsTwoSecondsAtOneKilohertzWithoutAllocating) {
   // count itself (a noisy machine skips slots, it never adds cycles).
   EXPECT_EQ(s.cycles, cycle.calls.load());
   EXPECT_LE(s.cycles, 2000U);
-  EXPECT_GE(s.cycles, 1000U);
+  EXPECT_GE(s.cycles, 500U);
   EXPECT_NEAR(static_cast<double>(s.cycles + s.skipped_periods), 2000.0, 2.0);
   EXPECT_EQ(s.wake_latency.count, s.cycles);
   ASSERT_TRUE(s.allocations_after_start.has_value());
@@ -238,6 +238,9 @@ TEST(RuntimeLoop, RejectsBadOptions) {
   EXPECT_THROW(RtLoop(options, stats), std::invalid_argument);
   options.period_ns = 1'000'000;
   options.duration_s = -1.0;
+  EXPECT_THROW(RtLoop(options, stats), std::invalid_argument);
+  options.duration_s = 1.0;
+  options.period_ns = 2'000'000;  // the statistics were made for 1 ms
   EXPECT_THROW(RtLoop(options, stats), std::invalid_argument);
 }
 

@@ -172,6 +172,7 @@ class SafetySupervisor {
   // Any thread: the last recovery decision (lock-free copy).
   [[nodiscard]] RecoveryStatus last_recovery() const noexcept;
 
+  // The RT thread's view (not synchronised; other threads use last_recovery()).
   [[nodiscard]] const SafetyOutputs& outputs() const noexcept { return out_; }
   [[nodiscard]] const SafeStopRecord& stop_record() const noexcept { return record_; }
   [[nodiscard]] SafetyState state() const noexcept { return out_.state; }
