@@ -9,7 +9,6 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <system_error>
@@ -158,6 +157,10 @@ StatisticsSnapshot CycleStatistics::snapshot() const {
 
 namespace {
 
+std::string errno_message(int error) {
+  return std::error_code(error, std::generic_category()).message();
+}
+
 std::string optional_count(const std::optional<std::uint64_t>& v) {
   return v ? fmt::format("{}", *v) : std::string("null");
 }
@@ -206,7 +209,7 @@ void write_statistics_json(const StatisticsSnapshot& snapshot, const std::filesy
   std::FILE* file = std::fopen(tmp.c_str(), "wb");
   if (file == nullptr) {
     throw std::runtime_error(
-        fmt::format("cannot write statistics to {}: {}", tmp.string(), std::strerror(errno)));
+        fmt::format("cannot write statistics to {}: {}", tmp.string(), errno_message(errno)));
   }
   const bool written = std::fwrite(text.data(), 1, text.size(), file) == text.size() &&
                        std::fflush(file) == 0 && ::fsync(::fileno(file)) == 0;
@@ -215,7 +218,7 @@ void write_statistics_json(const StatisticsSnapshot& snapshot, const std::filesy
   if (!written || !closed) {
     std::remove(tmp.c_str());
     throw std::runtime_error(fmt::format("cannot write statistics to {}: {}", tmp.string(),
-                                         std::strerror(written ? errno : error)));
+                                         errno_message(written ? errno : error)));
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);

@@ -14,8 +14,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdlib>
-#include <cstring>
 #include <stdexcept>
+#include <system_error>
 
 #include "teleassist/rt_core/allocation_hook.hpp"
 
@@ -26,7 +26,7 @@ namespace {
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 
 std::string errno_text(int error) {
-  return fmt::format("{} ({})", std::strerror(error), error);
+  return fmt::format("{} ({})", std::error_code(error, std::generic_category()).message(), error);
 }
 
 std::int64_t now_ns() noexcept {
@@ -99,9 +99,10 @@ RtProcess::RtProcess(const config::RuntimeParameters& p, RtPolicy policy) {
   if (!p.tune_malloc) {
     add_step(report_, kStepMallocTuning, true, "skipped (runtime.tune_malloc: false)");
   } else {
-    // mallopt returns 1 on success and does not set errno.
-    const bool trim = ::mallopt(M_TRIM_THRESHOLD, -1) == 1;
-    const bool mmap = ::mallopt(M_MMAP_MAX, 0) == 1;
+    // mallopt returns 1 on success and does not set errno. It is not thread-safe against other
+    // mallopt calls; RtProcess is made once, at start-up.
+    const bool trim = ::mallopt(M_TRIM_THRESHOLD, -1) == 1;  // NOLINT(concurrency-mt-unsafe)
+    const bool mmap = ::mallopt(M_MMAP_MAX, 0) == 1;         // NOLINT(concurrency-mt-unsafe)
     add_step(report_, kStepMallocTuning, trim && mmap,
              trim && mmap ? std::string("M_TRIM_THRESHOLD = -1 (never trim), M_MMAP_MAX = 0")
                           : fmt::format("mallopt failed: M_TRIM_THRESHOLD {}, M_MMAP_MAX {}",
