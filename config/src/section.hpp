@@ -117,6 +117,8 @@ class YamlWriter {
     line(fmt::format("{}: {}", key, text), comment);
   }
   void comment(std::string_view text) { line(fmt::format("# {}", text), {}); }
+  // One element of a block sequence ("- text") under the current key.
+  void item(const std::string& text) { line(fmt::format("- {}", text), {}); }
   [[nodiscard]] std::string str() && { return std::move(out_); }
 
  private:
@@ -141,5 +143,9 @@ using SectionWriter = void (*)(const Configuration&, YamlWriter&);
 
 // Sections defined in their own section_<key>.cpp (scenario, recognition and agreement live in
 // loader.cpp). Add one pair per new section here and one row in kSections.
+
+void load_devices(MapReader& m, Configuration& c,
+                  const LoadContext& context);  // section_devices.cpp
+void write_devices(const Configuration& c, YamlWriter& w);
 
 }  // namespace teleassist::config::detail
