@@ -17,6 +17,11 @@ namespace {
 // A step this small (rad or m, ∞-norm) means no joint motion reduces the error any more; far
 // below any useful tolerance, far above the rounding noise of a converged DLS step.
 constexpr double kStallStep = 1e-10;
+// Damping of the null-space projector N = I − Jᵀ(JJᵀ + λ_N²I)⁻¹J. With the task damping λ the
+// projector leaks λ²/(σ² + λ²) of the posture motion into the task, and the task step and the
+// posture step settle at an error of that size; λ_N ≪ λ makes the leak negligible (1e-8/σ²)
+// while N keeps its eigenvalues in [0, 1] at singularities.
+constexpr double kNullSpaceDamping = 1e-4;
 
 bool finite_isometry(const Eigen::Isometry3d& t) noexcept {
   return t.matrix().allFinite();
@@ -307,7 +312,14 @@ IkResult DlsIkSolver::solve(const Eigen::Isometry3d& target, IkTask task, const 
           jacobian_ * jacobian_.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
       const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(a);
       step_.noalias() = jacobian_.transpose() * llt.solve(error);
-      if (use_posture) {
+      // The posture term acts in the first iteration only: a null-space move changes the task
+      // error at second order, so repeating it would keep the task from converging; over
+      // successive control cycles it is a first-order pull toward the posture.
+      if (use_posture && iteration == 0) {
+        const Eigen::Matrix<double, 6, 6> a_null =
+            a + (kNullSpaceDamping * kNullSpaceDamping - lambda2) *
+                    Eigen::Matrix<double, 6, 6>::Identity();
+        const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt_null(a_null);
         posture_step_ = settings_.posture_gain * (settings_.posture - q);
         for (int i = 0; i < n; ++i) {
           if (locked_[static_cast<std::size_t>(i)]) posture_step_(i) = 0.0;
@@ -315,7 +327,7 @@ IkResult DlsIkSolver::solve(const Eigen::Isometry3d& target, IkTask task, const 
         // (I − J⁺J)·z: the posture motion that leaves the task unchanged.
         const Eigen::Matrix<double, 6, 1> jz = jacobian_ * posture_step_;
         step_ += posture_step_;
-        step_.noalias() -= jacobian_.transpose() * llt.solve(jz);
+        step_.noalias() -= jacobian_.transpose() * llt_null.solve(jz);
       }
       const double largest = step_.cwiseAbs().maxCoeff();
       if (largest > settings_.max_step) step_ *= settings_.max_step / largest;

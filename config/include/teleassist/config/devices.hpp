@@ -75,12 +75,14 @@ struct ToolLoadParameters {
 
 // Damped-least-squares IK (docs/kinematics.md): Δq = Jᵀ(JJᵀ + λ²I)⁻¹e + N·k·(q_posture − q).
 struct IkParameters {
-  double damping = 0.02;        // λ (m or rad, like the task error); (0, 10]
+  double damping = 0.01;        // λ (m or rad, like the task error); (0, 10]
   int max_iterations = 100;     // per solve; [1, 10000]
   double tolerance_m = 1e-5;    // position error to stop; (0, 1]
   double tolerance_rad = 1e-4;  // orientation error to stop; (0, 1]
   double max_step = 0.2;        // largest joint change per iteration, rad or m; (0, 10]
-  double posture_gain = 0.1;    // k of the null-space posture term (redundant chains); [0, 1]
+  // k of the null-space posture term, applied once per solve: in the 1 kHz loop a first-order
+  // pull toward the posture with a time constant of 1/(k·1000) s (1 s); [0, 1].
+  double posture_gain = 0.001;
   std::vector<double> posture;  // per joint, within the joint limits
   friend bool operator==(const IkParameters&, const IkParameters&) = default;
 };

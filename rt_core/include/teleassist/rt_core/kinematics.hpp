@@ -143,20 +143,22 @@ struct IkResult {
 };
 
 struct IkSettings {
-  double damping = 0.02;  // λ
+  double damping = 0.01;  // λ
   int max_iterations = 100;
   double tolerance_m = 1e-5;
   double tolerance_rad = 1e-4;
-  double max_step = 0.2;      // ‖Δq‖∞ per iteration, rad or m
-  double posture_gain = 0.1;  // k
-  JointVector posture;        // size dof; empty = the middle of the joint limits
+  double max_step = 0.2;        // ‖Δq‖∞ per iteration, rad or m
+  double posture_gain = 0.001;  // k, applied once per solve()
+  JointVector posture;          // size dof; empty = the middle of the joint limits
 };
 
-// Δq = J⁺e + (I − J⁺J)·k·(q_posture − q), J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ (Wampler; Nakamura & Hanafusa for
-// the null-space term, which is used only when the chain is redundant for the task). Joints at
-// a limit that the step would push further are locked (their Jacobian column removed) and the
-// step recomputed, then q is clamped into the limits. Owns its workspace; one solver per chain
-// and thread.
+// Δq = J⁺e + N·k·(q_posture − q), J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ (Wampler's damped least squares),
+// N = I − Jᵀ(JJᵀ + λ_N²I)⁻¹J with λ_N = 1e-4 ≪ λ (Nakamura & Hanafusa's null-space term, used
+// only when the chain is redundant for the task, and only in the first iteration of a solve, so
+// that it is a slow pull across control cycles and does not keep the task from converging).
+// Joints at a limit that the step would push further are locked (their Jacobian column
+// removed) and the step recomputed; the step is scaled to ‖Δq‖∞ ≤ max_step and q clamped into
+// the limits. Owns its workspace; one solver per chain and thread.
 class DlsIkSolver {
  public:
   // Non-RT. Throws std::invalid_argument on a non-positive damping, tolerance or step, fewer
@@ -166,8 +168,9 @@ class DlsIkSolver {
   DlsIkSolver(const SerialChain& chain, const config::IkParameters& parameters);
 
   // Solves for the tool frame pose `target` (base frame) starting from `seed`; writes q (size
-  // dof, within the limits). Iterates at least once, so the posture term acts on every call
-  // even when the seed already meets the tolerance. RT-safe: noexcept, no allocation.
+  // dof, within the limits). With the posture term active it takes at least one step, so the
+  // posture acts on every call even when the seed already meets the tolerance. RT-safe:
+  // noexcept, no allocation.
   IkResult solve(const Eigen::Isometry3d& target, IkTask task, const JointVector& seed,
                  JointVector& q) noexcept;
 
