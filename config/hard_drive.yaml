@@ -65,3 +65,39 @@ agreement:                        # agreement criterion and correction, AGR §2.
     axes: [x, y, z]
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]   # AGR §3.1, per axis
     lowpass_hz: 8.0               # AGR §3.1
+
+devices:                          # DESIGN §4; frames, conventions and the DH source: docs/kinematics.md
+  # Master and slave are Franka Emika Panda arms. DH parameters, joint limits and velocity
+  # limits from Franka's "Robot and interface specifications" (modified/Craig DH).
+  # Lengths in m, angles in rad; joint limits in rad (revolute) or m (prismatic), velocity
+  # limits in rad/s or m/s. π/2 is written out as 1.5707963267948966.
+  master: &panda
+    kinematics:
+      convention: modified        # T_i = Rx(alpha) Tx(a) Rz(theta) Tz(d); the joint adds to theta
+      base: {position_m: [0, 0, 0], rpy_rad: [0, 0, 0]}     # DH frame 0 in the base frame
+      tool: {position_m: [0, 0, 0.107], rpy_rad: [0, 0, 0]}  # flange: d = 0.107 m after joint 7
+      joints:
+        - {type: revolute, a_m: 0,       alpha_rad: 0,                   d_m: 0.333, theta_rad: 0, lower: -2.8973, upper: 2.8973,  max_velocity: 2.175}
+        - {type: revolute, a_m: 0,       alpha_rad: -1.5707963267948966, d_m: 0,     theta_rad: 0, lower: -1.7628, upper: 1.7628,  max_velocity: 2.175}
+        - {type: revolute, a_m: 0,       alpha_rad: 1.5707963267948966,  d_m: 0.316, theta_rad: 0, lower: -2.8973, upper: 2.8973,  max_velocity: 2.175}
+        - {type: revolute, a_m: 0.0825,  alpha_rad: 1.5707963267948966,  d_m: 0,     theta_rad: 0, lower: -3.0718, upper: -0.0698, max_velocity: 2.175}
+        - {type: revolute, a_m: -0.0825, alpha_rad: -1.5707963267948966, d_m: 0.384, theta_rad: 0, lower: -2.8973, upper: 2.8973,  max_velocity: 2.61}
+        - {type: revolute, a_m: 0,       alpha_rad: 1.5707963267948966,  d_m: 0,     theta_rad: 0, lower: -0.0175, upper: 3.7525,  max_velocity: 2.61}
+        - {type: revolute, a_m: 0.088,   alpha_rad: 1.5707963267948966,  d_m: 0,     theta_rad: 0, lower: -2.8973, upper: 2.8973,  max_velocity: 2.61}
+    # JR3 measuring plane assumed 20 mm above the flange, axes along the flange axes.
+    sensor: {position_m: [0, 0, 0.02], rpy_rad: [0, 0, 0]}
+    tool_load:                    # what hangs on the sensor: Franka Hand 0.73 kg + ~0.17 kg of JR3
+      mass_kg: 0.9
+      com_m: [-0.01, 0, 0.04]     # in the sensor frame
+    ik:                           # damped least squares, docs/kinematics.md
+      damping: 0.01               # λ
+      max_iterations: 100
+      tolerance_m: 1.0e-5
+      tolerance_rad: 1.0e-4
+      max_step: 0.2               # rad per iteration (∞-norm)
+      posture_gain: 0.001         # null-space pull per 1 ms cycle: time constant 1 s
+      posture: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
+    home: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]   # "ready": elbow up, flange pointing down
+    workspace_reference_m: [0.307, 0, 0.59]         # flange position at home
+  slave: *panda
+  gravity_m_per_s2: [0, 0, -9.81]  # in the base frame of each device

@@ -59,3 +59,31 @@ agreement:
     axes: [x]
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]
     lowpass_hz: 8.0
+
+devices:                          # DESIGN §4, docs/kinematics.md
+  # Master and slave are one prismatic joint along the base x axis [OIR §3].
+  master: &axis
+    kinematics:
+      convention: modified
+      # A prismatic joint moves along z of its DH frame: pitch frame 0 by +90° so that z is base
+      # x, and the tool frame back by −90° so that tool and sensor axes are the base axes.
+      base: {position_m: [0, 0, 0], rpy_rad: [0, 1.5707963267948966, 0]}
+      tool: {position_m: [0, 0, 0], rpy_rad: [0, -1.5707963267948966, 0]}
+      joints:
+        - {type: prismatic, a_m: 0, alpha_rad: 0, d_m: 0, theta_rad: 0, lower: -0.5, upper: 0.5, max_velocity: 1.0}
+    sensor: {position_m: [0, 0, 0], rpy_rad: [0, 0, 0]}
+    tool_load:                    # the handle on the sensor; the axis is horizontal
+      mass_kg: 0.25
+      com_m: [0, 0, 0.03]
+    ik:
+      damping: 0.01
+      max_iterations: 100
+      tolerance_m: 1.0e-5
+      tolerance_rad: 1.0e-4
+      max_step: 0.2               # m per iteration
+      posture_gain: 0             # one joint: no null space
+      posture: [0]
+    home: [0]
+    workspace_reference_m: [0, 0, 0]
+  slave: *axis
+  gravity_m_per_s2: [0, 0, -9.81]
