@@ -33,7 +33,7 @@ Configuration load_inline(const std::string& text) {
   return load_configuration_from_string(text, "inline.yaml");
 }
 
-const std::string kHead = "scenario: {name: hard_drive}\n";
+constexpr char kHead[] = "scenario: {name: hard_drive}\n";
 
 TEST(ConfigDevices, DefaultIsThePandaPair) {
   const Configuration c;
@@ -83,7 +83,7 @@ TEST(ConfigDevices, SlidingObjectShipsOnePrismaticAxis) {
 }
 
 TEST(ConfigDevices, KeysOverrideTheDefaultDevice) {
-  const Configuration c = load_inline(kHead +
+  const Configuration c = load_inline(std::string(kHead) +
                                       "devices:\n"
                                       "  slave:\n"
                                       "    tool_load: {mass_kg: 2.5}\n"
@@ -98,7 +98,7 @@ TEST(ConfigDevices, KeysOverrideTheDefaultDevice) {
 }
 
 TEST(ConfigDevices, NewJointsResetHomeAndPostureToTheNearestToZero) {
-  const Configuration c = load_inline(kHead +
+  const Configuration c = load_inline(std::string(kHead) +
                                       "devices:\n"
                                       "  master:\n"
                                       "    kinematics:\n"
@@ -118,7 +118,7 @@ TEST(ConfigDevices, NewJointsResetHomeAndPostureToTheNearestToZero) {
   EXPECT_EQ(m.ik.posture, m.home);
   // A home given without a posture is also the posture.
   const Configuration h =
-      load_inline(kHead + "devices: {slave: {home: [0.1, -0.5, 0, -2, 0, 1.5, 0]}}\n");
+      load_inline(std::string(kHead) + "devices: {slave: {home: [0.1, -0.5, 0, -2, 0, 1.5, 0]}}\n");
   EXPECT_EQ(h.devices.slave.home, (std::vector<double>{0.1, -0.5, 0, -2, 0, 1.5, 0}));
   EXPECT_EQ(h.devices.slave.ik.posture, h.devices.slave.home);
 }
@@ -155,7 +155,7 @@ TEST(ConfigDevices, ToYamlRoundTripsNonDefaultDevices) {
 // --- errors: each names the file, the key path and what was expected -------------------------
 
 TEST(ConfigDevices, JointCountIsOneToTen) {
-  EXPECT_THAT(inline_errors(kHead + "devices: {master: {kinematics: {joints: []}}}\n"),
+  EXPECT_THAT(inline_errors(std::string(kHead) + "devices: {master: {kinematics: {joints: []}}}\n"),
               ElementsAre("inline.yaml:2:41: devices.master.kinematics.joints: expected a "
                           "sequence of 1 to 10 elements, got a sequence of 0 elements"));
   std::string eleven = "[";
@@ -163,14 +163,15 @@ TEST(ConfigDevices, JointCountIsOneToTen) {
     eleven += std::string(i ? ", " : "") + "{type: revolute, lower: -1, upper: 1, max_velocity: 1}";
   }
   eleven += "]";
-  EXPECT_THAT(inline_errors(kHead + "devices: {master: {kinematics: {joints: " + eleven + "}}}\n"),
+  EXPECT_THAT(inline_errors(std::string(kHead) +
+                            "devices: {master: {kinematics: {joints: " + eleven + "}}}\n"),
               ElementsAre(HasSubstr("devices.master.kinematics.joints: expected a sequence of 1 "
                                     "to 10 elements, got a sequence of 11 elements")));
 }
 
 TEST(ConfigDevices, JointFieldsAreCheckedAndLimitsRequired) {
   EXPECT_THAT(
-      inline_errors(kHead +
+      inline_errors(std::string(kHead) +
                     "devices:\n"
                     "  master:\n"
                     "    kinematics:\n"
@@ -201,65 +202,66 @@ TEST(ConfigDevices, JointFieldsAreCheckedAndLimitsRequired) {
 }
 
 TEST(ConfigDevices, ConventionAndPlacementsAreChecked) {
-  EXPECT_THAT(
-      inline_errors(kHead + "devices:\n"
+  EXPECT_THAT(inline_errors(std::string(kHead) +
+                            "devices:\n"
                             "  slave:\n"
                             "    kinematics: {convention: craig, base: {position_m: [0, 0]}, "
                             "tool: {rpy_rad: [0, 0, .inf]}}\n"
                             "    sensor: {position: [0, 0, 0]}\n"),
-      ElementsAre("inline.yaml:4:30: devices.slave.kinematics.convention: expected "
-                  "standard or modified, got 'craig'",
-                  "inline.yaml:4:56: devices.slave.kinematics.base.position_m: expected a "
-                  "sequence of 3 numbers each in [-100, 100], got a sequence of 2 "
-                  "elements",
-                  "inline.yaml:4:88: devices.slave.kinematics.tool.rpy_rad[2]: expected a "
-                  "number in [-10, 10], got .inf",
-                  "inline.yaml:5:14: devices.slave.sensor.position: expected one of the "
-                  "keys position_m, rpy_rad, got unknown key 'position' (did you mean "
-                  "'position_m'?)"));
+              ElementsAre("inline.yaml:4:30: devices.slave.kinematics.convention: expected "
+                          "standard or modified, got 'craig'",
+                          "inline.yaml:4:56: devices.slave.kinematics.base.position_m: expected a "
+                          "sequence of 3 numbers each in [-100, 100], got a sequence of 2 "
+                          "elements",
+                          "inline.yaml:4:88: devices.slave.kinematics.tool.rpy_rad[2]: expected a "
+                          "number in [-10, 10], got .inf",
+                          "inline.yaml:5:14: devices.slave.sensor.position: expected one of the "
+                          "keys position_m, rpy_rad, got unknown key 'position' (did you mean "
+                          "'position_m'?)"));
 }
 
 TEST(ConfigDevices, PerJointListsMatchTheJointCountAndLimits) {
   EXPECT_THAT(
-      inline_errors(kHead + "devices:\n"
-                            "  master:\n"
-                            "    home: [0, 0, 0]\n"
-                            "    ik: {posture: [0, -0.785, 0, 0.5, 0, 1.571, 0.785]}\n"),
+      inline_errors(std::string(kHead) +
+                    "devices:\n"
+                    "  master:\n"
+                    "    home: [0, 0, 0]\n"
+                    "    ik: {posture: [0, -0.785, 0, 0.5, 0, 1.571, 0.785]}\n"),
       ElementsAre("inline.yaml:5:34: devices.master.ik.posture[3]: expected a number in [-3.0718, "
                   "-0.0698] (the limits of joint 3), got 0.5",
                   "inline.yaml:4:11: devices.master.home: expected a sequence of 7 numbers each "
                   "in [-100, 100], got a sequence of 3 elements"));
   // With a new chain of one joint, the lists must have one entry.
-  EXPECT_THAT(
-      inline_errors(kHead + "devices:\n"
+  EXPECT_THAT(inline_errors(std::string(kHead) +
+                            "devices:\n"
                             "  master:\n"
                             "    kinematics: {joints: [{type: prismatic, lower: -0.5, upper: 0.5, "
                             "max_velocity: 1}]}\n"
                             "    home: [0.7]\n"
                             "    ik: {posture: [0, 0]}\n"),
-      ElementsAre("inline.yaml:6:19: devices.master.ik.posture: expected a sequence of 1 "
-                  "numbers each in [-100, 100], got a sequence of 2 elements",
-                  "inline.yaml:5:12: devices.master.home[0]: expected a number in [-0.5, "
-                  "0.5] (the limits of joint 0), got 0.7"));
+              ElementsAre("inline.yaml:6:19: devices.master.ik.posture: expected a sequence of 1 "
+                          "numbers each in [-100, 100], got a sequence of 2 elements",
+                          "inline.yaml:5:12: devices.master.home[0]: expected a number in [-0.5, "
+                          "0.5] (the limits of joint 0), got 0.7"));
 }
 
 TEST(ConfigDevices, BadJointsSuppressThePerJointChecks) {
   // The chain is unusable, so home and posture cannot be checked against it: only the joint's
   // own error is reported.
-  EXPECT_THAT(
-      inline_errors(kHead + "devices:\n"
+  EXPECT_THAT(inline_errors(std::string(kHead) +
+                            "devices:\n"
                             "  master:\n"
                             "    kinematics: {joints: [{type: revolute, lower: 2, upper: 1, "
                             "max_velocity: 1}]}\n"
                             "    home: [5, 5]\n"
                             "    ik: {posture: [5]}\n"),
-      ElementsAre("inline.yaml:4:61: devices.master.kinematics.joints[0].upper: expected "
-                  "a number > lower (2), got 1"));
+              ElementsAre("inline.yaml:4:61: devices.master.kinematics.joints[0].upper: expected "
+                          "a number > lower (2), got 1"));
 }
 
 TEST(ConfigDevices, ToolLoadIkAndGravityRanges) {
   EXPECT_THAT(
-      inline_errors(kHead +
+      inline_errors(std::string(kHead) +
                     "devices:\n"
                     "  master:\n"
                     "    tool_load: {mass_kg: -1, com_m: [0, 0, 200]}\n"
@@ -291,8 +293,8 @@ TEST(ConfigDevices, ToolLoadIkAndGravityRanges) {
 
 TEST(ConfigDevices, ErrorInAFileNamesTheFileLineAndColumn) {
   TempDir dir;
-  const auto file =
-      dir.write("bad.yaml", kHead + "devices:\n  master:\n    home: [9, 0, 0, -1, 0, 1, 0]\n");
+  const auto file = dir.write(
+      "bad.yaml", std::string(kHead) + "devices:\n  master:\n    home: [9, 0, 0, -1, 0, 1, 0]\n");
   const ConfigErrors errors = test::load_errors(file);
   ASSERT_EQ(errors.size(), 1u);
   EXPECT_EQ(std::string(errors.errors()[0].what()),

@@ -52,8 +52,10 @@ TEST(KinematicsAllocation, FkJacobianIkAndGravityCompensationAllocateNothing) {
   JointVector axis_q(1);
   std::mt19937_64 rng(41);
   std::vector<JointVector> configurations;
+  configurations.reserve(20);
   for (int i = 0; i < 20; ++i) configurations.push_back(test::random_within_limits(chain, rng));
   std::vector<Eigen::Isometry3d> targets;
+  targets.reserve(configurations.size());
   for (const auto& c : configurations) {
     ASSERT_TRUE(forward_kinematics(chain, c, data));
     targets.push_back(data.tool);
