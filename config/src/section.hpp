@@ -117,6 +117,8 @@ class YamlWriter {
     line(fmt::format("{}: {}", key, text), comment);
   }
   void comment(std::string_view text) { line(fmt::format("# {}", text), {}); }
+  // One element of a block sequence ("- text") under the current key.
+  void item(const std::string& text) { line(fmt::format("- {}", text), {}); }
   [[nodiscard]] std::string str() && { return std::move(out_); }
 
  private:
@@ -145,5 +147,9 @@ void load_safety(MapReader& m, Configuration& c, const LoadContext& context);
 void write_safety(const Configuration& c, YamlWriter& w);
 void load_runtime(MapReader& m, Configuration& c, const LoadContext& context);
 void write_runtime(const Configuration& c, YamlWriter& w);
+
+void load_devices(MapReader& m, Configuration& c,
+                  const LoadContext& context);  // section_devices.cpp
+void write_devices(const Configuration& c, YamlWriter& w);
 
 }  // namespace teleassist::config::detail

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "teleassist/config/can.hpp"
+#include "teleassist/config/devices.hpp"
 #include "teleassist/config/enum_names.hpp"
 #include "teleassist/config/recognition_modes.hpp"
 #include "teleassist/config/runtime.hpp"
@@ -193,11 +194,10 @@ struct Configuration {
   ScenarioParameters scenario;
   RecognitionParameters recognition;
   AgreementParameters agreement;
-  CanParameters can;  // DESIGN §5: buses, JR3 sensors and drives (section_can.cpp)
-  // DESIGN §4: safety supervisor limits (section_safety.cpp)
-  SafetyParameters safety;
-  // DESIGN §4: RT thread set-up (section_runtime.cpp)
-  RuntimeParameters runtime;
+  CanParameters can;          // DESIGN §5: buses, JR3 sensors and drives (section_can.cpp)
+  DevicesParameters devices;  // DESIGN §4: master and slave kinematics (section_devices.cpp)
+  SafetyParameters safety;    // DESIGN §4: safety supervisor limits (section_safety.cpp)
+  RuntimeParameters runtime;  // DESIGN §4: RT thread set-up (section_runtime.cpp)
   friend bool operator==(const Configuration&, const Configuration&) = default;
 };
 
