@@ -65,3 +65,38 @@ agreement:                        # agreement criterion and correction, AGR §2.
     axes: [x, y, z]
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]   # AGR §3.1, per axis
     lowpass_hz: 8.0               # AGR §3.1
+
+control:                          # admittance and assistance laws, DESIGN §3.2–3.3; docs/control.md
+  admittance:                     # f_h + f_a − f_e = (M_n + M_a) ẍ + (D_n + D_a) ẋ per axis, AGR §3.1
+    mass_kg: 12.0                 # M_n, every axis (or [x, y, z])
+    damping_ns_per_m: 70.0        # D_n, every axis
+    rotation:                     # orientation held by a quaternion mass-spring-damper, THMS eq. 14–15
+      mass_kgm2: 0.02             # M_o
+      damping_nms_per_rad: 4.0    # D_o
+      stiffness_nm_per_rad: 40.0  # K_o
+  assistance:
+    blend_time_s: 0.02            # raised-cosine blend between laws, no force or velocity steps
+    task_assistance:              # law per classified task (idle: none)
+      transportation: transportation
+      positioning: positioning
+      carrying: carrying
+    transportation:               # CT, AGR §2.2 / THMS §V-C1
+      damping_ns_per_m: 30.0      # d_a on every axis
+      human_force_scale: [1.0, 1.0, 0.1]   # f_az = −0.9 f_hz
+    positioning:                  # CP, THMS §V-C2: CT plus f_axy = f_hxy
+      damping_ns_per_m: 30.0
+      human_force_scale: [2.0, 2.0, 0.1]
+    carrying:                     # CA, AGR §2.2 / THMS §V-C3
+      field:                      # vertical cylinder around the position registered at the first grasp
+        diameter_m: 0.12
+        stiffness_n_per_m: 200.0  # k_pf, pulls to the centre line inside the cylinder
+        damping_ns_per_m: 25.0    # d_pf
+        capture_band_m: 0.06      # pull fades to 0 over this band outside the rim (our choice)
+      velocity_scale: 1.5         # commanded slave velocity × 1.5 (AGR)
+      mass_reduction_mode: by     # AGR "reduced by" (M = 10 kg, D = 20 Ns/m); THMS: `to`
+      mass_reduction_sites: both  # AGR applies M_a, D_a in both equations; THMS: slave
+      mass_kg: 2.0                # m_a
+      damping_ns_per_m: 50.0      # d_a
+    static_friction:              # OIR §3 (not used in this scenario)
+      gain: 1.0                   # k: f_a = k f_h while |ẋ| ≤ ε (OIR gives no value)
+      velocity_threshold_m_per_s: 0.005   # ε (OIR gives no value)

@@ -59,3 +59,25 @@ agreement:
     axes: [x]
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]
     lowpass_hz: 8.0
+
+control:                          # DESIGN §3.2–3.3; docs/control.md
+  admittance:
+    # OIR §3 gives no admittance values for its 1-DOF interface; the AGR nominal values are used.
+    # Only x is moved by the prismatic device; y and z are kept for the shared code path.
+    mass_kg: 12.0
+    damping_ns_per_m: 70.0
+    rotation:                     # unused by the 1-DOF device, THMS values
+      mass_kgm2: 0.02
+      damping_nms_per_rad: 4.0
+      stiffness_nm_per_rad: 40.0
+  assistance:
+    blend_time_s: 0.02
+    task_assistance:              # OIR §3: positioning = static friction compensation,
+      transportation: none        # transportation unassisted ("the assistance is switched off")
+      positioning: static_friction
+      carrying: none              # no carrying task in this scenario
+    static_friction:              # OIR §3: f_a = k f_h while |ẋ| ≤ ε, else 0
+      # OIR gives neither k nor ε. k = 1 halves the human force needed to break the 3 kg object
+      # loose (μs·m·g = 14.7 N → 7.4 N); ε is a few times the velocity noise of a stopped device.
+      gain: 1.0
+      velocity_threshold_m_per_s: 0.005

@@ -142,4 +142,10 @@ using SectionWriter = void (*)(const Configuration&, YamlWriter&);
 // Sections defined in their own section_<key>.cpp (scenario, recognition and agreement live in
 // loader.cpp). Add one pair per new section here and one row in kSections.
 
+// control (section_control.cpp)
+void load_control(MapReader& m, Configuration& c, const LoadContext& context);
+void write_control(const Configuration& c, YamlWriter& w);
+// Spectral radius of the exact ZOH mass-damper closed by a spring on the sampled position.
+double sampled_spring_spectral_radius(double mass, double damping, double stiffness, double period);
+
 }  // namespace teleassist::config::detail

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "teleassist/config/can.hpp"
+#include "teleassist/config/control.hpp"
 #include "teleassist/config/enum_names.hpp"
 #include "teleassist/config/recognition_modes.hpp"
 
@@ -191,7 +192,8 @@ struct Configuration {
   ScenarioParameters scenario;
   RecognitionParameters recognition;
   AgreementParameters agreement;
-  CanParameters can;  // DESIGN §5: buses, JR3 sensors and drives (section_can.cpp)
+  CanParameters can;          // DESIGN §5: buses, JR3 sensors and drives (section_can.cpp)
+  ControlParameters control;  // DESIGN §3.2–3.3: admittance and assistance (section_control.cpp)
   friend bool operator==(const Configuration&, const Configuration&) = default;
 };
 
