@@ -1,0 +1,142 @@
+#pragma once
+// Position-based admittance control [DESIGN §3.2; AGR §3.1; THMS §V-B, eq. 13–15].
+//
+// Translation, per axis:  f = M ẍ + D ẋ,  discretised exactly for a force held constant over
+// the period (zero-order hold), so it is stable for every M > 0, D ≥ 0 and every period; the
+// parameters may change every cycle (assistance blending) and the coefficients are recomputed
+// in place. Rotation: a quaternion mass-spring-damper holding a reference orientation
+// (THMS eq. 14–15), integrated by linearly implicit Euler (unconditionally stable, see
+// docs/control.md). All step functions are RT-safe: noexcept, no allocation.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "teleassist/config/control.hpp"
+#include "teleassist/rt_core/assistance_terms.hpp"
+
+namespace teleassist::rt_core {
+
+// Exact one-period map of M v̇ + D v = f with f constant over the period h:
+//   v' = a v + g1 f,   x' = x + c1 v + c2 f,
+// a = e^z, g1 = (h/M) φ1(z), c1 = h φ1(z), c2 = (h²/M) φ2(z), z = −hD/M,
+// φ1(z) = (e^z − 1)/z, φ2(z) = (e^z − 1 − z)/z² (series near z = 0: D = 0 is the pure mass).
+struct MassDamperStep {
+  double a = 1.0;
+  double g1 = 0.0;
+  double c1 = 0.0;
+  double c2 = 0.0;
+  [[nodiscard]] static MassDamperStep compute(double mass_kg, double damping_ns_per_m,
+                                              double period_s) noexcept;
+};
+
+// Three independent translational axes. RT-safe.
+class TranslationalAdmittance {
+ public:
+  explicit TranslationalAdmittance(double period_s) noexcept;
+
+  void reset(const Eigen::Vector3d& position_m,
+             const Eigen::Vector3d& velocity_m_per_s = Eigen::Vector3d::Zero()) noexcept;
+  // One period with force f held constant. Returns false and leaves the state unchanged when an
+  // input is not finite, a mass is not > 0 or a damping is not ≥ 0.
+  bool step(const Eigen::Vector3d& force_n, const Eigen::Vector3d& mass_kg,
+            const Eigen::Vector3d& damping_ns_per_m) noexcept;
+
+  [[nodiscard]] const Eigen::Vector3d& position() const noexcept { return position_; }
+  [[nodiscard]] const Eigen::Vector3d& velocity() const noexcept { return velocity_; }
+  // (f − D ẋ)/M at the end of the last step.
+  [[nodiscard]] const Eigen::Vector3d& acceleration() const noexcept { return acceleration_; }
+  [[nodiscard]] double period_s() const noexcept { return period_s_; }
+
+ private:
+  double period_s_;
+  Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d acceleration_ = Eigen::Vector3d::Zero();
+  // Coefficients of the last parameters, recomputed only when M or D change.
+  Eigen::Vector3d mass_ = Eigen::Vector3d::Constant(-1.0);
+  Eigen::Vector3d damping_ = Eigen::Vector3d::Constant(-1.0);
+  MassDamperStep coefficients_[3];
+};
+
+// THMS eq. 14–15: τ = M_o ω̇ + D_o ω + K_o' ε with K_o' = 2 Eᵀ(q) K_o, q = (η, ε) the error
+// quaternion between the orientation and its reference. With scalar K_o the spring torque is
+// −2 K_o η ε = −K_o sin θ · axis. Angular velocity and torque in the world frame. RT-safe.
+class RotationalAdmittance {
+ public:
+  RotationalAdmittance(const config::RotationalAdmittanceParameters& parameters,
+                       double period_s) noexcept;
+
+  void reset(const Eigen::Quaterniond& reference, const Eigen::Quaterniond& orientation,
+             const Eigen::Vector3d& angular_velocity = Eigen::Vector3d::Zero()) noexcept;
+  // One period with torque τ held constant; false (state unchanged) if τ is not finite.
+  bool step(const Eigen::Vector3d& torque_nm) noexcept;
+
+  [[nodiscard]] const Eigen::Quaterniond& orientation() const noexcept { return orientation_; }
+  [[nodiscard]] const Eigen::Quaterniond& reference() const noexcept { return reference_; }
+  [[nodiscard]] const Eigen::Vector3d& angular_velocity() const noexcept { return omega_; }
+  // Rotation vector θ·axis from the reference to the orientation (world frame), |θ| ≤ π.
+  [[nodiscard]] Eigen::Vector3d orientation_error() const noexcept;
+
+ private:
+  double period_s_;
+  double mass_;
+  double damping_;
+  double stiffness_;
+  double denominator_;  // M + hD + h²K of the implicit step
+  Eigen::Quaterniond reference_ = Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond orientation_ = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d omega_ = Eigen::Vector3d::Zero();
+};
+
+// Master and slave admittances of the bilateral force-force architecture (AGR §3.1):
+//   master: f_h + f_a − f_e = (M_n + M_a) ẍ_m + (D_n + D_a) ẋ_m
+//   slave:  the same admittance, and the commanded slave velocity ẋ_s + ẋ_sa with
+//           ẋ_sa = (scale − 1) ẋ_s (AGR: "velocities commanded by the assistance functions
+//           were added to the desired velocities of the local position controller of the slave").
+// Alongside runs the nominal reference M_n ẍ + D_n ẋ = f_h − f_e: the velocity the operator
+// commands without assistance. The difference to the commanded slave velocity is the assistance
+// velocity the CA agreement criterion needs (docs/control.md). RT-safe.
+class BilateralAdmittance {
+ public:
+  BilateralAdmittance(const config::AdmittanceParameters& parameters, double period_s) noexcept;
+
+  void reset(const Eigen::Vector3d& master_position_m,
+             const Eigen::Vector3d& slave_position_m) noexcept;
+  // Returns false and leaves every state unchanged when an input is not finite or an effective
+  // mass is not > 0 or an effective damping not ≥ 0.
+  bool step(const Eigen::Vector3d& human_force_n, const Eigen::Vector3d& environment_force_n,
+            const AssistanceTerms& terms) noexcept;
+
+  [[nodiscard]] const TranslationalAdmittance& master() const noexcept { return master_; }
+  [[nodiscard]] const TranslationalAdmittance& slave() const noexcept { return slave_; }
+  [[nodiscard]] const TranslationalAdmittance& nominal() const noexcept { return nominal_; }
+  // Desired slave pose and velocity for the position controller (admittance + ẋ_sa).
+  [[nodiscard]] Eigen::Vector3d slave_command_position() const noexcept {
+    return slave_.position() + slave_offset_;
+  }
+  [[nodiscard]] const Eigen::Vector3d& slave_command_velocity() const noexcept {
+    return slave_command_velocity_;
+  }
+  // ẋ_sa of the last step.
+  [[nodiscard]] Eigen::Vector3d slave_assistance_velocity() const noexcept {
+    return slave_command_velocity_ - slave_.velocity();
+  }
+  // The nominal reference's velocity and (commanded slave velocity − it).
+  [[nodiscard]] const Eigen::Vector3d& human_commanded_velocity() const noexcept {
+    return nominal_.velocity();
+  }
+  [[nodiscard]] Eigen::Vector3d assistance_velocity() const noexcept {
+    return slave_command_velocity_ - nominal_.velocity();
+  }
+
+ private:
+  Eigen::Vector3d nominal_mass_;
+  Eigen::Vector3d nominal_damping_;
+  TranslationalAdmittance master_;
+  TranslationalAdmittance slave_;
+  TranslationalAdmittance nominal_;
+  Eigen::Vector3d slave_offset_ = Eigen::Vector3d::Zero();  // ∫ ẋ_sa dt
+  Eigen::Vector3d slave_command_velocity_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace teleassist::rt_core

@@ -1,0 +1,166 @@
+#include "teleassist/rt_core/admittance.hpp"
+
+#include <cmath>
+
+namespace teleassist::rt_core {
+
+namespace {
+
+// φ1(z) = (e^z − 1)/z, φ2(z) = (e^z − 1 − z)/z²; the series below |z| = 1e-3 is accurate to
+// ~1e-15 and avoids the cancellation of the closed forms (z = 0 is the pure mass, D = 0).
+double phi1(double z) noexcept {
+  if (std::abs(z) < 1e-3) return 1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0));
+  return std::expm1(z) / z;
+}
+double phi2(double z) noexcept {
+  if (std::abs(z) < 1e-3) return 0.5 + z * (1.0 / 6.0 + z * (1.0 / 24.0 + z / 120.0));
+  return (std::expm1(z) - z) / (z * z);
+}
+
+bool all_finite(const Eigen::Vector3d& v) noexcept {
+  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+}
+
+bool valid_parameters(const Eigen::Vector3d& mass, const Eigen::Vector3d& damping) noexcept {
+  return all_finite(mass) && all_finite(damping) && (mass.array() > 0.0).all() &&
+         (damping.array() >= 0.0).all();
+}
+
+}  // namespace
+
+MassDamperStep MassDamperStep::compute(double mass_kg, double damping_ns_per_m,
+                                       double period_s) noexcept {
+  const double z = -period_s * damping_ns_per_m / mass_kg;
+  const double p1 = phi1(z);
+  return {std::exp(z), period_s / mass_kg * p1, period_s * p1,
+          period_s * period_s / mass_kg * phi2(z)};
+}
+
+// ---------------------------------------------------------------------------------------------
+
+TranslationalAdmittance::TranslationalAdmittance(double period_s) noexcept : period_s_(period_s) {}
+
+void TranslationalAdmittance::reset(const Eigen::Vector3d& position_m,
+                                    const Eigen::Vector3d& velocity_m_per_s) noexcept {
+  position_ = position_m;
+  velocity_ = velocity_m_per_s;
+  acceleration_.setZero();
+}
+
+bool TranslationalAdmittance::step(const Eigen::Vector3d& force_n, const Eigen::Vector3d& mass_kg,
+                                   const Eigen::Vector3d& damping_ns_per_m) noexcept {
+  if (!all_finite(force_n) || !valid_parameters(mass_kg, damping_ns_per_m)) return false;
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    auto& k = coefficients_[i];
+    // Blending changes M and D every cycle; recompute only what changed (two exp per axis).
+    if (mass_kg[i] != mass_[i] || damping_ns_per_m[i] != damping_[i]) {
+      k = MassDamperStep::compute(mass_kg[i], damping_ns_per_m[i], period_s_);
+      mass_[i] = mass_kg[i];
+      damping_[i] = damping_ns_per_m[i];
+    }
+    const double v = velocity_[i];
+    const double f = force_n[i];
+    position_[i] += k.c1 * v + k.c2 * f;
+    velocity_[i] = k.a * v + k.g1 * f;
+    acceleration_[i] = (f - damping_ns_per_m[i] * velocity_[i]) / mass_kg[i];
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+RotationalAdmittance::RotationalAdmittance(const config::RotationalAdmittanceParameters& p,
+                                           double period_s) noexcept
+    : period_s_(period_s),
+      mass_(p.mass_kgm2),
+      damping_(p.damping_nms_per_rad),
+      stiffness_(p.stiffness_nm_per_rad),
+      denominator_(p.mass_kgm2 + period_s * p.damping_nms_per_rad +
+                   period_s * period_s * p.stiffness_nm_per_rad) {}
+
+void RotationalAdmittance::reset(const Eigen::Quaterniond& reference,
+                                 const Eigen::Quaterniond& orientation,
+                                 const Eigen::Vector3d& angular_velocity) noexcept {
+  reference_ = reference.normalized();
+  orientation_ = orientation.normalized();
+  omega_ = angular_velocity;
+}
+
+bool RotationalAdmittance::step(const Eigen::Vector3d& torque_nm) noexcept {
+  if (!all_finite(torque_nm)) return false;
+  // Error quaternion q_e = q q_refᶜ (world frame), on the short way round (η ≥ 0).
+  Eigen::Quaterniond error = orientation_ * reference_.conjugate();
+  if (error.w() < 0.0) error.coeffs() = -error.coeffs();
+  // THMS eq. 15 with scalar K_o: K_o' ε = 2 Eᵀ(q_e) K_o ε = 2 K_o η ε (Eᵀ ε = η ε).
+  const Eigen::Vector3d spring = -2.0 * stiffness_ * error.w() * error.vec();
+  // Linearly implicit Euler: damping and the spring's increment (stiffness K_o near the
+  // reference) taken at the end of the step,
+  //   (M + hD + h²K) ω' = M ω + h (τ + τ_spring(q)),
+  // which is backward Euler for the linearised system: z = 1/(1 − hλ), |z| < 1 for every
+  // M > 0, D ≥ 0, K > 0 and every h (docs/control.md).
+  omega_ = (mass_ * omega_ + period_s_ * (torque_nm + spring)) / denominator_;
+  // q' = exp(h ω' / 2) ⊗ q, the exact rotation by h ω' (stays a unit quaternion).
+  const Eigen::Vector3d rotation = period_s_ * omega_;
+  const double angle = rotation.norm();
+  if (angle > 0.0) {
+    orientation_ = Eigen::Quaterniond(Eigen::AngleAxisd(angle, rotation / angle)) * orientation_;
+    orientation_.normalize();
+  }
+  return true;
+}
+
+Eigen::Vector3d RotationalAdmittance::orientation_error() const noexcept {
+  Eigen::Quaterniond error = orientation_ * reference_.conjugate();
+  if (error.w() < 0.0) error.coeffs() = -error.coeffs();
+  const double s = error.vec().norm();
+  if (s == 0.0) return Eigen::Vector3d::Zero();
+  return (2.0 * std::atan2(s, error.w()) / s) * error.vec();
+}
+
+// ---------------------------------------------------------------------------------------------
+
+BilateralAdmittance::BilateralAdmittance(const config::AdmittanceParameters& p,
+                                         double period_s) noexcept
+    : nominal_mass_(p.mass_kg[0], p.mass_kg[1], p.mass_kg[2]),
+      nominal_damping_(p.damping_ns_per_m[0], p.damping_ns_per_m[1], p.damping_ns_per_m[2]),
+      master_(period_s),
+      slave_(period_s),
+      nominal_(period_s) {}
+
+void BilateralAdmittance::reset(const Eigen::Vector3d& master_position_m,
+                                const Eigen::Vector3d& slave_position_m) noexcept {
+  master_.reset(master_position_m);
+  slave_.reset(slave_position_m);
+  nominal_.reset(slave_position_m);
+  slave_offset_.setZero();
+  slave_command_velocity_.setZero();
+}
+
+bool BilateralAdmittance::step(const Eigen::Vector3d& human_force_n,
+                               const Eigen::Vector3d& environment_force_n,
+                               const AssistanceTerms& terms) noexcept {
+  const Eigen::Vector3d master_mass = nominal_mass_ + terms.master_added_mass_kg;
+  const Eigen::Vector3d master_damping = nominal_damping_ + terms.master_added_damping_ns_per_m;
+  const Eigen::Vector3d slave_mass = nominal_mass_ + terms.slave_added_mass_kg;
+  const Eigen::Vector3d slave_damping = nominal_damping_ + terms.slave_added_damping_ns_per_m;
+  // Validate everything first so that either all three admittances step or none does.
+  if (!all_finite(human_force_n) || !all_finite(environment_force_n) ||
+      !all_finite(terms.force_n) || !all_finite(terms.slave_velocity_scale) ||
+      !valid_parameters(master_mass, master_damping) ||
+      !valid_parameters(slave_mass, slave_damping)) {
+    return false;
+  }
+  const Eigen::Vector3d human = human_force_n - environment_force_n;
+  const Eigen::Vector3d assisted = human + terms.force_n;
+  (void)master_.step(assisted, master_mass, master_damping);
+  const Eigen::Vector3d slave_before = slave_.position();
+  (void)slave_.step(assisted, slave_mass, slave_damping);
+  (void)nominal_.step(human, nominal_mass_, nominal_damping_);
+  // ∫ ẋ_sa dt over the period, exact for the scale held over the period.
+  const Eigen::Vector3d scale_minus_one = terms.slave_velocity_scale - Eigen::Vector3d::Ones();
+  slave_offset_ += scale_minus_one.cwiseProduct(slave_.position() - slave_before);
+  slave_command_velocity_ = terms.slave_velocity_scale.cwiseProduct(slave_.velocity());
+  return true;
+}
+
+}  // namespace teleassist::rt_core
