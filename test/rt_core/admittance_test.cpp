@@ -1,0 +1,296 @@
+// Admittance control [DESIGN §3.2]: the translational discretisation is exact at every sample,
+// stable for extreme parameters, the rotational mass-spring-damper settles as its discrete
+// eigenvalues predict, and every step allocates nothing.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include "teleassist/rt_core/admittance.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+
+#include "alloc_counter.hpp"
+
+namespace teleassist::rt_core {
+namespace {
+
+constexpr double kH = 0.001;
+
+// Analytic solution of M v̇ + D v = f from (x0, v0), in long double so that the reference has
+// digits to spare where its closed form cancels (small D).
+struct Analytic {
+  long double m, d, f, x0, v0;
+  [[nodiscard]] double v(double t) const {
+    if (d == 0.0L) return static_cast<double>(v0 + f / m * t);
+    const long double vinf = f / d;
+    return static_cast<double>(vinf + (v0 - vinf) * std::exp(-d / m * t));
+  }
+  [[nodiscard]] double x(double t) const {
+    if (d == 0.0L) return static_cast<double>(x0 + v0 * t + 0.5L * f / m * t * t);
+    const long double vinf = f / d;
+    const long double tau = m / d;
+    return static_cast<double>(x0 + vinf * t + (v0 - vinf) * tau * -std::expm1(-t / tau));
+  }
+};
+
+TEST(AdmittanceTranslational, StepResponseHasSteadyVelocityAndTimeConstant) {
+  TranslationalAdmittance a(kH);
+  const Eigen::Vector3d f(10.0, -7.0, 3.5);
+  const Eigen::Vector3d m = Eigen::Vector3d::Constant(12.0);
+  const Eigen::Vector3d d = Eigen::Vector3d::Constant(70.0);
+  const double tau = 12.0 / 70.0;
+  int crossing = -1;
+  for (int k = 1; k <= 5000; ++k) {
+    ASSERT_TRUE(a.step(f, m, d));
+    if (crossing < 0 && a.velocity().x() >= (1.0 - std::exp(-1.0)) * 10.0 / 70.0) crossing = k;
+  }
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(a.velocity()[i], f[i] / 70.0, 1e-3 * std::abs(f[i] / 70.0));
+  }
+  // 63.2 % of the final velocity is reached at t = M/D (within one sample).
+  EXPECT_NEAR(crossing * kH, tau, kH);
+}
+
+TEST(AdmittanceTranslational, ExactAtEverySampleAgainstTheAnalyticSolution) {
+  struct Case {
+    double m, d, f, v0;
+  };
+  for (const Case c :
+       {Case{12.0, 70.0, 10.0, 0.0}, Case{10.0, 20.0, -4.0, 0.3}, Case{2.0, 0.0, 1.5, -0.1},
+        Case{12.0, 1e-3, 5.0, 0.0}, Case{0.5, 400.0, 20.0, 1.0}}) {
+    SCOPED_TRACE(testing::Message() << "M=" << c.m << " D=" << c.d);
+    TranslationalAdmittance a(kH);
+    a.reset(Eigen::Vector3d::Constant(0.25), Eigen::Vector3d::Constant(c.v0));
+    const Analytic truth{c.m, c.d, c.f, 0.25L, c.v0};
+    for (int k = 1; k <= 3000; ++k) {
+      ASSERT_TRUE(a.step(Eigen::Vector3d::Constant(c.f), Eigen::Vector3d::Constant(c.m),
+                         Eigen::Vector3d::Constant(c.d)));
+      const double t = k * kH;
+      ASSERT_NEAR(a.velocity().x(), truth.v(t), 1e-12 * (1.0 + std::abs(truth.v(t))));
+      ASSERT_NEAR(a.position().x(), truth.x(t), 1e-11 * (1.0 + std::abs(truth.x(t))));
+    }
+  }
+}
+
+TEST(AdmittanceTranslational, PureMassLimitIsContinuousInDamping) {
+  const auto a0 = MassDamperStep::compute(12.0, 0.0, kH);
+  const auto a1 = MassDamperStep::compute(12.0, 1e-8, kH);
+  EXPECT_EQ(a0.a, 1.0);
+  EXPECT_DOUBLE_EQ(a0.g1, kH / 12.0);
+  EXPECT_DOUBLE_EQ(a0.c1, kH);
+  EXPECT_DOUBLE_EQ(a0.c2, kH * kH / 24.0);
+  EXPECT_NEAR(a1.g1, a0.g1, 1e-15);
+  EXPECT_NEAR(a1.c2, a0.c2, 1e-18);
+  // Both sides of the series/closed-form switch (|z| = 1e-3) agree.
+  const auto below = MassDamperStep::compute(1.0, 0.999, 1e-3);
+  const auto above = MassDamperStep::compute(1.0, 1.001, 1e-3);
+  EXPECT_NEAR(below.c2, above.c2, 1e-12);
+  EXPECT_NEAR(below.g1, above.g1, 1e-9);
+}
+
+TEST(AdmittanceTranslational, StableForExtremeAcceptedParameters) {
+  // hD/M from 0 to 1e12: the free response never grows, the forced one converges to f/D.
+  for (const auto& [m, d] : {std::pair{1e-6, 1e6}, std::pair{1e-3, 1e9}, std::pair{1e6, 0.0},
+                             std::pair{1e-9, 0.0}, std::pair{100.0, 1e-300}}) {
+    SCOPED_TRACE(testing::Message() << "M=" << m << " D=" << d);
+    TranslationalAdmittance a(kH);
+    a.reset(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1.0));
+    double previous = 1.0;
+    for (int k = 0; k < 1000; ++k) {
+      ASSERT_TRUE(a.step(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(m),
+                         Eigen::Vector3d::Constant(d)));
+      ASSERT_TRUE(a.position().allFinite());
+      ASSERT_LE(std::abs(a.velocity().x()), previous);
+      previous = std::abs(a.velocity().x());
+    }
+    if (d > 1.0) {
+      for (int k = 0; k < 10; ++k) {
+        (void)a.step(Eigen::Vector3d::Constant(3.0), Eigen::Vector3d::Constant(m),
+                     Eigen::Vector3d::Constant(d));
+      }
+      EXPECT_NEAR(a.velocity().x(), 3.0 / d, 1e-9 * 3.0 / d);
+    }
+  }
+}
+
+TEST(AdmittanceTranslational, ParametersChangingEveryCycleUseTheirOwnCoefficients) {
+  TranslationalAdmittance a(kH);
+  double x = 0.0;
+  double v = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const double m = (k % 2 == 0) ? 12.0 : 10.0 + 0.01 * k;
+    const double d = (k % 3 == 0) ? 70.0 : 20.0;
+    ASSERT_TRUE(a.step(Eigen::Vector3d::Constant(5.0), Eigen::Vector3d::Constant(m),
+                       Eigen::Vector3d::Constant(d)));
+    const auto c = MassDamperStep::compute(m, d, kH);
+    x += c.c1 * v + c.c2 * 5.0;
+    v = c.a * v + c.g1 * 5.0;
+    ASSERT_DOUBLE_EQ(a.position().y(), x);
+    ASSERT_DOUBLE_EQ(a.velocity().z(), v);
+  }
+}
+
+TEST(AdmittanceTranslational, RejectsInvalidInputsAndKeepsItsState) {
+  TranslationalAdmittance a(kH);
+  a.reset(Eigen::Vector3d(1.0, 2.0, 3.0), Eigen::Vector3d(0.1, 0.2, 0.3));
+  const Eigen::Vector3d m = Eigen::Vector3d::Constant(12.0);
+  const Eigen::Vector3d d = Eigen::Vector3d::Constant(70.0);
+  EXPECT_FALSE(a.step(Eigen::Vector3d(NAN, 0, 0), m, d));
+  EXPECT_FALSE(a.step(Eigen::Vector3d(INFINITY, 0, 0), m, d));
+  EXPECT_FALSE(a.step(Eigen::Vector3d::Zero(), Eigen::Vector3d(12.0, 0.0, 12.0), d));
+  EXPECT_FALSE(a.step(Eigen::Vector3d::Zero(), m, Eigen::Vector3d(70.0, -1.0, 70.0)));
+  EXPECT_EQ(a.position(), Eigen::Vector3d(1.0, 2.0, 3.0));
+  EXPECT_EQ(a.velocity(), Eigen::Vector3d(0.1, 0.2, 0.3));
+  EXPECT_TRUE(a.step(Eigen::Vector3d::Zero(), m, d));
+}
+
+// --- rotation --------------------------------------------------------------------------------
+
+config::RotationalAdmittanceParameters thms_rotation() {
+  return {};  // M_o = 0.02, D_o = 4, K_o = 40 (THMS §V-B)
+}
+
+// Linearised discrete model of the implicit step: backward Euler of M θ̈ + D θ̇ + K θ = 0.
+std::pair<double, double> predicted_error(double m, double d, double k, double theta0, int steps) {
+  const double s = m + kH * d + kH * kH * k;
+  double theta = theta0;
+  double omega = 0.0;
+  for (int i = 0; i < steps; ++i) {
+    omega = (m * omega - kH * k * theta) / s;
+    theta += kH * omega;
+  }
+  return {theta, omega};
+}
+
+TEST(AdmittanceRotational, ErrorDecaysAsTheDiscreteEigenvaluesPredict) {
+  const auto p = thms_rotation();
+  RotationalAdmittance r(p, kH);
+  const Eigen::Vector3d axis = Eigen::Vector3d(1.0, -2.0, 0.5).normalized();
+  const double theta0 = 0.01;
+  r.reset(Eigen::Quaterniond::Identity(), Eigen::Quaterniond(Eigen::AngleAxisd(theta0, axis)));
+  for (int k = 1; k <= 1000; ++k) {
+    ASSERT_TRUE(r.step(Eigen::Vector3d::Zero()));
+    if (k % 50 == 0) {
+      const auto [theta, omega] =
+          predicted_error(p.mass_kgm2, p.damping_nms_per_rad, p.stiffness_nm_per_rad, theta0, k);
+      const Eigen::Vector3d e = r.orientation_error();
+      // Small angle: the quaternion spring K sin θ differs from K θ by θ²/6 ≈ 2e-5 relative.
+      ASSERT_NEAR(e.dot(axis), theta, 1e-4 * theta0) << k;
+      ASSERT_NEAR((e - e.dot(axis) * axis).norm(), 0.0, 1e-12);  // stays on its axis
+      ASSERT_NEAR(r.angular_velocity().dot(axis), omega, 1e-3 * std::abs(omega) + 1e-12);
+    }
+  }
+  // The slow continuous pole is −10.56 1/s: after 1 s the error is e^{−10.56} ≈ 2.6e-5 of θ0 (the
+  // backward-Euler pole 1/(1 + 0.01056) per step gives ≈ 2.8e-5).
+  const double slow =
+      (-p.damping_nms_per_rad + std::sqrt(p.damping_nms_per_rad * p.damping_nms_per_rad -
+                                          4.0 * p.mass_kgm2 * p.stiffness_nm_per_rad)) /
+      (2.0 * p.mass_kgm2);
+  EXPECT_NEAR(slow, -10.557, 1e-3);
+  EXPECT_LT(r.orientation_error().norm(), 4e-5 * theta0);
+  EXPECT_GT(r.orientation_error().norm(), 1e-5 * theta0);
+}
+
+TEST(AdmittanceRotational, LargeErrorSettlesWithoutDrift) {
+  RotationalAdmittance r(thms_rotation(), kH);
+  const Eigen::Quaterniond reference(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()));
+  r.reset(reference,
+          Eigen::Quaterniond(Eigen::AngleAxisd(2.5, Eigen::Vector3d(0, 1, 1).normalized())) *
+              reference);
+  for (int k = 0; k < 3000; ++k) ASSERT_TRUE(r.step(Eigen::Vector3d::Zero()));
+  EXPECT_LT(r.orientation_error().norm(), 1e-9);
+  // Held at the reference: no drift over 100 s, the quaternion stays a unit quaternion.
+  for (int k = 0; k < 100000; ++k) (void)r.step(Eigen::Vector3d::Zero());
+  EXPECT_LT(r.orientation_error().norm(), 1e-12);
+  EXPECT_NEAR(r.orientation().norm(), 1.0, 1e-12);
+}
+
+TEST(AdmittanceRotational, ConstantTorqueGivesTheStaticDeflection) {
+  RotationalAdmittance r(thms_rotation(), kH);
+  const Eigen::Vector3d torque(0.0, 0.0, 8.0);  // K sin θ = τ → θ = asin(0.2)
+  for (int k = 0; k < 5000; ++k) ASSERT_TRUE(r.step(torque));
+  EXPECT_NEAR(r.orientation_error().z(), std::asin(0.2), 1e-9);
+  EXPECT_NEAR(r.angular_velocity().norm(), 0.0, 1e-9);
+  EXPECT_FALSE(r.step(Eigen::Vector3d(0, NAN, 0)));
+  EXPECT_NEAR(r.orientation_error().z(), std::asin(0.2), 1e-9);
+}
+
+TEST(AdmittanceRotational, StableForExtremeAcceptedParameters) {
+  // Undamped and very stiff (h²K/M = 100, continuous poles ±i 316 1/s): backward Euler decays.
+  for (const auto& p : {config::RotationalAdmittanceParameters{1e-4, 0.0, 1e4},
+                        config::RotationalAdmittanceParameters{1e-6, 1e3, 1e-3},
+                        config::RotationalAdmittanceParameters{10.0, 0.0, 1e-6}}) {
+    RotationalAdmittance r(p, kH);
+    r.reset(Eigen::Quaterniond::Identity(),
+            Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX())));
+    double previous = r.orientation_error().norm() + 1e-15;
+    for (int k = 0; k < 2000; ++k) {
+      ASSERT_TRUE(r.step(Eigen::Vector3d::Zero()));
+      ASSERT_LE(r.orientation_error().norm(), 0.3 + 1e-12);
+    }
+    EXPECT_LE(r.orientation_error().norm(), previous);
+    EXPECT_TRUE(r.orientation().coeffs().allFinite());
+  }
+}
+
+// --- bilateral -------------------------------------------------------------------------------
+
+TEST(AdmittanceBilateral, SlaveVelocityAssistanceAndNominalReference) {
+  BilateralAdmittance b(config::AdmittanceParameters{}, kH);
+  b.reset(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.1, 0.0, 0.0));
+  AssistanceTerms t;
+  t.master_added_mass_kg.setConstant(-2.0);
+  t.slave_added_mass_kg.setConstant(-2.0);
+  t.master_added_damping_ns_per_m.setConstant(-50.0);
+  t.slave_added_damping_ns_per_m.setConstant(-50.0);
+  t.slave_velocity_scale.setConstant(1.5);
+  const Eigen::Vector3d fh(4.0, 0.0, -2.0);
+  const Eigen::Vector3d fe(0.0, 0.0, -1.0);
+  for (int k = 0; k < 10000; ++k) ASSERT_TRUE(b.step(fh, fe, t));
+  // CA "by": D = 70 − 50 = 20 Ns/m on both devices; the commanded slave velocity is × 1.5.
+  EXPECT_NEAR(b.master().velocity().x(), 4.0 / 20.0, 1e-9);
+  EXPECT_NEAR(b.slave_command_velocity().x(), 1.5 * 4.0 / 20.0, 1e-9);
+  EXPECT_NEAR(b.slave_command_velocity().z(), 1.5 * -1.0 / 20.0, 1e-9);
+  EXPECT_NEAR(b.slave_assistance_velocity().x(), 0.5 * 4.0 / 20.0, 1e-9);
+  // ∫ ẋ_sa = 0.5 × the admittance displacement.
+  const Eigen::Vector3d moved = b.slave().position() - Eigen::Vector3d(0.1, 0.0, 0.0);
+  EXPECT_NEAR((b.slave_command_position() - b.slave().position() - 0.5 * moved).norm(), 0.0, 1e-12);
+  // Nominal reference: f_h − f_e through M_n = 12, D_n = 70.
+  EXPECT_NEAR(b.human_commanded_velocity().x(), 4.0 / 70.0, 1e-9);
+  EXPECT_NEAR(b.assistance_velocity().x(), 0.3 - 4.0 / 70.0, 1e-9);
+  // An invalid blend (effective mass ≤ 0) or input is refused and changes nothing.
+  const Eigen::Vector3d before = b.master().position();
+  t.slave_added_mass_kg.x() = -12.0;
+  EXPECT_FALSE(b.step(fh, fe, t));
+  t.slave_added_mass_kg.x() = -2.0;
+  EXPECT_FALSE(b.step(Eigen::Vector3d(NAN, 0, 0), fe, t));
+  EXPECT_EQ(b.master().position(), before);
+}
+
+TEST(AdmittanceRealTime, EveryStepIsAllocationFree) {
+  TranslationalAdmittance a(kH);
+  RotationalAdmittance r(thms_rotation(), kH);
+  BilateralAdmittance b(config::AdmittanceParameters{}, kH);
+  AssistanceTerms t;
+  t.slave_velocity_scale.setConstant(1.5);
+  Eigen::internal::set_is_malloc_allowed(false);
+  std::size_t count = 0;
+  {
+    test::AllocationCounter counter;
+    for (int k = 0; k < 100; ++k) {
+      const double m = 12.0 - 0.01 * k;
+      (void)a.step(Eigen::Vector3d::Constant(1.0), Eigen::Vector3d::Constant(m),
+                   Eigen::Vector3d::Constant(70.0));
+      (void)r.step(Eigen::Vector3d(0.1, 0.0, 0.0));
+      (void)b.step(Eigen::Vector3d::Constant(1.0), Eigen::Vector3d::Zero(), t);
+      (void)b.assistance_velocity();
+      (void)r.orientation_error();
+    }
+    count = counter.count();
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(count, 0u);
+}
+
+}  // namespace
+}  // namespace teleassist::rt_core
