@@ -13,6 +13,9 @@ int sign(double v) noexcept {
 }  // namespace
 
 double interactive_force(double human, double assistance) noexcept {
+  // A non-finite sample is no evidence of disagreement (the safety supervisor acts on it); without
+  // this, sign(NaN) = 0 would turn a NaN human force into f_i = −f_a.
+  if (!std::isfinite(human) || !std::isfinite(assistance)) return 0.0;
   // AGR eq. 1
   if (sign(human) == sign(assistance)) return 0.0;
   return std::abs(human) <= std::abs(assistance) ? human : -assistance;
@@ -38,9 +41,10 @@ void InteractiveAcceleration::reset() noexcept {
 
 const Eigen::Vector3d& InteractiveAcceleration::update(
     const Eigen::Vector3d& human_velocity, const Eigen::Vector3d& assistance_velocity) noexcept {
+  // A bad sample is skipped: the filter keeps its state and the difference its last value.
+  if (!human_velocity.allFinite() || !assistance_velocity.allFinite()) return filtered_;
   // AGR §2.5: interactive velocities "defined in the same way as the interactive forces".
   const Eigen::Vector3d v = interactive_force(human_velocity, assistance_velocity);
-  if (!v.allFinite()) return filtered_;  // a bad sample is skipped, the filter keeps its state
   if (primed_) {
     const Eigen::Vector3d raw = (v - velocity_) / period_s_;
     filtered_ += alpha_ * (raw - filtered_);

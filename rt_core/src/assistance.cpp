@@ -44,6 +44,7 @@ bool CylindricalPotentialField::register_field(const Eigen::Vector3d& position_m
 double CylindricalPotentialField::weight(const Eigen::Vector3d& position_m) const noexcept {
   if (!registered_) return 0.0;
   const double r = (position_m.head<2>() - centre_).norm();
+  if (!std::isfinite(r)) return 0.0;  // unknown position: field off (no NaN into the terms)
   const double radius = 0.5 * parameters_.diameter_m;
   if (r <= radius) return 1.0;
   const double band = parameters_.capture_band_m;

@@ -41,7 +41,7 @@ TEST(AgreementInteractiveForce, TruthTableOfEquationOne) {
             Eigen::Vector3d(5, 0, -5));
 }
 
-AgreementSignals forces(Eigen::Vector3d fh, Eigen::Vector3d fa) {
+AgreementSignals forces(const Eigen::Vector3d& fh, const Eigen::Vector3d& fa) {
   AgreementSignals s;
   s.human_force_n = fh;
   s.assistance_force_n = fa;
@@ -144,6 +144,29 @@ TEST(AgreementCriterion, CarryingUsesTheFilteredInteractiveAcceleration) {
   EXPECT_GT(std::abs(ct.interactive_acceleration().z()), 1.2);  // filtered all along
 }
 
+TEST(AgreementCriterion, NonFiniteSignalsNeverDisagreeAndKeepTheFilter) {
+  AgreementCriterion dc(config::AgreementParameters{}, kH);
+  AgreementSignals s;
+  s.human_velocity_m_per_s = {0.2, 0.0, 0.0};
+  for (int n = 0; n <= 10; ++n) {
+    s.assistance_velocity_m_per_s = {-2.0 * n * kH, 0.0, 0.0};
+    ASSERT_FALSE(dc.evaluate(AssistanceLaw::carrying, s));
+  }
+  const double before = dc.interactive_acceleration().x();
+  ASSERT_GT(before, 0.5);  // 2(1 − (1 − α)^10) ≈ 0.79, below DT = 1.2
+  // A NaN sample (e.g. a corrupt sensor frame that slipped through) cannot trip DC, and the
+  // low-pass keeps its state instead of being poisoned for ever.
+  s.assistance_velocity_m_per_s.x() = NAN;
+  s.human_force_n = {0.0, 0.0, NAN};
+  s.assistance_force_n = {0.0, 0.0, -30.0};
+  EXPECT_FALSE(dc.evaluate(AssistanceLaw::carrying, s));
+  EXPECT_FALSE(dc.evaluate(AssistanceLaw::transportation, s));
+  EXPECT_EQ(dc.interactive_acceleration().x(), before);
+  s.assistance_velocity_m_per_s.x() = -2.0 * 11 * kH;
+  (void)dc.evaluate(AssistanceLaw::carrying, s);
+  EXPECT_TRUE(std::isfinite(dc.interactive_acceleration().x()));
+}
+
 // --- correction state machine ----------------------------------------------------------------
 
 struct Cycle {
@@ -153,6 +176,7 @@ struct Cycle {
 
 std::vector<Task> run(CorrectionStateMachine& sm, const std::vector<Cycle>& script) {
   std::vector<Task> out;
+  out.reserve(script.size());
   for (const auto& c : script) out.push_back(sm.step({c.first, c.second}, c.dc));
   return out;
 }

@@ -113,5 +113,32 @@ TEST(AssistanceClosedLoop, BlendedSwitchHasNoVelocityStep) {
   EXPECT_LT(blended, 0.1 * hard);
 }
 
+TEST(AssistanceClosedLoop, NonFiniteInputsNeverReachTheAdmittanceState) {
+  // A NaN position switches the field off; a NaN human force makes the terms non-finite and the
+  // admittance refuses the step and holds its state (the safety supervisor reacts to the
+  // non-finite value itself).
+  Loop loop(load("scenario: {name: hard_drive}\n"));
+  loop.blender.reset(AssistanceLaw::carrying);
+  ASSERT_TRUE(loop.blender.laws().field().register_field(Eigen::Vector3d::Zero()));
+  for (int k = 0; k < 10; ++k) loop.step(Eigen::Vector3d(1.0, 0.0, 0.0));
+  const Eigen::Vector3d position = loop.admittance.slave_command_position();
+  AssistanceInputs in;
+  in.teleoperator_position_m = Eigen::Vector3d(NAN, 0.0, 0.0);
+  const AssistanceTerms& off = loop.blender.step(in);
+  EXPECT_EQ(off.force_n, Eigen::Vector3d::Zero());
+  EXPECT_EQ(off.slave_added_damping_ns_per_m, Eigen::Vector3d::Constant(-50.0));
+  in.human_force_n = Eigen::Vector3d(NAN, 0.0, 0.0);
+  EXPECT_FALSE(loop.admittance.step(in.human_force_n, Eigen::Vector3d::Zero(), off));
+  for (const auto law : {AssistanceLaw::transportation, AssistanceLaw::static_friction}) {
+    loop.blender.reset(law);
+    in.human_force_n = Eigen::Vector3d(0.0, 0.0, NAN);
+    in.teleoperator_position_m.setZero();
+    EXPECT_FALSE(
+        loop.admittance.step(in.human_force_n, Eigen::Vector3d::Zero(), loop.blender.step(in)));
+  }
+  EXPECT_EQ(loop.admittance.slave_command_position(), position);
+  EXPECT_TRUE(loop.admittance.master().velocity().allFinite());
+}
+
 }  // namespace
 }  // namespace teleassist::rt_core

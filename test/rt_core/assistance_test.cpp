@@ -16,8 +16,9 @@ namespace {
 using config::AssistanceLaw;
 constexpr double kH = 0.001;
 
-AssistanceInputs inputs(Eigen::Vector3d fh, Eigen::Vector3d v = Eigen::Vector3d::Zero(),
-                        Eigen::Vector3d p = Eigen::Vector3d::Zero()) {
+AssistanceInputs inputs(const Eigen::Vector3d& fh,
+                        const Eigen::Vector3d& v = Eigen::Vector3d::Zero(),
+                        const Eigen::Vector3d& p = Eigen::Vector3d::Zero()) {
   AssistanceInputs in;
   in.human_force_n = fh;
   in.master_velocity_m_per_s = v;
@@ -155,7 +156,8 @@ TEST(AssistanceField, HardEdgeWithoutCaptureBand) {
 TEST(AssistanceField, CarryingLawUsesTheFieldAtTheTeleoperatorPosition) {
   AssistanceLaws laws(config::AssistanceParameters{}, config::AdmittanceParameters{});
   ASSERT_TRUE(laws.field().register_field({0.0, 0.0, 0.0}));
-  const auto t = terms_of(laws, AssistanceLaw::carrying, inputs({1, 2, 3}, {}, {0.0, 0.02, 0.4}));
+  const auto t = terms_of(laws, AssistanceLaw::carrying,
+                          inputs({1, 2, 3}, Eigen::Vector3d::Zero(), {0.0, 0.02, 0.4}));
   expect_vec(t.force_n, {0.0, -4.0, 0.0});
   expect_vec(t.slave_added_damping_ns_per_m, {-50.0 + 25.0, -50.0 + 25.0, -50.0});
   expect_vec(t.master_added_damping_ns_per_m, {-25.0, -25.0, -50.0});
@@ -209,7 +211,7 @@ TEST(AssistanceBlending, SwitchInTheMiddleOfABlendStaysContinuous) {
   config::AssistanceParameters p;
   AssistanceBlender blender(p, config::AdmittanceParameters{}, kH);
   ASSERT_TRUE(blender.laws().field().register_field(Eigen::Vector3d::Zero()));
-  const auto in = inputs({10.0, -4.0, 30.0}, {}, {0.03, 0.0, 0.0});
+  const auto in = inputs({10.0, -4.0, 30.0}, Eigen::Vector3d::Zero(), {0.03, 0.0, 0.0});
   blender.reset(AssistanceLaw::transportation);
   AssistanceTerms previous = blender.step(in);
   blender.select(AssistanceLaw::carrying);

@@ -19,7 +19,8 @@ namespace teleassist::rt_core {
 
 // AGR eq. 1 for one axis: f_h if sign(f_h) ≠ sign(f_a) ∧ |f_h| ≤ |f_a|; −f_a if
 // sign(f_h) ≠ sign(f_a) ∧ |f_h| > |f_a|; else 0. sign(0) = 0, so a zero partner gives 0 (the
-// other partner's force moves the object, it is not compressed against anything).
+// other partner's force moves the object, it is not compressed against anything). A non-finite
+// input gives 0.
 [[nodiscard]] double interactive_force(double human, double assistance) noexcept;
 [[nodiscard]] Eigen::Vector3d interactive_force(const Eigen::Vector3d& human,
                                                 const Eigen::Vector3d& assistance) noexcept;

@@ -38,7 +38,8 @@ struct AssistanceInputs {
 // CA potential field: a vertical cylinder (axis ∥ z) through the registered position.
 // Inside (horizontal distance r ≤ R = diameter/2) a spring k pulls to the centre line and a
 // damper d acts on the horizontal velocity; over the capture band b outside the rim both fade
-// linearly to zero (b = 0: hard edge); beyond it the field is off. Unregistered: off.
+// linearly to zero (b = 0: hard edge); beyond it the field is off. Unregistered or at a
+// non-finite position: off.
 class CylindricalPotentialField {
  public:
   explicit CylindricalPotentialField(const config::PotentialFieldParameters& parameters) noexcept;
