@@ -62,10 +62,12 @@ agreement:
 
 control:                          # DESIGN §3.2–3.3; docs/control.md
   admittance:
-    # OIR §3 gives no admittance values for its 1-DOF interface; the AGR nominal values are used.
-    # Only x is moved by the prismatic device; y and z are kept for the shared code path.
-    mass_kg: 12.0
-    damping_ns_per_m: 70.0
+    # OIR §3: the operator moves "a rigid object with a mass of 3 kg" on rigid ground with
+    # viscous friction μv = 0; the admittance renders that object's inertia (M = 3 kg, D = 0, the
+    # pure-mass limit of the exact discretisation) and the plant adds the static and kinetic
+    # friction f_st + f_k as f_e. OIR gives no other admittance values. Only x moves.
+    mass_kg: 3.0
+    damping_ns_per_m: 0.0
     rotation:                     # unused by the 1-DOF device, THMS values
       mass_kgm2: 0.02
       damping_nms_per_rad: 4.0
@@ -75,7 +77,8 @@ control:                          # DESIGN §3.2–3.3; docs/control.md
     task_assistance:              # OIR §3: positioning = static friction compensation,
       transportation: none        # transportation unassisted ("the assistance is switched off")
       positioning: static_friction
-      carrying: none              # no carrying task in this scenario
+      carrying: none              # no carrying task here: CA is never selected, so its values
+                                  # (defaults) are not checked against M = 3 kg, D = 0
     static_friction:              # OIR §3: f_a = k f_h while |ẋ| ≤ ε, else 0
       # OIR gives neither k nor ε. k = 1 halves the human force needed to break the 3 kg object
       # loose (μs·m·g = 14.7 N → 7.4 N); ε is a few times the velocity noise of a stopped device.

@@ -184,6 +184,13 @@ void load_assistance(MapReader& m, AssistanceParameters& a, const AdmittancePara
     t->get_enum("carrying", a.task_assistance.carrying, kAssistanceLawNames);
     t->finish();
   }
+  // The CA cross-checks only matter when some task can switch CA on (the 1-DOF scenario renders
+  // a 3 kg undamped object and never selects CA).
+  const auto& map = a.task_assistance;
+  const bool carrying_used = map.transportation == AssistanceLaw::carrying ||
+                             map.positioning == AssistanceLaw::carrying ||
+                             map.carrying == AssistanceLaw::carrying;
+  const bool check = nominal_ok && carrying_used;
   if (auto s = m.map("transportation")) {
     load_constrained(*s, a.transportation);
     s->finish();
@@ -193,11 +200,11 @@ void load_assistance(MapReader& m, AssistanceParameters& a, const AdmittancePara
     s->finish();
   }
   if (auto s = m.map("carrying")) {
-    if (load_carrying(*s, a.carrying) && nominal_ok) {
+    if (load_carrying(*s, a.carrying) && check) {
       check_carrying(*s, "", a.carrying, nominal, period_s);
     }
     s->finish();
-  } else if (nominal_ok) {
+  } else if (check) {
     check_carrying(m, "carrying.", a.carrying, nominal, period_s);
   }
   if (auto s = m.map("static_friction")) {

@@ -56,6 +56,22 @@ TEST(ConfigControl, ShippedFiles) {
   EXPECT_EQ(slide.control.assistance.task_assistance.transportation, AssistanceLaw::none);
   EXPECT_EQ(slide.control.assistance.task_assistance.carrying, AssistanceLaw::none);
   EXPECT_EQ(slide.control.assistance.static_friction.gain, 1.0);
+  // OIR §3: the admittance renders the 3 kg object without viscous friction.
+  EXPECT_EQ(slide.control.admittance.mass_kg, (AxisValues{3.0, 3.0, 3.0}));
+  EXPECT_EQ(slide.control.admittance.damping_ns_per_m, (AxisValues{0.0, 0.0, 0.0}));
+}
+
+TEST(ConfigControl, CarryingIsCheckedOnlyWhenATaskSelectsIt) {
+  const std::string nominal = "  admittance: {mass_kg: 3, damping_ns_per_m: 0}\n";
+  EXPECT_TRUE(inline_errors("scenario: {name: hard_drive}\ncontrol:\n" + nominal +
+                            "  assistance: {task_assistance: {carrying: none}}\n")
+                  .empty());
+  EXPECT_THAT(inline_errors("scenario: {name: hard_drive}\ncontrol:\n" + nominal +
+                            "  assistance: {task_assistance: {carrying: none, positioning: "
+                            "carrying}}\n"),
+              ElementsAre("inline.yaml:4:15: control.assistance.carrying.damping_ns_per_m: "
+                          "expected d_a <= control.admittance.damping_ns_per_m on every axis (D_n "
+                          "− d_a >= 0; x axis: D_n = 0 Ns/m), got 50 Ns/m"));
 }
 
 TEST(ConfigControl, ScalarOrPerAxisValuesAndRoundTrip) {
