@@ -284,8 +284,14 @@ TEST(AdmittanceRealTime, EveryStepIsAllocationFree) {
       (void)r.step(Eigen::Vector3d(0.1, 0.0, 0.0));
       (void)b.step(Eigen::Vector3d::Constant(1.0), Eigen::Vector3d::Zero(), t);
       (void)b.assistance_velocity();
+      (void)b.slave_command_position();
+      (void)b.slave_assistance_velocity();
       (void)r.orientation_error();
+      (void)MassDamperStep::compute(m, 1.0 * k, kH);
     }
+    a.reset(Eigen::Vector3d::Zero());
+    r.reset(Eigen::Quaterniond::Identity(), Eigen::Quaterniond::Identity());
+    b.reset(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones());
     count = counter.count();
   }
   Eigen::internal::set_is_malloc_allowed(true);

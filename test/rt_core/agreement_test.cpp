@@ -276,6 +276,8 @@ TEST(AgreementRealTime, CriterionAndCorrectionAreAllocationFree) {
       (void)sm.step({Task::transportation, Task::positioning}, dc.evaluate(law, s));
       (void)interactive_force(1.0, -2.0);
     }
+    dc.reset();
+    sm.reset();
     count = counter.count();
   }
   Eigen::internal::set_is_malloc_allowed(true);

@@ -248,7 +248,10 @@ TEST(AssistanceRealTime, LawsAndBlenderAreAllocationFree) {
       blender.select(static_cast<AssistanceLaw>((k / 15) % config::kAssistanceLawCount));
       (void)blender.step(in);
       (void)law_for_task(classifier::Task::carrying, config::TaskAssistanceParameters{});
+      (void)blender.laws().field().weight(in.teleoperator_position_m);
     }
+    blender.reset(AssistanceLaw::carrying);
+    blender.laws().field().clear();
     count = counter.count();
   }
   Eigen::internal::set_is_malloc_allowed(true);
