@@ -60,6 +60,30 @@ agreement:
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]
     lowpass_hz: 8.0
 
+control:                          # DESIGN §3.2–3.3; docs/control.md
+  admittance:
+    # OIR §3: the operator moves "a rigid object with a mass of 3 kg" on rigid ground with
+    # viscous friction μv = 0; the admittance renders that object's inertia (M = 3 kg, D = 0, the
+    # pure-mass limit of the exact discretisation) and the plant adds the static and kinetic
+    # friction f_st + f_k as f_e. OIR gives no other admittance values. Only x moves.
+    mass_kg: 3.0
+    damping_ns_per_m: 0.0
+    rotation:                     # unused by the 1-DOF device, THMS values
+      mass_kgm2: 0.02
+      damping_nms_per_rad: 4.0
+      stiffness_nm_per_rad: 40.0
+  assistance:
+    blend_time_s: 0.02
+    task_assistance:              # OIR §3: positioning = static friction compensation,
+      transportation: none        # transportation unassisted ("the assistance is switched off")
+      positioning: static_friction
+      carrying: none              # no carrying task here: CA is never selected, so its values
+                                  # (defaults) are not checked against M = 3 kg, D = 0
+    static_friction:              # OIR §3: f_a = k f_h while |ẋ| ≤ ε, else 0
+      # OIR gives neither k nor ε. k = 1 halves the human force needed to break the 3 kg object
+      # loose (μs·m·g = 14.7 N → 7.4 N); ε is a few times the velocity noise of a stopped device.
+      gain: 1.0
+      velocity_threshold_m_per_s: 0.005
 devices:                          # DESIGN §4, docs/kinematics.md
   # Master and slave are one prismatic joint along the base x axis [OIR §3].
   master: &axis

@@ -152,4 +152,10 @@ void load_devices(MapReader& m, Configuration& c,
                   const LoadContext& context);  // section_devices.cpp
 void write_devices(const Configuration& c, YamlWriter& w);
 
+// control (section_control.cpp)
+void load_control(MapReader& m, Configuration& c, const LoadContext& context);
+void write_control(const Configuration& c, YamlWriter& w);
+// Spectral radius of the exact ZOH mass-damper closed by a spring on the sampled position.
+double sampled_spring_spectral_radius(double mass, double damping, double stiffness, double period);
+
 }  // namespace teleassist::config::detail

@@ -165,7 +165,7 @@ TEST(ConfigLoader, UnknownTopLevelKey) {
   EXPECT_EQ(std::string(e.what()),
             file.string() +
                 ":3:1: agreemnt: expected one of the keys scenario, recognition, agreement, "
-                "devices, safety, runtime, got unknown key 'agreemnt' (did you mean 'agreement'?)");
+                "control, devices, safety, runtime, got unknown key 'agreemnt' (did you mean 'agreement'?)");
 }
 
 TEST(ConfigLoader, WrongType) {
@@ -266,7 +266,7 @@ TEST(ConfigLoader, ScenarioIsRequired) {
   EXPECT_THAT(
       inline_errors("- a\n"),
       ElementsAre("inline.yaml:1:1: expected a map with the sections scenario, "
-                  "recognition, agreement, devices, safety, runtime, got a sequence of 1 element"));
+                  "recognition, agreement, control, devices, safety, runtime, got a sequence of 1 element"));
 }
 
 TEST(ConfigLoader, PerSignalListsMustMatchTheSignalCount) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "teleassist/config/can.hpp"
+#include "teleassist/config/control.hpp"
 #include "teleassist/config/devices.hpp"
 #include "teleassist/config/enum_names.hpp"
 #include "teleassist/config/recognition_modes.hpp"
@@ -195,6 +196,7 @@ struct Configuration {
   RecognitionParameters recognition;
   AgreementParameters agreement;
   CanParameters can;          // DESIGN §5: buses, JR3 sensors and drives (section_can.cpp)
+  ControlParameters control;  // DESIGN §3.2–3.3: admittance and assistance (section_control.cpp)
   DevicesParameters devices;  // DESIGN §4: master and slave kinematics (section_devices.cpp)
   SafetyParameters safety;    // DESIGN §4: safety supervisor limits (section_safety.cpp)
   RuntimeParameters runtime;  // DESIGN §4: RT thread set-up (section_runtime.cpp)
