@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libfmt-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libghmm-dev
+  can-utils
   clang-format clang-tidy
   python3 python3-matplotlib
 )

@@ -69,5 +69,7 @@ struct CanFilter {
   std::uint32_t id = 0;
   std::uint32_t mask = 0;  // 0 = accept everything
 };
+// Most filters a port takes (the kernel allows 512; a driver needs a handful).
+inline constexpr std::size_t kCanMaxFilters = 64;
 
 }  // namespace teleassist::drivers

@@ -7,6 +7,7 @@
 // allocate. Opening and configuring a port is non-RT and may throw.
 
 #include <cstdint>
+#include <span>
 #include <string_view>
 
 #include "teleassist/drivers/can_frame.hpp"
@@ -33,7 +34,16 @@ struct CanPortCounters {
   std::uint64_t tx_delayed = 0;    // frames delayed by the bit-time budget (userspace bus)
   std::uint64_t error_frames = 0;  // error frames received (decoded into state())
   std::uint64_t bus_off_events = 0;
+  std::uint64_t rx_overruns = 0;  // shared-memory bus: frames overwritten before this reader
+                                  // saw them (counted in rx_dropped too)
+  // Controller error counters as last reported by an error frame (CAN_ERR_CNT, data[6]/[7]).
+  std::uint8_t tx_error_count = 0;
+  std::uint8_t rx_error_count = 0;
 };
+
+// Which error-frame classes a port subscribes to (CAN_RAW_ERR_FILTER): the CAN_ERR_* class bits
+// of linux/can/error.h. Subscribed error frames are decoded into state() and counters().
+inline constexpr std::uint32_t kCanErrAllClasses = 0x1FFFFFFFU;
 
 class CanPort {
  public:
@@ -55,6 +65,17 @@ class CanPort {
   [[nodiscard]] virtual bool fd_enabled() const noexcept = 0;
   // The URI the port was opened with, e.g. "socketcan:can0" or "shm:teleassist-can0".
   [[nodiscard]] virtual std::string_view uri() const noexcept = 0;
+  // Non-RT. Replaces the receive filters (kernel CAN_RAW_FILTER semantics, see CanFilter; an
+  // empty list receives nothing, the default after opening is one accept-all filter) and the
+  // error-frame subscription. Throws std::invalid_argument for more than kCanMaxFilters
+  // filters and std::system_error when the kernel refuses them. Ports without filtering
+  // (test doubles) return false and keep receiving everything.
+  virtual bool set_filters(std::span<const CanFilter> filters,
+                           std::uint32_t error_mask = kCanErrAllClasses) {
+    (void)filters;
+    (void)error_mask;
+    return false;
+  }
 };
 
 }  // namespace teleassist::drivers
