@@ -1,0 +1,426 @@
+// ShmCanPort (`shm:`): the userspace bus across processes, crashed endpoints, bad headers.
+#include "teleassist/drivers/shm_can_port.hpp"
+
+#include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "alloc_counter.hpp"
+#include "teleassist/drivers/can_error.hpp"
+#include "teleassist/drivers/shm_can_layout.hpp"
+
+namespace teleassist::drivers {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr std::int64_t kMs = 1'000'000;
+
+// A bus name of its own per test, removed before and after.
+class BusName {
+ public:
+  explicit BusName(std::string_view tag) : name_(fmt_name(tag)) { ShmCanPort::remove(name_); }
+  ~BusName() { ShmCanPort::remove(name_); }
+  BusName(const BusName&) = delete;
+  BusName& operator=(const BusName&) = delete;
+  [[nodiscard]] const std::string& str() const { return name_; }
+
+ private:
+  static std::string fmt_name(std::string_view tag) {
+    return "teleassist-test-" + std::to_string(::getpid()) + "-" + std::string(tag);
+  }
+  std::string name_;
+};
+
+CanFrame counted(std::uint32_t id, std::uint32_t n) {
+  CanFrame f;
+  f.id = id;
+  f.length = 8;  // 135 bits on the wire with worst-case stuffing
+  std::memcpy(f.data.data(), &n, 4);
+  return f;
+}
+
+std::uint32_t count_of(const CanFrame& f) {
+  std::uint32_t n = 0;
+  std::memcpy(&n, f.data.data(), 4);
+  return n;
+}
+
+std::vector<std::uint32_t> drain_ids(CanPort& port) {
+  std::vector<std::uint32_t> ids;
+  CanFrame f;
+  while (port.receive(f) == CanIo::ok) ids.push_back(f.id);
+  return ids;
+}
+
+ShmCanOptions no_budget() {
+  ShmCanOptions o;
+  o.bus.budget_period_ns = 0;
+  return o;
+}
+
+TEST(ShmCanPort, BroadcastsToTheOtherEndpoints) {
+  BusName bus("broadcast");
+  ShmCanPort a(bus.str());
+  ShmCanPort b(bus.str());
+  ShmCanPort c(bus.str());
+  EXPECT_EQ(a.uri(), "shm:" + bus.str());
+  EXPECT_NE(a.endpoint_index(), b.endpoint_index());
+  ASSERT_EQ(a.send(counted(0x181, 1)), CanIo::ok);
+  ASSERT_EQ(b.send(counted(0x182, 2)), CanIo::ok);
+  EXPECT_EQ(drain_ids(a), (std::vector<std::uint32_t>{0x182}));
+  EXPECT_EQ(drain_ids(b), (std::vector<std::uint32_t>{0x181}));
+  EXPECT_EQ(drain_ids(c), (std::vector<std::uint32_t>{0x181, 0x182}));
+  EXPECT_EQ(c.counters().rx_frames, 2u);
+  EXPECT_EQ(a.endpoints().size(), 3u);
+}
+
+TEST(ShmCanPort, FiltersAndReceiveOwn) {
+  BusName bus("filters");
+  ShmCanOptions own;
+  own.endpoint.receive_own = true;
+  ShmCanPort a(bus.str(), own);
+  ShmCanPort b(bus.str());
+  ASSERT_TRUE(b.set_filters(std::array{CanFilter{0x080 | kCanInvFilter, kCanSffMask}}));
+  for (std::uint32_t id : {0x080U, 0x081U}) ASSERT_EQ(a.send(counted(id, 0)), CanIo::ok);
+  EXPECT_EQ(drain_ids(a), (std::vector<std::uint32_t>{0x080, 0x081}));
+  EXPECT_EQ(drain_ids(b), (std::vector<std::uint32_t>{0x081}));
+}
+
+TEST(ShmCanPort, FullRxQueueDropsTheOldest) {
+  BusName bus("rxdrop");
+  ShmCanOptions o = no_budget();
+  o.bus.rx_queue_frames = 8;
+  ShmCanPort a(bus.str(), o);
+  ShmCanPort b(bus.str(), o);
+  for (std::uint32_t i = 0; i < 20; ++i) ASSERT_EQ(a.send(counted(0x100 + i, i)), CanIo::ok);
+  const auto got = drain_ids(b);
+  ASSERT_EQ(got.size(), 8u);
+  EXPECT_EQ(got.front(), 0x100u + 12);
+  EXPECT_EQ(b.counters().rx_dropped, 12u);
+}
+
+TEST(ShmCanPort, RingOverrunIsCounted) {
+  BusName bus("overrun");
+  ShmCanOptions o = no_budget();
+  o.ring_frames = 16;
+  o.bus.rx_queue_frames = 1024;  // larger than the ring: the ring bounds the queue
+  ShmCanPort a(bus.str(), o);
+  ShmCanPort b(bus.str(), o);
+  for (std::uint32_t i = 0; i < 40; ++i) ASSERT_EQ(a.send(counted(0x100, i)), CanIo::ok);
+  CanFrame f;
+  ASSERT_EQ(b.receive(f), CanIo::ok);
+  EXPECT_EQ(count_of(f), 24u);
+  EXPECT_EQ(b.counters().rx_dropped, 24u);
+  EXPECT_EQ(b.counters().rx_overruns, 24u);
+}
+
+TEST(ShmCanPort, BusStateAndErrorFramesReachEveryEndpoint) {
+  BusName bus("state");
+  ShmCanPort a(bus.str());
+  ShmCanPort b(bus.str());
+  a.set_bus_state(CanBusState::bus_off);
+  EXPECT_EQ(b.send(counted(0x200, 0)), CanIo::bus_off);
+  (void)drain_ids(b);
+  (void)drain_ids(a);
+  EXPECT_EQ(b.counters().bus_off_events, 1u);
+  EXPECT_EQ(a.counters().bus_off_events, 1u);  // injected for everyone, the injector too
+  a.set_bus_state(CanBusState::error_active);
+  (void)drain_ids(b);
+  EXPECT_EQ(b.state(), CanBusState::error_active);
+  EXPECT_EQ(b.send(counted(0x200, 0)), CanIo::ok);
+  a.inject_error_frame(
+      make_can_error_frame(kCanErrCrtl | kCanErrCnt, kCanErrCrtlTxPassive, 130, 0));
+  (void)drain_ids(b);
+  EXPECT_EQ(b.state(), CanBusState::error_passive);
+  EXPECT_EQ(b.counters().tx_error_count, 130);
+}
+
+TEST(ShmCanPort, BusOffDiscardsDelayedFrames) {
+  BusName bus("flush");
+  ManualCanClock clock(100 * kMs);
+  ShmCanPort a(bus.str(), {}, clock);
+  ShmCanPort b(bus.str(), {}, clock);
+  for (int i = 0; i < 10; ++i)
+    ASSERT_EQ(a.send(counted(0x300, static_cast<std::uint32_t>(i))), CanIo::ok);
+  EXPECT_EQ(drain_ids(b).size(), 7u);  // 7 × 135 µs fit into the period
+  a.set_bus_state(CanBusState::bus_off);
+  clock.advance_ns(5 * kMs);
+  EXPECT_TRUE(drain_ids(b).empty());  // the 3 delayed frames died with the bus-off
+  EXPECT_EQ(b.state(), CanBusState::bus_off);
+}
+
+TEST(ShmCanPort, BudgetDelaysOverSubscriptionOnly) {
+  BusName bus("budget");
+  ManualCanClock clock(100 * kMs);
+  ShmCanOptions o;
+  o.bus.tx_queue_frames = 4;
+  ShmCanPort a(bus.str(), o, clock);
+  ShmCanPort b(bus.str(), o, clock);
+  for (int cycle = 0; cycle < 20; ++cycle) {
+    for (int i = 0; i < 7; ++i) ASSERT_EQ(a.send(counted(0x100, 0)), CanIo::ok);
+    EXPECT_EQ(drain_ids(b).size(), 7u);
+    clock.advance_ns(kMs);
+  }
+  EXPECT_EQ(a.counters().tx_delayed, 0u);
+  EXPECT_EQ(a.wire_time_ns(), 20 * 7 * 135'000);
+  // 12 at once: 7 now, 4 delayed, then busy.
+  int ok = 0;
+  while (a.send(counted(0x100, static_cast<std::uint32_t>(ok))) == CanIo::ok) ++ok;
+  EXPECT_EQ(ok, 11);
+  EXPECT_EQ(a.counters().tx_delayed, 4u);
+  EXPECT_EQ(a.bus_tx_delayed(), 4u);
+  EXPECT_EQ(a.counters().tx_busy, 1u);
+  EXPECT_EQ(drain_ids(b).size(), 7u);
+  clock.advance_ns(kMs);
+  std::vector<std::uint32_t> order;
+  CanFrame f;
+  while (b.receive(f) == CanIo::ok) order.push_back(count_of(f));
+  EXPECT_EQ(order, (std::vector<std::uint32_t>{7, 8, 9, 10}));
+  EXPECT_EQ(f.timestamp_ns, clock.now_ns() - clock.now_ns() % kMs);
+}
+
+TEST(ShmCanPort, SeveralBusesAreIndependent) {
+  BusName one("one");
+  BusName two("two");
+  ShmCanPort a1(one.str());
+  ShmCanPort b1(one.str());
+  ShmCanPort a2(two.str());
+  ShmCanPort b2(two.str());
+  ASSERT_EQ(a1.send(counted(0x001, 0)), CanIo::ok);
+  ASSERT_EQ(a2.send(counted(0x002, 0)), CanIo::ok);
+  EXPECT_EQ(drain_ids(b1), (std::vector<std::uint32_t>{0x001}));
+  EXPECT_EQ(drain_ids(b2), (std::vector<std::uint32_t>{0x002}));
+}
+
+TEST(ShmCanPort, SendAndReceiveDoNotAllocate) {
+  BusName bus("alloc");
+  ShmCanPort a(bus.str(), no_budget());
+  ShmCanPort b(bus.str(), no_budget());
+  std::size_t got = 0;
+  {
+    test::AllocationCounter counter;
+    for (std::uint32_t i = 0; i < 1000; ++i) {
+      (void)a.send(counted(0x123, i));
+      CanFrame f;
+      while (b.receive(f) == CanIo::ok) ++got;
+    }
+    a.inject_error_frame(make_can_error_frame(kCanErrCrtl, kCanErrCrtlRxWarning));
+    (void)drain_ids(b);
+    EXPECT_EQ(counter.count(), 0u);
+  }
+  EXPECT_EQ(got, 1000u);
+}
+
+// Two processes, both sending 5000 frames at once and receiving the other's: order kept,
+// nothing lost while the ring holds everything.
+TEST(ShmCanPort, TwoProcessesExchangeThousandsOfFrames) {
+  BusName bus("fork");
+  constexpr std::uint32_t kFrames = 5000;
+  ShmCanOptions o = no_budget();
+  o.ring_frames = 16384;
+  o.bus.rx_queue_frames = 16384;
+  const auto run = [&](ShmCanPort& port, std::uint32_t my_id, std::uint32_t peer_id) -> int {
+    std::uint32_t sent = 0;
+    std::uint32_t next = 0;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (next < kFrames || sent < kFrames) {
+      if (std::chrono::steady_clock::now() > deadline) return 3;
+      if (sent < kFrames && port.send(counted(my_id, sent)) == CanIo::ok) ++sent;
+      CanFrame f;
+      while (port.receive(f) == CanIo::ok) {
+        if (f.id != peer_id) return 4;
+        if (count_of(f) != next) return 5;
+        ++next;
+      }
+    }
+    return port.counters().rx_dropped == 0 ? 0 : 6;
+  };
+  ShmCanPort parent(bus.str(), o);  // created before the fork: both see every frame
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    int rc = 7;
+    try {
+      ShmCanPort port(bus.str(), o);
+      // Tell the parent we are attached, then go.
+      (void)port.send(counted(0x7FF, 0));
+      rc = run(port, 0x200, 0x100);
+    } catch (...) {
+      rc = 8;
+    }
+    ::_exit(rc);
+  }
+  CanFrame hello;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (parent.receive(hello) != CanIo::ok && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::yield();
+  }
+  EXPECT_EQ(hello.id, 0x7FFu);
+  EXPECT_EQ(run(parent, 0x100, 0x200), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "child: 3 timeout, 4 wrong id, 5 order, 6 drops";
+}
+
+// A process that dies in the middle of writing a slot (the writing marker names it).
+TEST(ShmCanPort, CrashedWriterIsSkippedAndItsEntryReused) {
+  BusName bus("crash");
+  ShmCanPort a(bus.str(), no_budget());
+  ShmCanPort b(bus.str(), no_budget());
+  std::size_t crashed_index = 0;
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    auto* port = new ShmCanPort(bus.str(), no_budget());  // never destroyed: a crash
+    const int fd = ::shm_open(("/" + bus.str()).c_str(), O_RDWR, 0600);
+    const std::size_t bytes = shm_can::segment_bytes(4096);
+    void* map = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    auto* header = static_cast<shm_can::Header*>(map);
+    auto* slots =
+        reinterpret_cast<shm_can::Slot*>(static_cast<char*>(map) + sizeof(shm_can::Header));
+    const std::uint64_t s = header->head.fetch_add(1);
+    slots[s & 4095].seq.store(
+        shm_can::kWriting |
+        (static_cast<std::uint64_t>(port->endpoint_index()) << shm_can::kWriterShift) | (s + 1));
+    ::_exit(static_cast<int>(port->endpoint_index()));
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  crashed_index = static_cast<std::size_t>(WEXITSTATUS(status));
+  bool seen_dead = false;
+  for (const auto& e : a.endpoints()) {
+    if (e.index == crashed_index) seen_dead = !e.alive;
+  }
+  EXPECT_TRUE(seen_dead);
+  ASSERT_EQ(a.send(counted(0x100, 1)), CanIo::ok);
+  EXPECT_EQ(drain_ids(b), (std::vector<std::uint32_t>{0x100}));
+  EXPECT_EQ(b.counters().rx_dropped, 1u);  // the torn slot
+  ShmCanPort c(bus.str(), no_budget());
+  EXPECT_EQ(c.endpoint_index(), crashed_index);
+}
+
+// A writer that reserved a slot and stalled before marking it: skipped after the timeout.
+TEST(ShmCanPort, StalledReservationIsSkippedAfterTheTimeout) {
+  BusName bus("stall");
+  ManualCanClock clock(0);
+  ShmCanOptions o = no_budget();
+  o.stall_timeout_ns = 10 * kMs;
+  ShmCanPort a(bus.str(), o, clock);
+  ShmCanPort b(bus.str(), o, clock);
+  {
+    const int fd = ::shm_open(("/" + bus.str()).c_str(), O_RDWR, 0600);
+    void* map = ::mmap(nullptr, sizeof(shm_can::Header), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    ::close(fd);
+    static_cast<shm_can::Header*>(map)->head.fetch_add(1);
+    ::munmap(map, sizeof(shm_can::Header));
+  }
+  ASSERT_EQ(a.send(counted(0x100, 1)), CanIo::ok);
+  CanFrame f;
+  EXPECT_EQ(b.receive(f), CanIo::empty);
+  clock.advance_ns(11 * kMs);
+  EXPECT_EQ(b.receive(f), CanIo::ok);
+  EXPECT_EQ(f.id, 0x100u);
+  EXPECT_EQ(b.counters().rx_dropped, 1u);
+}
+
+void write_segment(const std::string& name, const void* bytes, std::size_t size) {
+  const int fd = ::shm_open(("/" + name).c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::write(fd, bytes, size), static_cast<ssize_t>(size));
+  ::close(fd);
+}
+
+std::string open_error(const std::string& name, const ShmCanOptions& o = {}) {
+  try {
+    ShmCanPort port(name, o);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "opened without error";
+}
+
+TEST(ShmCanPort, BadHeadersAreNamed) {
+  BusName bus("header");
+  // A valid header to damage, taken from a real segment.
+  std::vector<unsigned char> good(shm_can::segment_bytes(4096));
+  {
+    ShmCanPort port(bus.str());
+    const int fd = ::shm_open(("/" + bus.str()).c_str(), O_RDONLY, 0600);
+    ASSERT_EQ(::read(fd, good.data(), good.size()), static_cast<ssize_t>(good.size()));
+    ::close(fd);
+  }
+  const std::string uri = "shm:" + bus.str();
+  const auto damaged = [&](auto mutate) {
+    std::vector<unsigned char> bytes = good;
+    mutate(*reinterpret_cast<shm_can::Header*>(bytes.data()));
+    ShmCanPort::remove(bus.str());
+    write_segment(bus.str(), bytes.data(), bytes.size());
+    return open_error(bus.str());
+  };
+  EXPECT_THAT(damaged([](shm_can::Header& h) { h.magic.store(0x1234); }),
+              HasSubstr(uri + ": bad shared-memory header: magic is 0x0000000000001234, expected"));
+  EXPECT_THAT(damaged([](shm_can::Header& h) { h.abi_version = 99; }),
+              HasSubstr("abi_version is 99, expected 1"));
+  EXPECT_THAT(damaged([](shm_can::Header& h) { h.slot_bytes = 3; }), HasSubstr("slot_bytes is 3"));
+  EXPECT_THAT(damaged([](shm_can::Header& h) { h.capacity = 1000; }),
+              HasSubstr("capacity is 1000, expected a power of two"));
+  EXPECT_THAT(damaged([](shm_can::Header& h) { h.capacity = 8192; }), HasSubstr("segment size is"));
+  EXPECT_THAT(damaged([](shm_can::Header& h) { h.max_endpoints = 4; }),
+              HasSubstr("max_endpoints is 4"));
+  EXPECT_THAT(damaged([](shm_can::Header& h) { h.bitrate_bps = 0; }),
+              HasSubstr("bitrate_bps is 0"));
+  EXPECT_THAT(damaged([](shm_can::Header& h) { h.state.store(9); }), HasSubstr("state is 9"));
+  ShmCanPort::remove(bus.str());
+  write_segment(bus.str(), good.data(), 100);
+  EXPECT_THAT(open_error(bus.str()), HasSubstr("segment size is 100 bytes"));
+}
+
+TEST(ShmCanPort, MismatchedOptionsAndBadNamesAreErrors) {
+  BusName bus("mismatch");
+  ShmCanPort first(bus.str());
+  ShmCanOptions slow;
+  slow.bus.bitrate_bps = 500'000;
+  EXPECT_THAT(open_error(bus.str(), slow),
+              HasSubstr("the bus exists with bitrate_bps = 1000000, this endpoint is configured "
+                        "with 500000"));
+  EXPECT_THAT(open_error(""), HasSubstr("shm:: bad shared-memory bus name"));
+  EXPECT_THAT(open_error("a/b"), HasSubstr("shm:a/b: bad shared-memory bus name"));
+  ShmCanOptions odd;
+  odd.ring_frames = 1000;
+  EXPECT_THAT(open_error(bus.str() + "x", odd), HasSubstr("ring_frames is 1000"));
+}
+
+TEST(ShmCanPort, FullEndpointTableIsAnError) {
+  BusName bus("full");
+  std::vector<std::unique_ptr<ShmCanPort>> ports;
+  for (std::size_t i = 0; i < ShmCanPort::kMaxEndpoints; ++i) {
+    ports.push_back(std::make_unique<ShmCanPort>(bus.str()));
+  }
+  EXPECT_THAT(open_error(bus.str()), HasSubstr("all 32 endpoints of the bus are in use"));
+  ports.pop_back();
+  EXPECT_NO_THROW(ShmCanPort again(bus.str()));
+}
+
+TEST(ShmCanPort, SegmentIsPrivateToTheUser) {
+  BusName bus("mode");
+  ShmCanPort port(bus.str());
+  struct stat st {};
+  ASSERT_EQ(::stat(("/dev/shm/" + bus.str()).c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+}
+
+}  // namespace
+}  // namespace teleassist::drivers
