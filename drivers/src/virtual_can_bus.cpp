@@ -76,6 +76,13 @@ std::unique_ptr<VirtualCanPort> VirtualCanBus::open_port(CanEndpointOptions opti
   return port;
 }
 
+std::unique_ptr<VirtualCanPort> VirtualCanBus::open_shared_port(
+    const std::shared_ptr<VirtualCanBus>& bus, CanEndpointOptions options) {
+  auto port = bus->open_port(options);
+  port->owner_ = bus;
+  return port;
+}
+
 void VirtualCanBus::detach(VirtualCanPort* port) noexcept {
   ports_.erase(std::remove(ports_.begin(), ports_.end(), port), ports_.end());
   for (std::size_t i = 0; i < pending_count_; ++i) {

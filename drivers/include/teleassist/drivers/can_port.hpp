@@ -68,7 +68,7 @@ class CanPort {
   // Non-RT. Replaces the receive filters (kernel CAN_RAW_FILTER semantics, see CanFilter; an
   // empty list receives nothing, the default after opening is one accept-all filter) and the
   // error-frame subscription. Throws std::invalid_argument for more than kCanMaxFilters
-  // filters and std::system_error when the kernel refuses them. Ports without filtering
+  // filters and std::runtime_error when the kernel refuses them. Ports without filtering
   // (test doubles) return false and keep receiving everything.
   virtual bool set_filters(std::span<const CanFilter> filters,
                            std::uint32_t error_mask = kCanErrAllClasses) {

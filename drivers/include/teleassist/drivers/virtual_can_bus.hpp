@@ -59,6 +59,9 @@ class VirtualCanBus {
   // Non-RT. A new endpoint; the bus must outlive it. Throws std::length_error beyond
   // kMaxEndpoints.
   [[nodiscard]] std::unique_ptr<VirtualCanPort> open_port(CanEndpointOptions options = {});
+  // Non-RT. Like open_port(), and the port keeps the bus alive (what `mem:` URIs use).
+  [[nodiscard]] static std::unique_ptr<VirtualCanPort> open_shared_port(
+      const std::shared_ptr<VirtualCanBus>& bus, CanEndpointOptions options = {});
 
   // RT-safe fault injection. An error frame goes to every endpoint subscribed to its class.
   void inject_error_frame(const CanFrame& frame) noexcept;
@@ -142,6 +145,7 @@ class VirtualCanPort final : public CanPort {
   void push(const CanFrame& frame, std::int64_t t) noexcept;
 
   VirtualCanBus* bus_;
+  std::shared_ptr<VirtualCanBus> owner_;  // set by open_shared_port; destroyed after detach
   CanEndpointOptions options_;
   std::string uri_;
   CanFilterSet filters_;

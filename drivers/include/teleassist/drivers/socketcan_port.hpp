@@ -1,0 +1,65 @@
+#pragma once
+// Linux SocketCAN raw socket (`socketcan:IFACE`) [DESIGN §5]: the port on the robot.
+// PF_CAN/SOCK_RAW/CAN_RAW, non-blocking, bound to the interface by index. Receive filters map to
+// CAN_RAW_FILTER, the error subscription to CAN_RAW_ERR_FILTER; error frames are decoded into
+// state() and counters() (apply_can_error_frame). CAN FD frames are enabled with
+// CAN_RAW_FD_FRAMES when the bus has a data bit rate. ENOBUFS/EAGAIN on send (the interface's TX
+// queue, txqueuelen, is full) is `busy`, never a wait. RX timestamps come from SO_TIMESTAMPNS
+// (CLOCK_REALTIME in the kernel) and are converted to CLOCK_MONOTONIC with an offset measured
+// when the port is opened (docs/can.md).
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "teleassist/drivers/can_filter.hpp"
+#include "teleassist/drivers/can_port.hpp"
+
+namespace teleassist::drivers {
+
+struct SocketCanOptions {
+  bool fd = false;           // CAN_RAW_FD_FRAMES
+  int rcvbuf_bytes = 0;      // SO_RCVBUF; 0 = kernel default
+  bool receive_own = false;  // CAN_RAW_RECV_OWN_MSGS
+};
+
+class SocketCanPort final : public CanPort {
+ public:
+  // Non-RT. Opens and binds the raw socket. Throws std::runtime_error whose message names the
+  // URI, the failing call and errno: "socketcan:can0: socket(PF_CAN, SOCK_RAW, CAN_RAW)
+  // failed: Address family not supported by protocol (errno 97) — AF_CAN not available in
+  // this kernel (modprobe can-raw; docs/can.md)", or "socketcan:can7: if_nametoindex("can7")
+  // failed: No such device (errno 19) — no such CAN interface …". set_filters() throws the
+  // same way when the kernel refuses the filters.
+  explicit SocketCanPort(std::string_view interface, const SocketCanOptions& options = {});
+  ~SocketCanPort() override;
+  SocketCanPort(const SocketCanPort&) = delete;
+  SocketCanPort& operator=(const SocketCanPort&) = delete;
+  SocketCanPort(SocketCanPort&&) = delete;
+  SocketCanPort& operator=(SocketCanPort&&) = delete;
+
+  CanIo send(const CanFrame& frame) noexcept override;
+  CanIo receive(CanFrame& frame) noexcept override;
+  [[nodiscard]] CanBusState state() const noexcept override { return state_; }
+  [[nodiscard]] CanPortCounters counters() const noexcept override { return counters_; }
+  [[nodiscard]] bool fd_enabled() const noexcept override { return options_.fd; }
+  [[nodiscard]] std::string_view uri() const noexcept override { return uri_; }
+  bool set_filters(std::span<const CanFilter> filters,
+                   std::uint32_t error_mask = kCanErrAllClasses) override;
+
+  [[nodiscard]] int native_handle() const noexcept { return fd_; }
+
+  // Non-RT. Whether socket(PF_CAN, SOCK_RAW, CAN_RAW) works here; the reason when not.
+  [[nodiscard]] static bool available(std::string* reason = nullptr);
+
+ private:
+  std::string uri_;
+  SocketCanOptions options_;
+  int fd_ = -1;
+  std::int64_t realtime_to_monotonic_ns_ = 0;
+  CanBusState state_ = CanBusState::error_active;
+  CanPortCounters counters_;
+};
+
+}  // namespace teleassist::drivers
