@@ -65,3 +65,252 @@ agreement:                        # agreement criterion and correction, AGR §2.
     axes: [x, y, z]
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]   # AGR §3.1, per axis
     lowpass_hz: 8.0               # AGR §3.1
+
+can:                              # DESIGN §5; load model and set-up in docs/can.md
+  # Worst-case bit stuffing at 1 Mbit/s and 1 kHz: a drive costs 325 µs per cycle (RPDO1 6 B,
+  # TPDO1 6 B, TPDO2 4 B), the SYNC 55 µs, a JR3 270 µs (FORCES + MOMENTS). Two drives on one
+  # bus would be 70.5 %, so every joint has its own bus and the wrist bus also carries the JR3
+  # (65.1 %); the other buses run at 38.1 %. On the robot use socketcan:canN URIs instead.
+  buses:
+    - name: master0                 # master joint 0
+      uri: shm:teleassist-can0
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: master1                 # master joint 1
+      uri: shm:teleassist-can1
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: master2                 # master joint 2
+      uri: shm:teleassist-can2
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: master3                 # master joint 3
+      uri: shm:teleassist-can3
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: master4                 # master joint 4
+      uri: shm:teleassist-can4
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: master5                 # master joint 5
+      uri: shm:teleassist-can5
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: master6                 # master joint 6 + master JR3
+      uri: shm:teleassist-can6
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: slave0                 # slave joint 0
+      uri: shm:teleassist-can7
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: slave1                 # slave joint 1
+      uri: shm:teleassist-can8
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: slave2                 # slave joint 2
+      uri: shm:teleassist-can9
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: slave3                 # slave joint 3
+      uri: shm:teleassist-can10
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: slave4                 # slave joint 4
+      uri: shm:teleassist-can11
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: slave5                 # slave joint 5
+      uri: shm:teleassist-can12
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: slave6                 # slave joint 6 + slave JR3
+      uri: shm:teleassist-can13
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+  drives:                         # CiA 402, CSP mode; node ID = joint + 1
+    - device: master
+      joint: 0
+      bus: master0
+      node_id: 1
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: master
+      joint: 1
+      bus: master1
+      node_id: 2
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: master
+      joint: 2
+      bus: master2
+      node_id: 3
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: master
+      joint: 3
+      bus: master3
+      node_id: 4
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: master
+      joint: 4
+      bus: master4
+      node_id: 5
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: master
+      joint: 5
+      bus: master5
+      node_id: 6
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: master
+      joint: 6
+      bus: master6
+      node_id: 7
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: slave
+      joint: 0
+      bus: slave0
+      node_id: 1
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: slave
+      joint: 1
+      bus: slave1
+      node_id: 2
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: slave
+      joint: 2
+      bus: slave2
+      node_id: 3
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: slave
+      joint: 3
+      bus: slave3
+      node_id: 4
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: slave
+      joint: 4
+      bus: slave4
+      node_id: 5
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: slave
+      joint: 5
+      bus: slave5
+      node_id: 6
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: slave
+      joint: 6
+      bus: slave6
+      node_id: 7
+      counts_per_unit: 100000.0    # encoder counts per rad
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+  jr3:
+    - device: master
+      bus: master6
+      node_id: 16                # differs from the drive node IDs on the bus (DESIGN §5)
+      cutoff_hz: 100.0            # firmware low-pass
+      sample_period_s: 0.001      # START_ASYNC, 1 kHz: FORCES + MOMENTS every ms
+      ack_timeout_s: 0.1
+      settle_s: 0.5               # wait after start before ZERO_OFFS
+      stale_cycles: 5
+    - device: slave
+      bus: slave6
+      node_id: 16                # differs from the drive node IDs on the bus (DESIGN §5)
+      cutoff_hz: 100.0            # firmware low-pass
+      sample_period_s: 0.001      # START_ASYNC, 1 kHz: FORCES + MOMENTS every ms
+      ack_timeout_s: 0.1
+      settle_s: 0.5               # wait after start before ZERO_OFFS
+      stale_cycles: 5

@@ -59,3 +59,59 @@ agreement:
     axes: [x]
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]
     lowpass_hz: 8.0
+
+can:                              # DESIGN §5; load model and set-up in docs/can.md
+  # Worst-case bit stuffing at 1 Mbit/s and 1 kHz: drive 325 µs + SYNC 55 µs + JR3 270 µs =
+  # 65.1 % per bus. All four devices on one bus would need 124 %, so each device has its own
+  # bus with its JR3. On the robot use socketcan:canN URIs instead.
+  buses:
+    - name: master                 # master device + its JR3
+      uri: shm:teleassist-can0
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+    - name: slave                 # slave device + its JR3
+      uri: shm:teleassist-can1
+      bitrate_bps: 1000000        # nominal bit rate; the bit-time budget uses it
+      data_bitrate_bps: 0         # classic CAN
+      rx_queue_frames: 256        # userspace bus RX queue per endpoint
+      tx_queue_frames: 64         # userspace bus TX backlog before send() is busy
+      socket_rcvbuf_bytes: 0      # SocketCAN SO_RCVBUF; 0 = kernel default
+  drives:                         # CiA 402, CSP mode, one prismatic joint per device
+    - device: master
+      joint: 0
+      bus: master
+      node_id: 1
+      counts_per_unit: 1000000.0    # encoder counts per m
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+    - device: slave
+      joint: 0
+      bus: slave
+      node_id: 1
+      counts_per_unit: 1000000.0    # encoder counts per m
+      heartbeat_period_s: 0.1     # 0x1017 producer time
+      heartbeat_timeout_s: 0.25   # no heartbeat this long = heartbeat loss (safe stop)
+      sdo_timeout_s: 0.1
+      stale_cycles: 5             # no TPDO for 5 cycles = stale
+  jr3:
+    - device: master
+      bus: master
+      node_id: 16                # differs from the drive node IDs on the bus (DESIGN §5)
+      cutoff_hz: 100.0            # firmware low-pass
+      sample_period_s: 0.001      # START_ASYNC, 1 kHz: FORCES + MOMENTS every ms
+      ack_timeout_s: 0.1
+      settle_s: 0.5               # wait after start before ZERO_OFFS
+      stale_cycles: 5
+    - device: slave
+      bus: slave
+      node_id: 16                # differs from the drive node IDs on the bus (DESIGN §5)
+      cutoff_hz: 100.0            # firmware low-pass
+      sample_period_s: 0.001      # START_ASYNC, 1 kHz: FORCES + MOMENTS every ms
+      ack_timeout_s: 0.1
+      settle_s: 0.5               # wait after start before ZERO_OFFS
+      stale_cycles: 5

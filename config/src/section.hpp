@@ -117,6 +117,13 @@ class YamlWriter {
     line(fmt::format("{}: {}", key, text), comment);
   }
   void comment(std::string_view text) { line(fmt::format("# {}", text), {}); }
+  // One element of a block sequence of maps: "- key: text", later keys indented under it
+  // until end_item().
+  void item(std::string_view key, const std::string& text, std::string_view comment = {}) {
+    line(fmt::format("- {}: {}", key, text), comment);
+    ++depth_;
+  }
+  void end_item() { --depth_; }
   [[nodiscard]] std::string str() && { return std::move(out_); }
 
  private:
@@ -141,5 +148,8 @@ using SectionWriter = void (*)(const Configuration&, YamlWriter&);
 
 // Sections defined in their own section_<key>.cpp (scenario, recognition and agreement live in
 // loader.cpp). Add one pair per new section here and one row in kSections.
+
+void load_can(MapReader& m, Configuration& c, const LoadContext& context);  // section_can.cpp
+void write_can(const Configuration& c, YamlWriter& w);
 
 }  // namespace teleassist::config::detail

@@ -1,0 +1,227 @@
+// The `can` section [DESIGN §5]: CAN buses and the JR3 sensors and CiA 402 drives on them.
+#include <fmt/format.h>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "section.hpp"
+
+namespace teleassist::config::detail {
+
+namespace {
+
+constexpr std::string_view kUriExpectation = "socketcan:IFACE, shm:NAME or mem:NAME";
+
+// What is wrong with a bus URI, or empty when it is fine.
+std::string check_uri(std::string_view uri) {
+  const auto colon = uri.find(':');
+  if (colon == std::string_view::npos) return "no scheme";
+  const std::string_view scheme = uri.substr(0, colon);
+  const std::string_view name = uri.substr(colon + 1);
+  if (scheme != "socketcan" && scheme != "shm" && scheme != "mem") {
+    return fmt::format("the unknown scheme '{}'", scheme);
+  }
+  if (name.empty()) return "an empty name";
+  if (name.find('/') != std::string_view::npos) return "a '/' in the name";
+  if (scheme == "socketcan" && name.size() > 15) return "an interface name longer than 15";
+  return {};
+}
+
+// Sequence elements as maps (non-maps are reported and skipped).
+std::vector<MapReader> element_maps(MapReader& m, std::string_view key) {
+  std::vector<MapReader> out;
+  auto node = m.optional(key);
+  if (!node) return out;
+  auto elements = node->elements();
+  if (!elements) return out;
+  for (const auto& e : *elements) {
+    if (auto map = e.as_map()) out.push_back(std::move(*map));
+  }
+  return out;
+}
+
+const CanBusParameters* find_bus(const CanParameters& can, const std::string& name) {
+  for (const auto& b : can.buses) {
+    if (b.name == name) return &b;
+  }
+  return nullptr;
+}
+
+std::string bus_names(const CanParameters& can) {
+  std::string out;
+  for (const auto& b : can.buses) out += (out.empty() ? "" : ", ") + b.name;
+  return out.empty() ? "(no buses defined)" : out;
+}
+
+void load_bus_reference(MapReader& m, const CanParameters& can, std::string& bus) {
+  if (!m.require("bus", bus)) return;
+  if (find_bus(can, bus) == nullptr) {
+    m.error("bus", fmt::format("the name of a bus in can.buses ({})", bus_names(can)),
+            fmt::format("'{}'", bus));
+  }
+}
+
+constexpr Range kNodeId = Range::closed(1, 127);
+constexpr Range kStaleCycles = Range::closed(1, 1000);
+
+}  // namespace
+
+void load_can(MapReader& m, Configuration& c, const LoadContext&) {
+  CanParameters& can = c.can;
+  std::vector<MapReader> bus_maps = element_maps(m, "buses");
+  for (auto& b : bus_maps) {
+    CanBusParameters bus;
+    if (b.require("name", bus.name) && bus.name.empty()) b.error("name", "a non-empty name");
+    if (b.require("uri", bus.uri)) {
+      if (const std::string problem = check_uri(bus.uri); !problem.empty()) {
+        b.error("uri", fmt::format("a bus URI {}", kUriExpectation),
+                fmt::format("'{}' with {}", bus.uri, problem));
+      }
+    }
+    b.get("bitrate_bps", bus.bitrate_bps, Range::closed(10'000, 1'000'000));
+    if (b.get("data_bitrate_bps", bus.data_bitrate_bps, Range::closed(0, 8'000'000)) &&
+        bus.data_bitrate_bps != 0 && bus.data_bitrate_bps < bus.bitrate_bps) {
+      b.error("data_bitrate_bps",
+              fmt::format("0 (classic CAN) or a CAN FD data bit rate >= bitrate_bps ({})",
+                          bus.bitrate_bps));
+    }
+    b.get("rx_queue_frames", bus.rx_queue_frames, Range::closed(8, 65536));
+    b.get("tx_queue_frames", bus.tx_queue_frames, Range::closed(1, 4096));
+    b.get("socket_rcvbuf_bytes", bus.socket_rcvbuf_bytes, Range::closed(0, 64 << 20));
+    for (const auto& other : can.buses) {
+      if (other.name == bus.name) {
+        b.error("name", "each bus name at most once", fmt::format("'{}' again", bus.name));
+      } else if (other.uri == bus.uri) {
+        b.error("uri", fmt::format("a URI no other bus uses (bus '{}' has it)", other.name),
+                fmt::format("'{}'", bus.uri));
+      }
+    }
+    can.buses.push_back(std::move(bus));
+  }
+
+  std::vector<MapReader> drive_maps = element_maps(m, "drives");
+  for (auto& d : drive_maps) {
+    DriveParameters drive;
+    d.require_enum("device", drive.device, kDeviceRoleNames);
+    d.require("joint", drive.joint, Range::closed(0, 9));
+    load_bus_reference(d, can, drive.bus);
+    const bool node_ok = d.require("node_id", drive.node_id, kNodeId);
+    d.get("counts_per_unit", drive.counts_per_unit, kPositive);
+    // 0x1017 producer heartbeat time is a uint16 in ms.
+    d.get("heartbeat_period_s", drive.heartbeat_period_s, Range::closed(0.001, 65.535));
+    if (d.get("heartbeat_timeout_s", drive.heartbeat_timeout_s, Range::open_closed(0.0, 600.0)) &&
+        !(drive.heartbeat_timeout_s > drive.heartbeat_period_s)) {
+      d.error("heartbeat_timeout_s",
+              fmt::format("a timeout > heartbeat_period_s ({} s)", drive.heartbeat_period_s));
+    }
+    d.get("sdo_timeout_s", drive.sdo_timeout_s, Range::open_closed(0.0, 10.0));
+    d.get("stale_cycles", drive.stale_cycles, kStaleCycles);
+    for (const auto& other : can.drives) {
+      if (node_ok && other.bus == drive.bus && other.node_id == drive.node_id) {
+        d.error("node_id",
+                fmt::format("a node ID unique on bus '{}' (another drive has it)", drive.bus),
+                fmt::format("{}", drive.node_id));
+      }
+      if (other.device == drive.device && other.joint == drive.joint) {
+        d.error("joint",
+                fmt::format("one drive per joint of the {} device", to_string(drive.device)),
+                fmt::format("joint {} again", drive.joint));
+      }
+    }
+    can.drives.push_back(std::move(drive));
+  }
+
+  std::vector<MapReader> jr3_maps = element_maps(m, "jr3");
+  for (auto& j : jr3_maps) {
+    Jr3Parameters jr3;
+    j.require_enum("device", jr3.device, kDeviceRoleNames);
+    load_bus_reference(j, can, jr3.bus);
+    const bool node_ok = j.require("node_id", jr3.node_id, kNodeId);
+    // The cutoff is sent in units of 0.01 Hz as a uint16.
+    j.get("cutoff_hz", jr3.cutoff_hz, Range::open_closed(0.0, 655.35));
+    // START_ASYNC period is a uint32 in µs; faster than 10 kHz the firmware cannot deliver.
+    j.get("sample_period_s", jr3.sample_period_s, Range::closed(1.0e-4, 1.0));
+    j.get("ack_timeout_s", jr3.ack_timeout_s, Range::open_closed(0.0, 10.0));
+    j.get("settle_s", jr3.settle_s, Range::closed(0.0, 60.0));
+    j.get("stale_cycles", jr3.stale_cycles, kStaleCycles);
+    if (node_ok) {
+      // DESIGN §5: the JR3 IDs (opcode + node) overlap the CANopen function codes.
+      for (const auto& drive : can.drives) {
+        if (drive.bus == jr3.bus && drive.node_id == jr3.node_id) {
+          j.error("node_id",
+                  fmt::format("a node ID different from every drive on bus '{}' (JR3 frame IDs "
+                              "overlap the CANopen function codes; the {} joint {} drive has it)",
+                              jr3.bus, to_string(drive.device), drive.joint),
+                  fmt::format("{}", jr3.node_id));
+        }
+      }
+      for (const auto& other : can.jr3) {
+        if (other.bus == jr3.bus && other.node_id == jr3.node_id) {
+          j.error("node_id",
+                  fmt::format("a node ID unique on bus '{}' (another JR3 has it)", jr3.bus),
+                  fmt::format("{}", jr3.node_id));
+        }
+      }
+    }
+    can.jr3.push_back(std::move(jr3));
+  }
+
+  for (auto& map : bus_maps) map.finish();
+  for (auto& map : drive_maps) map.finish();
+  for (auto& map : jr3_maps) map.finish();
+}
+
+void write_can(const Configuration& c, YamlWriter& w) {
+  const CanParameters& can = c.can;
+  const auto integer = [](auto v) { return fmt::format("{}", v); };
+  if (can.buses.empty()) {
+    w.comment("buses: none configured");
+  } else {
+    w.begin("buses");
+    for (const auto& b : can.buses) {
+      w.item("name", quoted(b.name));
+      w.value("uri", quoted(b.uri), kUriExpectation);
+      w.value("bitrate_bps", integer(b.bitrate_bps), "bit/s, [10000, 1000000]");
+      w.value("data_bitrate_bps", integer(b.data_bitrate_bps), "bit/s, 0 = classic CAN");
+      w.value("rx_queue_frames", integer(b.rx_queue_frames), "[8, 65536]");
+      w.value("tx_queue_frames", integer(b.tx_queue_frames), "[1, 4096]");
+      w.value("socket_rcvbuf_bytes", integer(b.socket_rcvbuf_bytes), "0 = kernel default");
+      w.end_item();
+    }
+    w.end();
+  }
+  if (!can.drives.empty()) {
+    w.begin("drives", "CiA 402 over CANopen");
+    for (const auto& d : can.drives) {
+      w.item("device", std::string(to_string(d.device)), "master | slave");
+      w.value("joint", integer(d.joint), "0-based, [0, 9]");
+      w.value("bus", quoted(d.bus));
+      w.value("node_id", integer(d.node_id), "[1, 127], unique per bus");
+      w.value("counts_per_unit", number(d.counts_per_unit), "counts/rad or counts/m, > 0");
+      w.value("heartbeat_period_s", number(d.heartbeat_period_s), "s, [0.001, 65.535]");
+      w.value("heartbeat_timeout_s", number(d.heartbeat_timeout_s), "s, > heartbeat_period_s");
+      w.value("sdo_timeout_s", number(d.sdo_timeout_s), "s, (0, 10]");
+      w.value("stale_cycles", integer(d.stale_cycles), "[1, 1000]");
+      w.end_item();
+    }
+    w.end();
+  }
+  if (!can.jr3.empty()) {
+    w.begin("jr3", "JR3 Mbed CAN firmware");
+    for (const auto& j : can.jr3) {
+      w.item("device", std::string(to_string(j.device)), "master | slave");
+      w.value("bus", quoted(j.bus));
+      w.value("node_id", integer(j.node_id), "[1, 127], differs from the drives on the bus");
+      w.value("cutoff_hz", number(j.cutoff_hz), "Hz, (0, 655.35]");
+      w.value("sample_period_s", number(j.sample_period_s), "s, [0.0001, 1]");
+      w.value("ack_timeout_s", number(j.ack_timeout_s), "s, (0, 10]");
+      w.value("settle_s", number(j.settle_s), "s, [0, 60]");
+      w.value("stale_cycles", integer(j.stale_cycles), "[1, 1000]");
+      w.end_item();
+    }
+    w.end();
+  }
+}
+
+}  // namespace teleassist::config::detail
