@@ -124,8 +124,9 @@ bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& 
   std::size_t i = 0;
   std::int64_t sec = 0;
   while (i < rest.size() && rest[i] >= '0' && rest[i] <= '9') {
-    if (i >= 12) return fail("at most 12 digits of seconds in the timestamp", rest);
     sec = sec * 10 + (rest[i] - '0');
+    // Nanoseconds in an int64 reach 9223372036 s (year 2262).
+    if (sec > 9'000'000'000) return fail("at most 9000000000 seconds in the timestamp", rest);
     ++i;
   }
   if (i == 0) return fail("the seconds of the timestamp (decimal digits)", rest);
