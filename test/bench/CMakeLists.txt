@@ -3,3 +3,6 @@ find_package(benchmark REQUIRED)
 add_executable(bench_hmm bench_hmm.cpp)
 target_link_libraries(bench_hmm PRIVATE teleassist::classifier_service teleassist_ghmm teleassist_test_support
   teleassist_warnings benchmark::benchmark)
+# CAN userspace buses: shm throughput and one-way latency between two processes (fork).
+add_executable(bench_can_bus bench_can_bus.cpp)
+target_link_libraries(bench_can_bus PRIVATE teleassist::drivers teleassist_warnings)
