@@ -130,7 +130,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         Malformed{"1.000000) can0 123#00", "expected '(' starting a timestamp"},
         Malformed{"(x.000000) can0 123#00", "expected the seconds of the timestamp"},
-        Malformed{"(1234567890123.000000) can0 123#00", "expected at most 9000000000 seconds in the timestamp"},
+        Malformed{"(1234567890123.000000) can0 123#00",
+                  "expected at most 9000000000 seconds in the timestamp"},
         Malformed{"(1,000000) can0 123#00", "expected '.' after the seconds, got ',000000)"},
         Malformed{"(1.00000) can0 123#00", "expected 6 digits of microseconds"},
         Malformed{"(1.0000001) can0 123#00", "expected ')' closing the timestamp"},
