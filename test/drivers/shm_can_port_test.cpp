@@ -9,8 +9,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -220,6 +222,48 @@ TEST(ShmCanPort, SendAndReceiveDoNotAllocate) {
     EXPECT_EQ(counter.count(), 0u);
   }
   EXPECT_EQ(got, 1000u);
+}
+
+// Several senders at once (threads here, processes in production): each sender's frames
+// arrive in order, none is lost while the ring holds them all (the MPMC path of the ring).
+TEST(ShmCanPort, ConcurrentSendersKeepTheirOrder) {
+  BusName bus("threads");
+  constexpr std::uint32_t kSenders = 3;
+  constexpr std::uint32_t kFrames = 4000;
+  ShmCanOptions o = no_budget();
+  o.ring_frames = 16384;
+  o.bus.rx_queue_frames = 16384;
+  ShmCanPort rx(bus.str(), o);
+  std::vector<std::unique_ptr<ShmCanPort>> ports;
+  for (std::uint32_t k = 0; k < kSenders; ++k) {
+    ports.push_back(std::make_unique<ShmCanPort>(bus.str(), o));
+  }
+  std::vector<std::thread> threads;
+  for (std::uint32_t k = 0; k < kSenders; ++k) {
+    threads.emplace_back([&, k] {
+      for (std::uint32_t i = 0; i < kFrames; ++i) {
+        while (ports[k]->send(counted(0x100 + k, i)) != CanIo::ok) {
+        }
+      }
+    });
+  }
+  std::array<std::uint32_t, kSenders> next{};
+  std::uint32_t total = 0;
+  bool in_order = true;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (total < kSenders * kFrames && std::chrono::steady_clock::now() < deadline) {
+    CanFrame f;
+    if (rx.receive(f) != CanIo::ok) continue;
+    const std::uint32_t k = f.id - 0x100;
+    ASSERT_LT(k, kSenders);
+    in_order = in_order && count_of(f) == next[k];
+    ++next[k];
+    ++total;
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_TRUE(in_order);
+  EXPECT_EQ(total, kSenders * kFrames);
+  EXPECT_EQ(rx.counters().rx_dropped, 0u);
 }
 
 // Two processes, both sending 5000 frames at once and receiving the other's: order kept,
