@@ -287,19 +287,20 @@ void ShmCanPort::publish(const CanFrame& frame, std::uint64_t meta, std::int64_t
                          std::int64_t now) noexcept {
   const std::uint64_t s = header_->head.fetch_add(1, std::memory_order_acq_rel);
   Slot& slot = slots_[s & mask_];
-  // Seqlock write: mark, fence, payload, publish.
+  // Seqlock write: mark, payload, publish. The payload stores are release stores, so a reader
+  // that sees any of them (acquire) also sees the mark and detects the overwrite; no fences
+  // (ThreadSanitizer does not model them). On x86-64 all of these are plain moves.
   slot.seq.store(shm_can::kWriting | (static_cast<std::uint64_t>(index_) << shm_can::kWriterShift) |
                      ((s + 1) & shm_can::kSeqMask),
                  std::memory_order_relaxed);
-  std::atomic_thread_fence(std::memory_order_release);
   std::uint64_t words[shm_can::kFrameWords];
   std::memcpy(words, &frame, sizeof(frame));
   for (std::size_t i = 0; i < shm_can::kFrameWords; ++i) {
-    slot.words[i].store(words[i], std::memory_order_relaxed);
+    slot.words[i].store(words[i], std::memory_order_release);
   }
-  slot.meta.store(meta, std::memory_order_relaxed);
-  slot.sent_ns.store(now, std::memory_order_relaxed);
-  slot.visible_ns.store(visible_ns, std::memory_order_relaxed);
+  slot.meta.store(meta, std::memory_order_release);
+  slot.sent_ns.store(now, std::memory_order_release);
+  slot.visible_ns.store(visible_ns, std::memory_order_release);
   slot.seq.store(s + 1, std::memory_order_release);
 }
 
@@ -418,12 +419,12 @@ CanIo ShmCanPort::receive(CanFrame& frame) noexcept {
     stall_since_ns_ = -1;
     std::uint64_t words[shm_can::kFrameWords];
     for (std::size_t i = 0; i < shm_can::kFrameWords; ++i) {
-      words[i] = slot.words[i].load(std::memory_order_relaxed);
+      words[i] = slot.words[i].load(std::memory_order_acquire);
     }
-    const std::uint64_t meta = slot.meta.load(std::memory_order_relaxed);
-    const std::int64_t sent = slot.sent_ns.load(std::memory_order_relaxed);
-    const std::int64_t visible = slot.visible_ns.load(std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_acquire);
+    const std::uint64_t meta = slot.meta.load(std::memory_order_acquire);
+    const std::int64_t sent = slot.sent_ns.load(std::memory_order_acquire);
+    const std::int64_t visible = slot.visible_ns.load(std::memory_order_acquire);
+    // The acquire loads keep this re-check after them (seqlock read).
     if (slot.seq.load(std::memory_order_relaxed) != s1) continue;  // torn: re-examine
     if (visible > now) return CanIo::empty;  // delayed by the budget; later frames wait too
     ++cursor_;
