@@ -221,6 +221,7 @@ ShmCanPort::ShmCanPort(std::string_view name, const ShmCanOptions& options, CanC
     if ((pid == 0 || !process_alive(pid)) &&
         e.pid.compare_exchange_strong(pid, me, std::memory_order_acq_rel)) {
       e.generation.fetch_add(1, std::memory_order_relaxed);
+      e.reserving.store(0, std::memory_order_relaxed);
       e.heartbeat_ns.store(clock_->now_ns(), std::memory_order_relaxed);
       index_ = i;
       attached = true;
@@ -285,14 +286,18 @@ std::vector<ShmCanEndpointInfo> ShmCanPort::endpoints() const {
 
 void ShmCanPort::publish(const CanFrame& frame, std::uint64_t meta, std::int64_t visible_ns,
                          std::int64_t now) noexcept {
-  const std::uint64_t s = header_->head.fetch_add(1, std::memory_order_acq_rel);
+  // `reserving` is up from before the reservation until the slot is marked (see receive()).
+  std::atomic<std::uint32_t>& reserving = header_->endpoints[index_].reserving;
+  reserving.store(1, std::memory_order_seq_cst);
+  const std::uint64_t s = header_->head.fetch_add(1, std::memory_order_seq_cst);
   Slot& slot = slots_[s & mask_];
   // Seqlock write: mark, payload, publish. The payload stores are release stores, so a reader
   // that sees any of them (acquire) also sees the mark and detects the overwrite; no fences
   // (ThreadSanitizer does not model them). On x86-64 all of these are plain moves.
   slot.seq.store(shm_can::kWriting | (static_cast<std::uint64_t>(index_) << shm_can::kWriterShift) |
                      ((s + 1) & shm_can::kSeqMask),
-                 std::memory_order_relaxed);
+                 std::memory_order_seq_cst);
+  reserving.store(0, std::memory_order_release);
   std::uint64_t words[shm_can::kFrameWords];
   std::memcpy(words, &frame, sizeof(frame));
   for (std::size_t i = 0; i < shm_can::kFrameWords; ++i) {
@@ -361,6 +366,15 @@ void ShmCanPort::set_bus_state(CanBusState state) noexcept {
   publish(make_can_state_frame(state), index_ | shm_can::kToAll, now, now);
 }
 
+bool ShmCanPort::live_reserver() const noexcept {
+  for (std::size_t i = 0; i < kMaxEndpoints; ++i) {
+    const shm_can::Endpoint& e = header_->endpoints[i];
+    if (e.reserving.load(std::memory_order_seq_cst) == 0) continue;
+    if (process_alive(e.pid.load(std::memory_order_acquire))) return true;
+  }
+  return false;
+}
+
 bool ShmCanPort::writer_dead(std::uint64_t marker) const noexcept {
   const auto writer =
       static_cast<std::size_t>((marker >> shm_can::kWriterShift) & shm_can::kWriterMask);
@@ -375,7 +389,7 @@ CanIo ShmCanPort::receive(CanFrame& frame) noexcept {
   const std::uint64_t rx_bound =
       options_.bus.rx_queue_frames < capacity ? options_.bus.rx_queue_frames : capacity;
   for (;;) {
-    const std::uint64_t head = header_->head.load(std::memory_order_acquire);
+    const std::uint64_t head = header_->head.load(std::memory_order_seq_cst);
     if (cursor_ >= head) return CanIo::empty;
     if (head - cursor_ > rx_bound) {
       // Queue overflow: the oldest frames are lost (see docs/can.md: ring order, oldest first).
@@ -400,7 +414,17 @@ CanIo ShmCanPort::receive(CanFrame& frame) noexcept {
         ++cursor_;
         continue;
       }
-      // Reserved but not (completely) written yet: wait, unless the writer died or stalls.
+      // Reserved but not (completely) written yet: wait for a live writer, skip a dead one.
+      // Without the writing mark the reserver is one of the endpoints whose `reserving` flag
+      // is up (set before its fetch_add on head); if no live endpoint has it up, the reserver
+      // died between fetch_add and marking.
+      if (!writing && !live_reserver()) {
+        if (slot.seq.load(std::memory_order_acquire) != s1) continue;  // it just arrived
+        ++counters_.rx_dropped;
+        ++cursor_;
+        stall_since_ns_ = -1;
+        continue;
+      }
       if (writing && writer_dead(s1)) {
         ++counters_.rx_dropped;
         ++cursor_;

@@ -356,28 +356,42 @@ TEST(ShmCanPort, CrashedWriterIsSkippedAndItsEntryReused) {
   EXPECT_EQ(c.endpoint_index(), crashed_index);
 }
 
-// A writer that reserved a slot and stalled before marking it: skipped after the timeout.
-TEST(ShmCanPort, StalledReservationIsSkippedAfterTheTimeout) {
+// A reservation without a writing mark: skipped at once when no live endpoint is reserving
+// (the reserver died between fetch_add and marking), waited for while one is (up to the stall
+// timeout, for a writer that is stopped).
+TEST(ShmCanPort, UnmarkedReservationsAreSkippedOrWaitedFor) {
   BusName bus("stall");
   ManualCanClock clock(0);
   ShmCanOptions o = no_budget();
   o.stall_timeout_ns = 10 * kMs;
   ShmCanPort a(bus.str(), o, clock);
   ShmCanPort b(bus.str(), o, clock);
-  {
-    const int fd = ::shm_open(("/" + bus.str()).c_str(), O_RDWR, 0600);
-    void* map = ::mmap(nullptr, sizeof(shm_can::Header), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
-    ::close(fd);
-    static_cast<shm_can::Header*>(map)->head.fetch_add(1);
-    ::munmap(map, sizeof(shm_can::Header));
-  }
+  const int fd = ::shm_open(("/" + bus.str()).c_str(), O_RDWR, 0600);
+  void* map = ::mmap(nullptr, sizeof(shm_can::Header), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+  ::close(fd);
+  auto* header = static_cast<shm_can::Header*>(map);
+
+  header->head.fetch_add(1);  // nobody is reserving: a dead reserver
   ASSERT_EQ(a.send(counted(0x100, 1)), CanIo::ok);
   CanFrame f;
-  EXPECT_EQ(b.receive(f), CanIo::empty);
-  clock.advance_ns(11 * kMs);
-  EXPECT_EQ(b.receive(f), CanIo::ok);
+  ASSERT_EQ(b.receive(f), CanIo::ok);
   EXPECT_EQ(f.id, 0x100u);
   EXPECT_EQ(b.counters().rx_dropped, 1u);
+
+  header->endpoints[a.endpoint_index()].reserving.store(1);  // a live writer, not yet marked
+  header->head.fetch_add(1);
+  header->endpoints[a.endpoint_index()].reserving.store(0);
+  header->endpoints[b.endpoint_index()].reserving.store(1);  // (any live reserver holds readers)
+  ASSERT_EQ(a.send(counted(0x101, 2)), CanIo::ok);
+  EXPECT_EQ(b.receive(f), CanIo::empty);
+  clock.advance_ns(5 * kMs);
+  EXPECT_EQ(b.receive(f), CanIo::empty);
+  clock.advance_ns(6 * kMs);  // past the stall timeout
+  ASSERT_EQ(b.receive(f), CanIo::ok);
+  EXPECT_EQ(f.id, 0x101u);
+  EXPECT_EQ(b.counters().rx_dropped, 2u);
+  header->endpoints[b.endpoint_index()].reserving.store(0);
+  ::munmap(map, sizeof(shm_can::Header));
 }
 
 void write_segment(const std::string& name, const void* bytes, std::size_t size) {

@@ -35,6 +35,7 @@ struct alignas(64) Endpoint {
   std::atomic<std::int32_t> pid{0};  // 0 = free
   std::atomic<std::uint32_t> generation{0};
   std::atomic<std::int64_t> heartbeat_ns{0};
+  std::atomic<std::uint32_t> reserving{0};  // 1 while reserving a slot, until it is marked
 };
 
 struct alignas(64) Slot {

@@ -12,8 +12,8 @@
 // applying its filters. A receiver that falls behind by more than its RX queue length or the
 // ring capacity skips the oldest frames and counts them (rx_dropped, rx_overruns). Nothing ever
 // blocks or locks: a sender that dies half-way through a slot is detected by its PID (the
-// writing marker names its endpoint) and the slot is skipped; the crashed endpoint's table
-// entry is reused by the next process that attaches.
+// writing marker, or its `reserving` flag before the marker, names its endpoint) and the slot
+// is skipped; the crashed endpoint's table entry is reused by the next process that attaches.
 //
 // Time is CLOCK_MONOTONIC (shared by every process on the host) unless a test passes another
 // CanClock, which then must be the time base of every endpoint of the bus.
@@ -42,7 +42,9 @@ struct ShmCanOptions {
   CanBusOptions bus;               // checked against an existing segment
   CanEndpointOptions endpoint;     // this port
   std::size_t ring_frames = 4096;  // broadcast ring capacity (power of two) when creating
-  std::int64_t stall_timeout_ns = 50'000'000;  // skip a slot whose writer stalls this long
+  // Skip a slot whose live writer has not finished it for this long (a process stopped in a
+  // debugger or by SIGSTOP); a dead writer's slot is skipped at once.
+  std::int64_t stall_timeout_ns = 1'000'000'000;
 };
 
 struct ShmCanEndpointInfo {
@@ -97,6 +99,7 @@ class ShmCanPort final : public CanPort {
   void publish(const CanFrame& frame, std::uint64_t meta, std::int64_t visible_ns,
                std::int64_t now) noexcept;
   bool writer_dead(std::uint64_t marker) const noexcept;
+  bool live_reserver() const noexcept;
 
   std::string uri_;
   std::string name_;
