@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libghmm-dev
   rt-tests
+  can-utils
   clang-format clang-tidy
   python3 python3-matplotlib
 )

@@ -310,6 +310,7 @@ constexpr Section kSections[] = {
     {"devices", false, "DESIGN §4, docs/kinematics.md", load_devices, write_devices},
     {"safety", false, "DESIGN §4, docs/safety.md", load_safety, write_safety},
     {"runtime", false, "DESIGN §4, docs/realtime.md", load_runtime, write_runtime},
+    {"can", false, "DESIGN §5: buses, JR3 sensors, CiA 402 drives", load_can, write_can},
 };
 
 Configuration load_document(const YamlDocument& document, const std::filesystem::path& file) {

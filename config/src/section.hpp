@@ -119,6 +119,13 @@ class YamlWriter {
   void comment(std::string_view text) { line(fmt::format("# {}", text), {}); }
   // One element of a block sequence ("- text") under the current key.
   void item(const std::string& text) { line(fmt::format("- {}", text), {}); }
+  // One element of a block sequence of maps: "- key: text", later keys indented under it
+  // until end_item().
+  void item(std::string_view key, const std::string& text, std::string_view comment = {}) {
+    line(fmt::format("- {}: {}", key, text), comment);
+    ++depth_;
+  }
+  void end_item() { --depth_; }
   [[nodiscard]] std::string str() && { return std::move(out_); }
 
  private:
@@ -157,5 +164,8 @@ void load_control(MapReader& m, Configuration& c, const LoadContext& context);
 void write_control(const Configuration& c, YamlWriter& w);
 // Spectral radius of the exact ZOH mass-damper closed by a spring on the sampled position.
 double sampled_spring_spectral_radius(double mass, double damping, double stiffness, double period);
+
+void load_can(MapReader& m, Configuration& c, const LoadContext& context);  // section_can.cpp
+void write_can(const Configuration& c, YamlWriter& w);
 
 }  // namespace teleassist::config::detail

@@ -9,3 +9,6 @@ target_link_libraries(bench_hmm PRIVATE teleassist::classifier_service teleassis
 add_executable(bench_rt_runtime bench_rt_runtime.cpp)
 target_link_libraries(bench_rt_runtime PRIVATE teleassist::rt_core teleassist::counting_allocator
   fmt::fmt teleassist_warnings)
+# CAN userspace buses: shm throughput and one-way latency between two processes (fork).
+add_executable(bench_can_bus bench_can_bus.cpp)
+target_link_libraries(bench_can_bus PRIVATE teleassist::drivers teleassist_warnings)

@@ -165,7 +165,8 @@ TEST(ConfigLoader, UnknownTopLevelKey) {
   EXPECT_EQ(std::string(e.what()),
             file.string() +
                 ":3:1: agreemnt: expected one of the keys scenario, recognition, agreement, "
-                "control, devices, safety, runtime, got unknown key 'agreemnt' (did you mean 'agreement'?)");
+                "control, devices, safety, runtime, can, got unknown key 'agreemnt' (did you mean "
+                "'agreement'?)");
 }
 
 TEST(ConfigLoader, WrongType) {
@@ -263,10 +264,10 @@ TEST(ConfigLoader, ScenarioIsRequired) {
   EXPECT_THAT(inline_errors("scenario: {}\n"),
               ElementsAre("inline.yaml:1:11: scenario.name: expected hard_drive or "
                           "sliding_object_1dof, got nothing (required key is missing)"));
-  EXPECT_THAT(
-      inline_errors("- a\n"),
-      ElementsAre("inline.yaml:1:1: expected a map with the sections scenario, "
-                  "recognition, agreement, control, devices, safety, runtime, got a sequence of 1 element"));
+  EXPECT_THAT(inline_errors("- a\n"),
+              ElementsAre("inline.yaml:1:1: expected a map with the sections scenario, "
+                          "recognition, agreement, control, devices, safety, runtime, can, got a "
+                          "sequence of 1 element"));
 }
 
 TEST(ConfigLoader, PerSignalListsMustMatchTheSignalCount) {
