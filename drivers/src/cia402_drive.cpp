@@ -346,6 +346,8 @@ void Cia402Drive::restart() noexcept {
 }
 
 bool Cia402Drive::set_target(double position) noexcept {
+  // The bus may have gone off since the last cycle: such a target could only be sent late.
+  if (port_ != nullptr && port_->state() == CanBusState::bus_off) disturbance();
   if (!status_.live || !std::isfinite(position)) {
     ++status_.counters.setpoints_dropped;
     return false;
@@ -380,6 +382,7 @@ Cia402JointState Cia402Drive::joint_state() const noexcept {
 }
 
 void Cia402Drive::on_cycle(std::int64_t now_ns, CanPort& tx) noexcept {
+  port_ = &tx;
   status_.bus_off = tx.state() == CanBusState::bus_off;
   if (status_.bus_off) {
     ++status_.counters.bus_off_cycles;

@@ -187,6 +187,7 @@ class Cia402Drive final : public CanNode {
   std::int32_t hold_counts_ = 0;
   int fault_reset_cycle_ = 0;
   bool valid_ = false;
+  const CanPort* port_ = nullptr;  // the port of the last on_cycle, for its bus state
   Cia402DriveStatus status_;
 };
 
