@@ -567,8 +567,9 @@ void Cia402Drive::cycle_operational(std::int64_t now_ns, CanPort& tx) noexcept {
   }
   // Count this cycle into the staleness of the actual values read by the next control step.
   if (status_.cycles_since_tpdo < std::numeric_limits<int>::max()) ++status_.cycles_since_tpdo;
+  const bool was_stale = status_.stale;
   status_.stale = status_.cycles_since_tpdo >= params_.stale_cycles;
-  if (status_.stale) status_.live = false;
+  if (status_.stale && !was_stale) disturbance();  // resume only from a fresh actual position
   if (status_.bus_off) return;
 
   // No RPDO until the drive has reported its position after the last disturbance: the first

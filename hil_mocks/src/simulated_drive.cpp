@@ -255,6 +255,7 @@ void SimulatedDrive::reset_application() noexcept {
   }
   state_ = c402::State::not_ready_to_switch_on;
   fault_pending_ = false;
+  fault_persistent_ = false;
   velocity_ = 0.0;
   hold_position_ = position_;
   last_controlword_ = 0;
@@ -625,7 +626,7 @@ void SimulatedDrive::apply_controlword(std::uint16_t controlword) noexcept {
   const std::uint16_t previous = last_controlword_;
   last_controlword_ = controlword;
   if (state_ == c402::State::fault) {
-    if (c402::fault_reset_edge(previous, controlword)) {
+    if (c402::fault_reset_edge(previous, controlword) && !fault_persistent_) {
       state_ = c402::State::switch_on_disabled;  // transition 15
       set(c402::kErrorCode, 0, 0);
       set(0x1001, 0, 0);
@@ -664,7 +665,8 @@ void SimulatedDrive::update_statusword() noexcept {
   set(c402::kStatusword, 0, s);
 }
 
-void SimulatedDrive::inject_fault(std::uint16_t error_code) noexcept {
+void SimulatedDrive::inject_fault(std::uint16_t error_code, bool persistent) noexcept {
+  fault_persistent_ = persistent;
   if (state_ == c402::State::fault || state_ == c402::State::fault_reaction_active) return;
   state_ = c402::State::fault_reaction_active;
   fault_pending_ = true;

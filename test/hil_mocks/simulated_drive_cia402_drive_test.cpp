@@ -180,16 +180,23 @@ TEST(SimulatedDriveCia402Drive, DriveFaultDetectedAndClearedByRisingEdgeOfBit7) 
 TEST(SimulatedDriveCia402Drive, FaultResetFailsWhenTheDriveStaysInFault) {
   DriveBench b;
   ASSERT_GT(b.configure_and_enable(), 0);
-  b.sim.inject_fault(0x4210);
+  b.sim.inject_fault(0x4210, /*persistent=*/true);  // over-temperature: the cause stays
   ASSERT_GT(b.run_until([&] { return b.sim.state() == State::fault; }, 20), 0);
   b.cycle();
-  // The drive is told to ignore the reset: we silence it so that nothing reaches the driver.
-  b.sim.set_silent(true);
   b.drive.command(Cia402Request::fault_reset);
   for (int i = 0; i < 20; ++i) b.cycle();
+  EXPECT_EQ(b.sim.state(), State::fault);
   EXPECT_EQ(b.drive.status().counters.fault_reset_failures, 1U);
   EXPECT_EQ(b.drive.status().request, Cia402Request::disable);
   EXPECT_TRUE(b.drive.status().emcy);  // not cleared: the reset did not succeed
+  EXPECT_TRUE(b.drive.status().fault);
+  // Once the cause is gone, the next reset works.
+  b.sim.clear_fault_condition();
+  b.drive.command(Cia402Request::fault_reset);
+  ASSERT_GT(b.run_until([&] { return b.drive.status().state == State::switch_on_disabled; }, 20),
+            0);
+  b.cycle();
+  EXPECT_FALSE(b.drive.status().emcy);
 }
 
 TEST(SimulatedDriveCia402Drive, HeartbeatLossDetectedWithinTheTimeout) {
@@ -240,6 +247,19 @@ TEST(SimulatedDriveCia402Drive, SilentDriveBecomesStaleThenHeartbeatLost) {
   EXPECT_TRUE(b.drive.joint_state().stale);
   EXPECT_FALSE(b.drive.set_target(0.0));
   ASSERT_GT(b.run_until([&] { return b.drive.status().heartbeat_lost; }, 400), 0);
+}
+
+TEST(SimulatedDriveCia402Drive, DriveStoppedByAnotherMasterIsNotOperational) {
+  DriveBench b;
+  ASSERT_GT(b.configure_and_enable(), 0);
+  for (int i = 0; i < 10; ++i) b.cycle();
+  b.drive_port.inject(co::encode_nmt(co::NmtCommand::stop, 5));
+  // The next heartbeat (≤ 100 ms) says "stopped"; TPDOs stop at once.
+  ASSERT_GT(b.run_until([&] { return b.drive.status().stale; }, 10), 0);
+  ASSERT_GT(b.run_until([&] { return b.drive.status().not_operational; }, 150), 0);
+  EXPECT_EQ(b.drive.status().nmt_state, co::NmtState::stopped);
+  EXPECT_TRUE(b.drive.status().needs_stop());
+  EXPECT_FALSE(b.drive.status().heartbeat_lost);
 }
 
 TEST(SimulatedDriveCia402Drive, EmcyWarningIsDecodedAndLatched) {

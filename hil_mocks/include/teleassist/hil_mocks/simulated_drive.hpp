@@ -75,7 +75,10 @@ class SimulatedDrive final : public drivers::CanNode {
   // ---- fault injection ----
   // Drive fault: fault reaction active → fault, EMCY with `error_code` (error register with the
   // matching class bit). The fault stays until a fault reset (rising edge of controlword bit 7).
-  void inject_fault(std::uint16_t error_code = 0x2310) noexcept;
+  // With `persistent`, the cause stays (e.g. over-temperature): fault resets are refused until
+  // clear_fault_condition().
+  void inject_fault(std::uint16_t error_code = 0x2310, bool persistent = false) noexcept;
+  void clear_fault_condition() noexcept { fault_persistent_ = false; }
   void set_heartbeat_enabled(bool on) noexcept { heartbeat_enabled_ = on; }
   void set_silent(bool on) noexcept { silent_ = on; }  // sends nothing at all
   void inject_malformed(MalformedFrame kind) noexcept;
@@ -162,6 +165,7 @@ class SimulatedDrive final : public drivers::CanNode {
   std::int64_t next_heartbeat_ns_ = 0;
   std::int64_t fault_reaction_end_ns_ = 0;
   bool fault_pending_ = false;
+  bool fault_persistent_ = false;
   std::uint16_t pending_fault_code_ = 0;
   std::uint16_t last_controlword_ = 0;
 
