@@ -24,6 +24,9 @@ TEST(SimulatedDriveCia402Drive, ConfiguresTheDriveAndEnablesOperation) {
   DriveBench b;
   const int cycles = b.configure_and_enable();
   ASSERT_GT(cycles, 0) << b.drive.describe_failure();
+  // One SDO exchange per cycle: 37 exchanges + reset/boot-up + start + 3 enable steps.
+  RecordProperty("cycles_to_operation_enabled", cycles);
+  EXPECT_LT(cycles, 60);
   const auto& st = b.drive.status();
   EXPECT_EQ(st.phase, DrivePhase::operational);
   EXPECT_EQ(st.state, State::operation_enabled);

@@ -207,9 +207,8 @@ enum class Command : std::uint8_t {
     case State::switched_on:
     case State::operation_enabled:
       return cw::kEnableOperationCmd;
-    // Leave quick stop through switch on disabled (transition 12): a recovery is a fresh enable.
-    case State::quick_stop_active:
-      return cw::kDisableVoltage;
+    // Everything else, quick stop active included, goes through switch on disabled first
+    // (transition 12 from quick stop): a recovery is a fresh enable.
     default:
       return cw::kDisableVoltage;
   }
