@@ -1,7 +1,12 @@
 // Runs a libFuzzer target without libFuzzer (GCC builds, CI): every file of the corpus
 // directories given on the command line, then `--mutations N` deterministic mutations of each
 // (byte flips, insertions, deletions, truncations, splices of two inputs). A crash or abort
-// fails the test; the input that caused it is written to ./fuzz-crash-input first.
+// fails the test; the input that caused it is written to ./fuzz-crash-input by a signal
+// handler (writing it before every run made the replay I/O-bound).
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -15,11 +20,24 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 
 namespace {
-void run(const std::string& input) {
-  {
-    std::ofstream crash("fuzz-crash-input", std::ios::binary | std::ios::trunc);
-    crash << input;
+const std::string* g_current_input = nullptr;
+
+// Async-signal-safe: open/write/close only, then the default action (core, non-zero exit).
+extern "C" void write_crash_input(int signal_number) {
+  if (g_current_input != nullptr) {
+    const int fd = ::open("fuzz-crash-input", O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      const ssize_t written = ::write(fd, g_current_input->data(), g_current_input->size());
+      static_cast<void>(written);
+      ::close(fd);
+    }
   }
+  std::signal(signal_number, SIG_DFL);
+  std::raise(signal_number);
+}
+
+void run(const std::string& input) {
+  g_current_input = &input;
   LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(input.data()), input.size());
 }
 
@@ -70,6 +88,9 @@ int main(int argc, char** argv) {
   if (inputs.empty()) {
     std::cerr << "replay_driver: no corpus inputs\n";
     return 2;
+  }
+  for (const int signal_number : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) {
+    std::signal(signal_number, write_crash_input);
   }
   std::mt19937_64 rng(12345);
   long runs = 0;
