@@ -11,11 +11,13 @@ target_link_libraries(teleassist_ghmm INTERFACE ${GHMM_LIBRARY} teleassist_ghmm_
 target_link_options(teleassist_ghmm INTERFACE -rdynamic)
 add_library(teleassist_ghmm_stubs STATIC support/ghmm_lapack_stubs.c)
 
-# Test support: malloc-counting hooks (a replacement operator new/malloc that counts while armed).
-add_library(teleassist_test_support STATIC support/alloc_counter.cpp)
-target_include_directories(teleassist_test_support PUBLIC support)
-target_link_libraries(teleassist_test_support PUBLIC teleassist::drivers)
-target_link_libraries(teleassist_test_support PRIVATE teleassist_warnings)
+# Test support: AllocationCounter over the project's counting allocator (the replacement
+# malloc/operator new that teleassist-rt links too), LoopbackCanPort and other doubles.
+add_library(teleassist_test_support STATIC support/alloc_counter.cpp
+  ${PROJECT_SOURCE_DIR}/rt_core/alloc_hook/counting_allocator.cpp)
+target_include_directories(teleassist_test_support PUBLIC support
+  PRIVATE ${PROJECT_SOURCE_DIR}/rt_core/include)
+target_link_libraries(teleassist_test_support PUBLIC teleassist::drivers PRIVATE teleassist_warnings)
 
 # teleassist_module_tests(<module> [DEPS ...]): all test/<module>/*.cpp in one GoogleTest
 # executable; every test is labelled with its module so `ctest -L <module>` runs it.

@@ -1,8 +1,8 @@
 // The counting allocator (allocation_hook.hpp): replaces the malloc family and the global
 // operator new/delete of the program that links it, counts every allocation per thread and
 // forwards to glibc's own __libc_* entry points. Linked into teleassist-rt and the benchmarks
-// (teleassist::counting_allocator), never into a library. Counting costs one thread-local
-// increment per allocation.
+// (teleassist::counting_allocator) and into every test binary (teleassist_test_support), never
+// into a library. Counting costs one thread-local increment per allocation.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -28,6 +28,11 @@ extern "C" std::uint64_t teleassist_thread_allocation_count() noexcept {
   return thread_allocations;
 }
 
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define TELEASSIST_SANITIZER_MALLOC 1
+#endif
+#endif
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define TELEASSIST_SANITIZER_MALLOC 1
 #endif

@@ -1,14 +1,11 @@
 #pragma once
-// Malloc-counting hooks for RT-safety tests: the test binary replaces the global operator
-// new/delete and malloc family; while an AllocationCounter is armed on this thread, every
-// allocation is counted. Used to prove that RT-path code allocates nothing.
+// Malloc-counting for RT-safety tests: every test binary links the counting allocator (a
+// replacement of the malloc family and the global operator new/delete); an AllocationCounter
+// counts the allocations made by this thread during its lifetime. Used to prove that RT-path
+// code allocates nothing.
 #include <cstddef>
 
 namespace teleassist::test {
-
-// Number of allocations (new, new[], malloc, calloc, realloc, aligned) made on this thread
-// while armed.
-std::size_t allocations_while_armed() noexcept;
 
 class AllocationCounter {
  public:

@@ -4,8 +4,8 @@
 // cycle would be invisible), so a program that wants the count links a counting allocator: a
 // replacement of malloc/calloc/realloc/aligned allocation and operator new that increments a
 // per-thread counter and forwards to glibc's __libc_* functions. teleassist-rt and the
-// benchmarks link `teleassist::counting_allocator` (rt_core/alloc_hook/); the test binaries get
-// the same counter from test/support/alloc_counter.cpp. Without either, counting is
+// benchmarks link `teleassist::counting_allocator` (rt_core/alloc_hook/); the test binaries link
+// the same allocator through teleassist_test_support. Without either, counting is
 // unavailable and the statistics say so instead of reporting 0.
 
 #include <cstdint>
