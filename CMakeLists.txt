@@ -27,6 +27,7 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(config)
 add_subdirectory(classifier_service)
+add_subdirectory(ipc)
 add_subdirectory(drivers)
 add_subdirectory(rt_core)
 add_subdirectory(hil_mocks)

@@ -1,2 +1,2 @@
 # CAN transport (SocketCAN, userspace shared-memory bus), candump logs, JR3 and CiA 402 drivers.
-teleassist_module(drivers DEPS teleassist::config Threads::Threads PRIVATE_DEPS fmt::fmt)
+teleassist_module(drivers DEPS teleassist::config teleassist::ipc Threads::Threads PRIVATE_DEPS fmt::fmt)

@@ -41,6 +41,7 @@ teleassist_module_tests(classifier DEPS teleassist::classifier_service teleassis
 teleassist_module_tests(drivers DEPS teleassist::drivers)
 teleassist_module_tests(rt_core DEPS teleassist::rt_core)
 teleassist_module_tests(hil_mocks DEPS teleassist::hil_mocks)
+teleassist_module_tests(ipc DEPS teleassist::ipc teleassist::ipc_dds teleassist::feature_extraction)
 
 add_subdirectory(fuzz)
 

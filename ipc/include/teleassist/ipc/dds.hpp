@@ -1,0 +1,183 @@
+#pragma once
+// Thin C++ RAII wrappers over Cyclone DDS's C API for the teleassist topics [DESIGN §6]. DDS
+// calls run on non-RT threads only: a Subscription's thread takes samples and hands them to a
+// sink (typically a mailbox's write()); the RT loop reads the mailbox.
+//
+// Topics (ROS 2 naming, types from ipc/idl/, final extensibility, no keys, XCDR1):
+//   rt/teleassist/task_label      TaskLabel        reliable, keep-last 1, volatile
+//   rt/teleassist/thresholds      ThresholdUpdate  reliable, keep-last 1, transient-local
+//   rt/teleassist/status          RtStatus         best-effort, keep-last 1, volatile
+//   rt/teleassist/operator_input  OperatorInput    reliable, keep-last 1, transient-local
+// docs/ipc.md explains each choice.
+
+#include <dds/dds.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <thread>
+
+#include "teleassist/ipc/event_stream.hpp"
+#include "teleassist/ipc/messages.hpp"
+
+namespace teleassist::ipc::dds {
+
+class DdsError : public IpcError {
+ public:
+  using IpcError::IpcError;
+};
+
+// The shipped loopback profile (config/dds/cyclonedds-loopback.xml).
+[[nodiscard]] std::filesystem::path default_profile();
+
+inline constexpr std::string_view kTaskLabelTopic = "rt/teleassist/task_label";
+inline constexpr std::string_view kThresholdsTopic = "rt/teleassist/thresholds";
+inline constexpr std::string_view kStatusTopic = "rt/teleassist/status";
+inline constexpr std::string_view kOperatorInputTopic = "rt/teleassist/operator_input";
+
+// The topic a message type is published on (defined for the four messages above).
+template <class Msg>
+[[nodiscard]] std::string_view topic_name() noexcept;
+template <>
+std::string_view topic_name<TaskLabel>() noexcept;
+template <>
+std::string_view topic_name<ThresholdUpdate>() noexcept;
+template <>
+std::string_view topic_name<RtStatus>() noexcept;
+template <>
+std::string_view topic_name<OperatorInput>() noexcept;
+// The DDS type name ("teleassist_msgs::msg::dds_::TaskLabel_", ...).
+template <class Msg>
+[[nodiscard]] std::string_view type_name() noexcept;
+template <>
+std::string_view type_name<TaskLabel>() noexcept;
+template <>
+std::string_view type_name<ThresholdUpdate>() noexcept;
+template <>
+std::string_view type_name<RtStatus>() noexcept;
+template <>
+std::string_view type_name<OperatorInput>() noexcept;
+
+// A DDS domain configured from a Cyclone XML profile (dds_create_domain). One per domain id per
+// process; create it before any participant on that id.
+class Domain {
+ public:
+  Domain(std::uint32_t domain_id, const std::filesystem::path& profile);
+  ~Domain();
+  Domain(const Domain&) = delete;
+  Domain& operator=(const Domain&) = delete;
+  Domain(Domain&&) = delete;
+  Domain& operator=(Domain&&) = delete;
+  [[nodiscard]] std::uint32_t id() const noexcept { return id_; }
+
+ private:
+  std::uint32_t id_;
+  dds_entity_t handle_;
+};
+
+class Participant {
+ public:
+  explicit Participant(const Domain& domain);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+  Participant(Participant&&) = delete;
+  Participant& operator=(Participant&&) = delete;
+  [[nodiscard]] dds_entity_t handle() const noexcept { return handle_; }
+
+ private:
+  dds_entity_t handle_;
+};
+
+template <class Msg>
+class Writer {
+ public:
+  explicit Writer(const Participant& participant);
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+  Writer(Writer&&) = delete;
+  Writer& operator=(Writer&&) = delete;
+
+  void write(const Msg& message);  // throws DdsError
+  [[nodiscard]] std::uint32_t matched_readers() const;
+  // Polls until at least `n` readers match or `timeout` passes.
+  bool wait_for_readers(std::uint32_t n, std::chrono::nanoseconds timeout) const;
+
+ private:
+  dds_entity_t topic_;
+  dds_entity_t writer_;
+};
+
+template <class Msg>
+class Reader {
+ public:
+  explicit Reader(const Participant& participant);
+  ~Reader();
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+  Reader(Reader&&) = delete;
+  Reader& operator=(Reader&&) = delete;
+
+  // Takes up to out.size() samples with valid data (oldest first); returns how many.
+  std::size_t take(std::span<Msg> out);
+  // Blocks until data is available or `timeout` passes.
+  bool wait_for_data(std::chrono::nanoseconds timeout);
+  [[nodiscard]] std::uint32_t matched_writers() const;
+  [[nodiscard]] dds_entity_t handle() const noexcept { return reader_; }
+
+ private:
+  dds_entity_t topic_;
+  dds_entity_t reader_;
+  dds_entity_t waitset_;
+  dds_entity_t condition_;
+};
+
+// A non-RT thread that waits on a Reader (waitset) and passes every sample to `sink`.
+template <class Msg>
+class Subscription {
+ public:
+  using Sink = std::function<void(const Msg&)>;
+  Subscription(const Participant& participant, Sink sink);
+  ~Subscription();  // wakes the thread (guard condition) and joins it
+  Subscription(const Subscription&) = delete;
+  Subscription& operator=(const Subscription&) = delete;
+  Subscription(Subscription&&) = delete;
+  Subscription& operator=(Subscription&&) = delete;
+
+  [[nodiscard]] std::uint64_t received() const noexcept {
+    return received_.load(std::memory_order_relaxed);
+  }
+  [[nodiscard]] std::uint32_t matched_writers() const { return reader_.matched_writers(); }
+
+ private:
+  void run();
+  Reader<Msg> reader_;
+  Sink sink_;
+  dds_entity_t waitset_;
+  dds_entity_t guard_;
+  dds_entity_t condition_;
+  std::atomic<std::uint64_t> received_{0};
+  std::thread thread_;
+};
+
+extern template class Writer<TaskLabel>;
+extern template class Writer<ThresholdUpdate>;
+extern template class Writer<RtStatus>;
+extern template class Writer<OperatorInput>;
+extern template class Reader<TaskLabel>;
+extern template class Reader<ThresholdUpdate>;
+extern template class Reader<RtStatus>;
+extern template class Reader<OperatorInput>;
+extern template class Subscription<TaskLabel>;
+extern template class Subscription<ThresholdUpdate>;
+extern template class Subscription<RtStatus>;
+extern template class Subscription<OperatorInput>;
+
+}  // namespace teleassist::ipc::dds

@@ -1,0 +1,228 @@
+#pragma once
+// The event stream, RT → classifier on one host [DESIGN §6]: one POSIX shared-memory segment
+// with a versioned header and two SPSC rings (feature events, 1 kHz signal samples).
+//
+// Segment layout (offsets in bytes, every part cache-line aligned; docs/ipc.md has the table):
+//   0                   SegmentHeader (magic last-written at creation, ABI version, sizes,
+//                       capacities, offsets, epoch, writer PID, reader PID, writer heartbeat)
+//   event_ring_offset   RingControl + event_capacity × FeatureEventRecord
+//   sample_ring_offset  RingControl + sample_capacity × SignalSampleRecord
+// No absolute pointers are stored: each process maps the segment wherever it likes.
+//
+// Restarts. A reader always starts (and restarts) at the current write position and counts what
+// it skipped as missed. A writer that finds a compatible segment without a live writer reuses it
+// and bumps the epoch; readers see the new epoch at their next pop and resynchronise. A writer
+// that finds an incompatible segment without a live writer replaces it (unlink + create); readers
+// of the old one see `segment_replaced()` and reopen.
+
+#include <sys/types.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "teleassist/ipc/messages.hpp"
+#include "teleassist/ipc/spsc_ring.hpp"
+
+namespace teleassist::ipc {
+
+// Setup errors of the IPC layer (non-RT: opening, validating, configuring).
+class IpcError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+inline constexpr std::uint64_t kSegmentMagic = 0x3152545345564154ULL;  // "TAEVSTR1" little-endian
+inline constexpr std::uint32_t kSegmentAbiVersion = 1;
+
+struct SegmentHeader {
+  std::atomic<std::uint64_t> magic{0};  // kSegmentMagic, stored (release) after everything else
+  std::uint32_t abi_version = 0;
+  std::uint32_t header_bytes = 0;
+  std::uint32_t event_record_bytes = 0;
+  std::uint32_t sample_record_bytes = 0;
+  std::uint64_t event_capacity = 0;   // records, power of two
+  std::uint64_t sample_capacity = 0;  // records, power of two
+  std::uint64_t event_ring_offset = 0;
+  std::uint64_t sample_ring_offset = 0;
+  std::uint64_t segment_bytes = 0;
+  // Liveness and restarts, on their own cache line.
+  alignas(kCacheLineBytes) std::atomic<std::uint64_t> epoch{0};  // +1 per writer (re)start
+  std::atomic<std::int32_t> writer_pid{0};                       // 0 = no writer attached
+  std::atomic<std::int32_t> reader_pid{0};                       // 0 = no reader attached
+  std::atomic<std::int64_t> writer_heartbeat_ns{0};              // CLOCK_MONOTONIC
+};
+static_assert(std::atomic<std::int64_t>::is_always_lock_free);
+static_assert(std::atomic<std::int32_t>::is_always_lock_free);
+
+// What a segment must look like for this build and this configuration.
+struct SegmentGeometry {
+  std::uint64_t event_capacity = 4096;
+  std::uint64_t sample_capacity = 16384;
+
+  [[nodiscard]] std::uint64_t event_ring_offset() const noexcept;
+  [[nodiscard]] std::uint64_t sample_ring_offset() const noexcept;
+  [[nodiscard]] std::uint64_t segment_bytes() const noexcept;
+};
+
+// Checks a mapped header against the expected geometry; empty if it matches, otherwise one
+// message naming the first mismatching field with the segment's and the expected value.
+// `mapped_bytes` is the size of the mapping (the header's own sizes must fit in it).
+[[nodiscard]] std::string check_segment_header(const SegmentHeader& header,
+                                               std::size_t mapped_bytes,
+                                               const SegmentGeometry& expected);
+
+enum class SegmentAccess { owner, group };  // mode 0600, or 0660 with a named group
+
+struct EventStreamOptions {
+  std::string name = "/teleassist-events";  // POSIX shm name, one leading '/'
+  SegmentGeometry geometry;
+  SegmentAccess access = SegmentAccess::owner;
+  std::string group;  // required for SegmentAccess::group
+};
+
+// True when `pid` names a live process (kill(pid, 0) succeeds or is refused with EPERM).
+[[nodiscard]] bool process_alive(pid_t pid) noexcept;
+// CLOCK_MONOTONIC in ns (the time base of timestamps and heartbeats).
+[[nodiscard]] std::int64_t monotonic_now_ns() noexcept;
+
+// A mapped segment (shared by writer and reader; closes and unmaps on destruction).
+class MappedSegment {
+ public:
+  MappedSegment() noexcept = default;
+  MappedSegment(int fd, void* base, std::size_t bytes) noexcept;
+  ~MappedSegment();
+  MappedSegment(MappedSegment&& other) noexcept;
+  MappedSegment& operator=(MappedSegment&& other) noexcept;
+  MappedSegment(const MappedSegment&) = delete;
+  MappedSegment& operator=(const MappedSegment&) = delete;
+
+  [[nodiscard]] SegmentHeader& header() const noexcept {
+    return *static_cast<SegmentHeader*>(base_);
+  }
+  [[nodiscard]] char* bytes() const noexcept { return static_cast<char*>(base_); }
+  [[nodiscard]] int fd() const noexcept { return fd_; }
+  [[nodiscard]] std::size_t size() const noexcept { return bytes_; }
+
+ private:
+  void reset() noexcept;
+  int fd_ = -1;
+  void* base_ = nullptr;
+  std::size_t bytes_ = 0;
+};
+
+// RT side. create() is setup (may throw IpcError); push_*() and heartbeat() are RT-safe:
+// noexcept, allocation-free, never block.
+class EventStreamWriter {
+ public:
+  // Creates the segment, or takes over a compatible one without a live writer (new epoch), or
+  // replaces an incompatible one without a live writer. Refuses a segment with a live writer.
+  [[nodiscard]] static EventStreamWriter create(const EventStreamOptions& options);
+  // Removes the name (tests, `teleassist` cleanup); mapped segments stay valid until unmapped.
+  static void remove(const std::string& name) noexcept;
+
+  ~EventStreamWriter();  // detaches (writer PID 0); the segment stays for the next writer
+  EventStreamWriter(EventStreamWriter&&) noexcept = default;
+  EventStreamWriter& operator=(EventStreamWriter&&) noexcept = default;
+  EventStreamWriter(const EventStreamWriter&) = delete;
+  EventStreamWriter& operator=(const EventStreamWriter&) = delete;
+
+  bool push_event(const FeatureEventRecord& record) noexcept { return events_.push(record); }
+  bool push_sample(const SignalSampleRecord& record) noexcept { return samples_.push(record); }
+  void heartbeat(std::int64_t now_ns) noexcept {
+    segment_.header().writer_heartbeat_ns.store(now_ns, std::memory_order_relaxed);
+  }
+
+  [[nodiscard]] std::uint64_t epoch() const noexcept { return epoch_; }
+  [[nodiscard]] std::uint64_t events_dropped() const noexcept { return events_.dropped(); }
+  [[nodiscard]] std::uint64_t samples_dropped() const noexcept { return samples_.dropped(); }
+  [[nodiscard]] const std::string& name() const noexcept { return name_; }
+
+ private:
+  EventStreamWriter(std::string name, MappedSegment segment);
+  std::string name_;
+  MappedSegment segment_;
+  std::uint64_t epoch_ = 0;
+  SpscRingWriter<FeatureEventRecord> events_;
+  SpscRingWriter<SignalSampleRecord> samples_;
+};
+
+enum class WriterState {
+  alive,   // writer PID live and heartbeat fresh
+  absent,  // no writer attached (never started, or detached cleanly)
+  dead,    // the attached writer's PID is gone (crashed)
+  stale,   // the PID lives but the heartbeat is older than the limit (hung or stopped)
+};
+[[nodiscard]] std::string_view to_string(WriterState state) noexcept;
+
+// Classifier side (one reader per segment). open()/wait_for() are setup; pop_*() are noexcept
+// and allocation-free.
+class EventStreamReader {
+ public:
+  // The segment if it exists and is initialised, nullopt if not (yet); throws IpcError when it
+  // exists but does not match (wrong magic, version, record size, capacity) or has another live
+  // reader.
+  [[nodiscard]] static std::optional<EventStreamReader> try_open(const EventStreamOptions& options);
+  // Polls try_open() every `poll` until it succeeds or `timeout` passes (nullopt). Call it from
+  // a non-RT thread: it sleeps.
+  [[nodiscard]] static std::optional<EventStreamReader> wait_for(
+      const EventStreamOptions& options, std::chrono::nanoseconds timeout,
+      std::chrono::nanoseconds poll = std::chrono::milliseconds(10));
+
+  ~EventStreamReader();  // detaches (reader PID 0)
+  EventStreamReader(EventStreamReader&&) noexcept = default;
+  EventStreamReader& operator=(EventStreamReader&&) noexcept = default;
+  EventStreamReader(const EventStreamReader&) = delete;
+  EventStreamReader& operator=(const EventStreamReader&) = delete;
+
+  bool pop_event(FeatureEventRecord& out) noexcept {
+    follow_epoch();
+    return events_.pop(out);
+  }
+  bool pop_sample(SignalSampleRecord& out) noexcept {
+    follow_epoch();
+    return samples_.pop(out);
+  }
+
+  [[nodiscard]] WriterState writer_state(std::int64_t now_ns,
+                                         std::int64_t stale_after_ns) const noexcept;
+  // The name now refers to a different segment (or to none): reopen with try_open().
+  [[nodiscard]] bool segment_replaced() const noexcept;
+
+  [[nodiscard]] std::uint64_t epoch() const noexcept { return epoch_; }
+  [[nodiscard]] std::uint64_t resyncs() const noexcept { return resyncs_; }
+  // Records skipped at attach and at every writer restart.
+  [[nodiscard]] std::uint64_t events_missed() const noexcept { return events_missed_; }
+  [[nodiscard]] std::uint64_t samples_missed() const noexcept { return samples_missed_; }
+  // Records the writer dropped because the ring was full (all epochs).
+  [[nodiscard]] std::uint64_t events_dropped_by_writer() const noexcept {
+    return events_.dropped_by_writer();
+  }
+  [[nodiscard]] std::uint64_t samples_dropped_by_writer() const noexcept {
+    return samples_.dropped_by_writer();
+  }
+  [[nodiscard]] std::uint64_t events_available() const noexcept { return events_.available(); }
+
+ private:
+  EventStreamReader(std::string name, MappedSegment segment);
+  void follow_epoch() noexcept {
+    const auto e = segment_.header().epoch.load(std::memory_order_acquire);
+    if (e != epoch_) resync(e);
+  }
+  void resync(std::uint64_t new_epoch) noexcept;
+
+  std::string name_;
+  MappedSegment segment_;
+  std::uint64_t epoch_ = 0;
+  std::uint64_t resyncs_ = 0;
+  std::uint64_t events_missed_ = 0;
+  std::uint64_t samples_missed_ = 0;
+  SpscRingReader<FeatureEventRecord> events_;
+  SpscRingReader<SignalSampleRecord> samples_;
+};
+
+}  // namespace teleassist::ipc

@@ -1,0 +1,72 @@
+#pragma once
+// Label safety on the RT side [DESIGN §4, §6]: a TaskLabel drives the assistance only if it is
+// fresh, well-formed and newer than the last one accepted; anything else is counted by reason
+// and ignored. When no valid label is left (none yet, or the last one grew stale) the
+// assistance falls back to none — a bad label is never a stop.
+//
+// Restart of the classifier: the label carries `classifier_instance` (chosen at the classifier's
+// start, never 0). Within one instance the sequence number must strictly increase. A label from
+// another instance is accepted (and the gate follows the new instance) when it answers an event
+// no older than the last accepted label's source event; this accepts a restarted classifier at
+// once and rejects a late label of an earlier instance, whose source event is older.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "teleassist/ipc/messages.hpp"
+
+namespace teleassist::ipc {
+
+enum class LabelVerdict : std::uint8_t {
+  accepted,
+  stale,              // now − source_event_timestamp_ns > timeout
+  from_future,        // source event later than now (+ tolerance): not from this RT run's clock
+  bad_instance,       // classifier_instance == 0
+  bad_task_id,        // a ranking entry ≥ kTaskCount
+  not_a_permutation,  // ranking repeats a task
+  non_finite_score,   // a score is NaN or ±inf
+  not_newer,          // same instance, sequence ≤ last accepted (duplicate or reordered)
+  older_instance,     // other instance, but its source event is older than the last accepted
+};
+inline constexpr std::size_t kLabelVerdictCount = 9;
+[[nodiscard]] std::string_view to_string(LabelVerdict verdict) noexcept;
+
+// Freshness and form only (no history); RT-safe, noexcept.
+[[nodiscard]] LabelVerdict check_label(const TaskLabel& label, std::int64_t now_ns,
+                                       std::int64_t timeout_ns,
+                                       std::int64_t future_tolerance_ns) noexcept;
+
+// The stateful gate; every member is RT-safe (noexcept, no allocation).
+class LabelGate {
+ public:
+  struct Options {
+    std::int64_t timeout_ns = 500'000'000;         // ipc.labels.timeout_s
+    std::int64_t future_tolerance_ns = 1'000'000;  // clock skew between threads of one host
+  };
+  explicit LabelGate(Options options) noexcept : options_(options) {}
+
+  // Offers a label received at `now_ns`; returns why it was accepted or rejected.
+  LabelVerdict offer(const TaskLabel& label, std::int64_t now_ns) noexcept;
+
+  // The label in force at `now_ns`, or nullptr: no valid label, assistance none.
+  [[nodiscard]] const TaskLabel* valid_label(std::int64_t now_ns) const noexcept;
+
+  [[nodiscard]] std::uint64_t accepted() const noexcept { return counts_[0]; }
+  [[nodiscard]] std::uint64_t rejected(LabelVerdict reason) const noexcept {
+    return counts_[static_cast<std::size_t>(reason)];
+  }
+  [[nodiscard]] std::uint64_t rejected_total() const noexcept;
+  // Times the gate followed a new classifier instance.
+  [[nodiscard]] std::uint64_t instance_changes() const noexcept { return instance_changes_; }
+
+ private:
+  Options options_;
+  TaskLabel last_{};
+  bool has_last_ = false;
+  std::uint64_t instance_changes_ = 0;
+  std::array<std::uint64_t, kLabelVerdictCount> counts_{};
+};
+
+}  // namespace teleassist::ipc

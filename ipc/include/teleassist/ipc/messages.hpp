@@ -1,0 +1,123 @@
+#pragma once
+// Messages between the RT process and the classifier service [DESIGN §6]. Every record is
+// trivially copyable and of fixed size, so it can live in a shared-memory ring or a mailbox
+// and be copied with memcpy; units are in the member names (timestamps are CLOCK_MONOTONIC ns
+// of the RT host unless the name says otherwise).
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+
+namespace teleassist::ipc {
+
+// Task ids T1–T4 [AGR §2.1]; the values equal teleassist::classifier::Task (checked in the tests,
+// ipc sits below classifier_service and cannot include it).
+enum class TaskId : std::uint8_t { idle = 0, transportation = 1, positioning = 2, carrying = 3 };
+inline constexpr std::size_t kTaskCount = 4;
+// Assistance ids (none + one per constrained task) [THMS §V-C]; equal classifier::Assistance
+// without `any`, which names a classifier, never an active assistance.
+enum class AssistanceId : std::uint8_t {
+  none = 0,
+  transportation = 1,
+  positioning = 2,
+  carrying = 3
+};
+inline constexpr std::size_t kAssistanceCount = 4;
+// Label value in a SignalSampleRecord when no valid label is active.
+inline constexpr std::uint8_t kNoLabel = 0xFF;
+
+// D ≤ 4 feature signals (DESIGN §3.4), G ≤ 16 subranges (config range), so ≤ 15 thresholds each.
+inline constexpr std::size_t kMaxSignals = 4;
+inline constexpr std::size_t kMaxThresholdsPerSignal = 15;
+
+// One feature event (a new CFN symbol, THMS eq. 3), RT → classifier through the event ring.
+struct FeatureEventRecord {
+  std::uint64_t sequence = 0;          // per RT run, +1 per event, starts at 0
+  std::int64_t timestamp_ns = 0;       // sample time of the event
+  std::uint32_t symbol = 0;            // CFN symbol, < 2^kMaxSymbolBits
+  std::uint8_t active_assistance = 0;  // AssistanceId when the event happened
+  std::uint8_t signal_count = 0;       // D, ≤ kMaxSignals
+  std::uint8_t reserved[2] = {};
+  std::array<double, kMaxSignals> signal_values{};  // signal units (N, m, m/s), first D valid
+};
+
+// One 1 kHz sample of the feature signals, RT → classifier (threshold adaptation, THMS eq. 7–8).
+struct SignalSampleRecord {
+  std::uint64_t sequence = 0;  // per RT run, +1 per sample
+  std::int64_t timestamp_ns = 0;
+  std::array<double, kMaxSignals> signal_values{};
+  std::uint8_t signal_count = 0;
+  std::uint8_t active_assistance = 0;     // AssistanceId
+  std::uint8_t current_label = kNoLabel;  // TaskId of the accepted label, or kNoLabel
+  std::uint8_t reserved[5] = {};
+};
+
+// Classifier → RT: the ranking of the four tasks after one event [THMS §IV-C].
+struct TaskLabel {
+  // Identifies one run of the classifier (chosen at its start, never 0). The sequence number
+  // restarts with a new instance; LabelGate uses the instance to tell a restart from a replay.
+  std::uint64_t classifier_instance = 0;
+  std::uint64_t sequence = 0;                      // per instance, strictly increasing
+  std::uint64_t source_event_sequence = 0;         // FeatureEventRecord::sequence it answers
+  std::int64_t source_event_timestamp_ns = 0;      // FeatureEventRecord::timestamp_ns (RT clock)
+  std::int64_t publish_timestamp_ns = 0;           // classifier host clock, informational
+  std::array<std::uint8_t, kTaskCount> ranking{};  // TaskId, best first; a permutation
+  std::uint8_t reserved[4] = {};
+  std::array<double, kTaskCount> scores{};  // per TaskId (index = id), log P per symbol
+
+  [[nodiscard]] constexpr TaskId best() const noexcept { return static_cast<TaskId>(ranking[0]); }
+};
+
+// Classifier → RT: adapted thresholds th_g(d) (THMS eq. 7–8), applied between samples.
+struct ThresholdUpdate {
+  std::uint64_t sequence = 0;
+  std::int64_t publish_timestamp_ns = 0;
+  std::uint8_t signal_count = 0;           // D, ≤ kMaxSignals
+  std::uint8_t thresholds_per_signal = 0;  // G − 1, ≤ kMaxThresholdsPerSignal
+  std::uint8_t reserved[6] = {};
+  std::array<std::array<double, kMaxThresholdsPerSignal>, kMaxSignals> thresholds{};
+};
+
+// Supervisor / operator console → RT.
+struct OperatorInput {
+  std::uint64_t sequence = 0;
+  std::uint8_t deadman_pressed = 0;  // 1 = pressed (motion allowed)
+  std::uint8_t gripper_closed = 0;   // 1 = close
+  std::uint8_t estop_pressed = 0;    // 1 = emergency stop
+  std::uint8_t reserved[5] = {};
+  // Monotonic count of recovery requests: a mailbox keeps only the latest value, so a request is
+  // an increment (never lost between two reads) rather than a level.
+  std::uint64_t recovery_requests = 0;
+};
+
+// RT → supervisor: a status snapshot, published at ipc.dds.status_rate_hz by a non-RT thread.
+struct RtStatus {
+  std::uint64_t sequence = 0;
+  std::int64_t timestamp_ns = 0;
+  std::uint64_t cycles = 0;
+  std::uint64_t overruns = 0;
+  std::int64_t max_cycle_time_ns = 0;
+  std::uint64_t events_dropped = 0;
+  std::uint64_t samples_dropped = 0;
+  std::uint64_t labels_accepted = 0;
+  std::uint64_t labels_rejected = 0;
+  std::uint8_t safe_stop_latched = 0;
+  std::uint8_t label_valid = 0;
+  std::uint8_t active_task = kNoLabel;  // TaskId or kNoLabel
+  std::uint8_t active_assistance = 0;   // AssistanceId
+  std::uint8_t reserved[4] = {};
+};
+
+static_assert(std::is_trivially_copyable_v<FeatureEventRecord>);
+static_assert(std::is_trivially_copyable_v<SignalSampleRecord>);
+static_assert(std::is_trivially_copyable_v<TaskLabel>);
+static_assert(std::is_trivially_copyable_v<ThresholdUpdate>);
+static_assert(std::is_trivially_copyable_v<OperatorInput>);
+static_assert(std::is_trivially_copyable_v<RtStatus>);
+// Fixed layouts: the shm header records these sizes, so a change is an ABI change.
+static_assert(sizeof(FeatureEventRecord) == 56);
+static_assert(sizeof(SignalSampleRecord) == 56);
+static_assert(sizeof(TaskLabel) == 80);
+
+}  // namespace teleassist::ipc

@@ -1,0 +1,443 @@
+// Cyclone DDS wrappers [DESIGN §6]; QoS choices in dds.hpp and docs/ipc.md.
+
+#include "teleassist/ipc/dds.hpp"
+
+#include <algorithm>
+#include <array>
+#include <fstream>
+#include <sstream>
+
+#include "OperatorInput.h"
+#include "RtStatus.h"
+#include "TaskLabel.h"
+#include "ThresholdUpdate.h"
+
+namespace teleassist::ipc::dds {
+
+namespace {
+
+std::string dds_text(dds_return_t rc) {
+  return std::string(dds_strretcode(rc));
+}
+
+dds_entity_t check(dds_entity_t entity, std::string_view what) {
+  if (entity < 0) {
+    throw DdsError("DDS: " + std::string(what) + " failed: " + dds_text(entity));
+  }
+  return entity;
+}
+
+// Per message type: the generated C type, its descriptor, the conversions and the QoS.
+template <class Msg>
+struct Binding;
+
+enum class Reliability { reliable, best_effort };
+enum class Durability { volatile_, transient_local };
+
+struct QosChoice {
+  Reliability reliability;
+  Durability durability;
+};
+
+template <>
+struct Binding<TaskLabel> {
+  using Sample = teleassist_msgs_msg_dds__TaskLabel_;
+  static constexpr const dds_topic_descriptor_t* descriptor =
+      &teleassist_msgs_msg_dds__TaskLabel__desc;
+  static constexpr std::string_view topic = kTaskLabelTopic;
+  // Only the newest label matters (the RT side keeps the latest); reliable so the last label of
+  // a burst is repaired if a packet is lost, keep-last 1 so a writer never blocks on history.
+  static constexpr QosChoice qos{Reliability::reliable, Durability::volatile_};
+  static void to_dds(const TaskLabel& m, Sample& s) {
+    s.classifier_instance = m.classifier_instance;
+    s.sequence_number = m.sequence;
+    s.source_event_sequence_number = m.source_event_sequence;
+    s.source_event_timestamp_ns = m.source_event_timestamp_ns;
+    s.publish_timestamp_ns = m.publish_timestamp_ns;
+    std::copy(m.ranking.begin(), m.ranking.end(), s.ranking);
+    std::copy(m.scores.begin(), m.scores.end(), s.scores);
+  }
+  static void from_dds(const Sample& s, TaskLabel& m) {
+    m = TaskLabel{};
+    m.classifier_instance = s.classifier_instance;
+    m.sequence = s.sequence_number;
+    m.source_event_sequence = s.source_event_sequence_number;
+    m.source_event_timestamp_ns = s.source_event_timestamp_ns;
+    m.publish_timestamp_ns = s.publish_timestamp_ns;
+    std::copy(std::begin(s.ranking), std::end(s.ranking), m.ranking.begin());
+    std::copy(std::begin(s.scores), std::end(s.scores), m.scores.begin());
+  }
+};
+
+template <>
+struct Binding<ThresholdUpdate> {
+  using Sample = teleassist_msgs_msg_dds__ThresholdUpdate_;
+  static constexpr const dds_topic_descriptor_t* descriptor =
+      &teleassist_msgs_msg_dds__ThresholdUpdate__desc;
+  static constexpr std::string_view topic = kThresholdsTopic;
+  // Thresholds are state: a (re)started RT process must get the current ones at once.
+  static constexpr QosChoice qos{Reliability::reliable, Durability::transient_local};
+  static void to_dds(const ThresholdUpdate& m, Sample& s) {
+    s.sequence_number = m.sequence;
+    s.publish_timestamp_ns = m.publish_timestamp_ns;
+    s.signal_count = m.signal_count;
+    s.thresholds_per_signal = m.thresholds_per_signal;
+    for (std::size_t d = 0; d < kMaxSignals; ++d) {
+      std::copy(m.thresholds[d].begin(), m.thresholds[d].end(), s.thresholds[d]);
+    }
+  }
+  static void from_dds(const Sample& s, ThresholdUpdate& m) {
+    m = ThresholdUpdate{};
+    m.sequence = s.sequence_number;
+    m.publish_timestamp_ns = s.publish_timestamp_ns;
+    m.signal_count = s.signal_count;
+    m.thresholds_per_signal = s.thresholds_per_signal;
+    for (std::size_t d = 0; d < kMaxSignals; ++d) {
+      std::copy(std::begin(s.thresholds[d]), std::end(s.thresholds[d]), m.thresholds[d].begin());
+    }
+  }
+};
+
+template <>
+struct Binding<RtStatus> {
+  using Sample = teleassist_msgs_msg_dds__RtStatus_;
+  static constexpr const dds_topic_descriptor_t* descriptor =
+      &teleassist_msgs_msg_dds__RtStatus__desc;
+  static constexpr std::string_view topic = kStatusTopic;
+  // Periodic snapshot: a lost one is replaced by the next, retransmitting it is useless.
+  static constexpr QosChoice qos{Reliability::best_effort, Durability::volatile_};
+  static void to_dds(const RtStatus& m, Sample& s) {
+    s.sequence_number = m.sequence;
+    s.timestamp_ns = m.timestamp_ns;
+    s.cycles = m.cycles;
+    s.overruns = m.overruns;
+    s.max_cycle_time_ns = m.max_cycle_time_ns;
+    s.events_dropped = m.events_dropped;
+    s.samples_dropped = m.samples_dropped;
+    s.labels_accepted = m.labels_accepted;
+    s.labels_rejected = m.labels_rejected;
+    s.safe_stop_latched = m.safe_stop_latched;
+    s.label_valid = m.label_valid;
+    s.active_task = m.active_task;
+    s.active_assistance = m.active_assistance;
+  }
+  static void from_dds(const Sample& s, RtStatus& m) {
+    m = RtStatus{};
+    m.sequence = s.sequence_number;
+    m.timestamp_ns = s.timestamp_ns;
+    m.cycles = s.cycles;
+    m.overruns = s.overruns;
+    m.max_cycle_time_ns = s.max_cycle_time_ns;
+    m.events_dropped = s.events_dropped;
+    m.samples_dropped = s.samples_dropped;
+    m.labels_accepted = s.labels_accepted;
+    m.labels_rejected = s.labels_rejected;
+    m.safe_stop_latched = s.safe_stop_latched;
+    m.label_valid = s.label_valid;
+    m.active_task = s.active_task;
+    m.active_assistance = s.active_assistance;
+  }
+};
+
+template <>
+struct Binding<OperatorInput> {
+  using Sample = teleassist_msgs_msg_dds__OperatorInput_;
+  static constexpr const dds_topic_descriptor_t* descriptor =
+      &teleassist_msgs_msg_dds__OperatorInput__desc;
+  static constexpr std::string_view topic = kOperatorInputTopic;
+  // The operator's switches are state (E-stop held, deadman released): a restarted RT process
+  // must see the current state; the recovery counter's first value is its baseline, not a request.
+  static constexpr QosChoice qos{Reliability::reliable, Durability::transient_local};
+  static void to_dds(const OperatorInput& m, Sample& s) {
+    s.sequence_number = m.sequence;
+    s.deadman_pressed = m.deadman_pressed;
+    s.gripper_closed = m.gripper_closed;
+    s.estop_pressed = m.estop_pressed;
+    s.recovery_requests = m.recovery_requests;
+  }
+  static void from_dds(const Sample& s, OperatorInput& m) {
+    m = OperatorInput{};
+    m.sequence = s.sequence_number;
+    m.deadman_pressed = s.deadman_pressed;
+    m.gripper_closed = s.gripper_closed;
+    m.estop_pressed = s.estop_pressed;
+    m.recovery_requests = s.recovery_requests;
+  }
+};
+
+// RAII for dds_qos_t.
+class Qos {
+ public:
+  explicit Qos(QosChoice choice) : qos_(dds_create_qos()) {
+    dds_qset_reliability(qos_,
+                         choice.reliability == Reliability::reliable ? DDS_RELIABILITY_RELIABLE
+                                                                     : DDS_RELIABILITY_BEST_EFFORT,
+                         DDS_MSECS(100));
+    dds_qset_durability(qos_, choice.durability == Durability::transient_local
+                                  ? DDS_DURABILITY_TRANSIENT_LOCAL
+                                  : DDS_DURABILITY_VOLATILE);
+    dds_qset_history(qos_, DDS_HISTORY_KEEP_LAST, 1);
+    // XCDR1 (DESIGN §6): what ROS 2 (rmw_cyclonedds) speaks for final types.
+    const dds_data_representation_id_t xcdr1[] = {DDS_DATA_REPRESENTATION_XCDR1};
+    dds_qset_data_representation(qos_, 1, xcdr1);
+  }
+  ~Qos() { dds_delete_qos(qos_); }
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  Qos(Qos&&) = delete;
+  Qos& operator=(Qos&&) = delete;
+  [[nodiscard]] const dds_qos_t* get() const noexcept { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+template <class Msg>
+dds_entity_t create_topic(const Participant& participant) {
+  using B = Binding<Msg>;
+  Qos qos(B::qos);
+  const std::string name(B::topic);
+  return check(
+      dds_create_topic(participant.handle(), B::descriptor, name.c_str(), qos.get(), nullptr),
+      "creating topic " + name);
+}
+
+std::string read_profile(const std::filesystem::path& profile) {
+  std::ifstream in(profile);
+  if (!in) throw DdsError("DDS profile " + profile.string() + ": expected a readable XML file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+std::filesystem::path default_profile() {
+  return TELEASSIST_DDS_LOOPBACK_PROFILE;
+}
+
+template <>
+std::string_view topic_name<TaskLabel>() noexcept {
+  return Binding<TaskLabel>::topic;
+}
+template <>
+std::string_view topic_name<ThresholdUpdate>() noexcept {
+  return Binding<ThresholdUpdate>::topic;
+}
+template <>
+std::string_view topic_name<RtStatus>() noexcept {
+  return Binding<RtStatus>::topic;
+}
+template <>
+std::string_view topic_name<OperatorInput>() noexcept {
+  return Binding<OperatorInput>::topic;
+}
+template <>
+std::string_view type_name<TaskLabel>() noexcept {
+  return Binding<TaskLabel>::descriptor->m_typename;
+}
+template <>
+std::string_view type_name<ThresholdUpdate>() noexcept {
+  return Binding<ThresholdUpdate>::descriptor->m_typename;
+}
+template <>
+std::string_view type_name<RtStatus>() noexcept {
+  return Binding<RtStatus>::descriptor->m_typename;
+}
+template <>
+std::string_view type_name<OperatorInput>() noexcept {
+  return Binding<OperatorInput>::descriptor->m_typename;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+Domain::Domain(std::uint32_t domain_id, const std::filesystem::path& profile) : id_(domain_id) {
+  const std::string xml = read_profile(profile);
+  handle_ = dds_create_domain(domain_id, xml.c_str());
+  if (handle_ < 0) {
+    throw DdsError("DDS domain " + std::to_string(domain_id) + " from profile " + profile.string() +
+                   ": " + dds_text(handle_) +
+                   (handle_ == DDS_RETCODE_PRECONDITION_NOT_MET
+                        ? " (the domain already exists in this process)"
+                        : " (check the XML)"));
+  }
+}
+
+Domain::~Domain() {
+  dds_delete(handle_);
+}
+
+Participant::Participant(const Domain& domain)
+    : handle_(check(dds_create_participant(domain.id(), nullptr, nullptr),
+                    "creating a participant on domain " + std::to_string(domain.id()))) {}
+
+Participant::~Participant() {
+  dds_delete(handle_);
+}
+
+template <class Msg>
+Writer<Msg>::Writer(const Participant& participant) : topic_(create_topic<Msg>(participant)) {
+  Qos qos(Binding<Msg>::qos);
+  writer_ = dds_create_writer(participant.handle(), topic_, qos.get(), nullptr);
+  if (writer_ < 0) {
+    dds_delete(topic_);
+    check(writer_, "creating a writer for " + std::string(Binding<Msg>::topic));
+  }
+}
+
+template <class Msg>
+Writer<Msg>::~Writer() {
+  dds_delete(writer_);
+  dds_delete(topic_);
+}
+
+template <class Msg>
+void Writer<Msg>::write(const Msg& message) {
+  typename Binding<Msg>::Sample sample{};
+  Binding<Msg>::to_dds(message, sample);
+  const dds_return_t rc = dds_write(writer_, &sample);
+  if (rc != DDS_RETCODE_OK) {
+    throw DdsError("DDS: writing " + std::string(Binding<Msg>::topic) + " failed: " + dds_text(rc));
+  }
+}
+
+template <class Msg>
+std::uint32_t Writer<Msg>::matched_readers() const {
+  dds_publication_matched_status_t status{};
+  check(dds_get_publication_matched_status(writer_, &status), "publication matched status");
+  return status.current_count;
+}
+
+template <class Msg>
+bool Writer<Msg>::wait_for_readers(std::uint32_t n, std::chrono::nanoseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (matched_readers() < n) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+template <class Msg>
+Reader<Msg>::Reader(const Participant& participant) : topic_(create_topic<Msg>(participant)) {
+  Qos qos(Binding<Msg>::qos);
+  reader_ = dds_create_reader(participant.handle(), topic_, qos.get(), nullptr);
+  if (reader_ < 0) {
+    dds_delete(topic_);
+    check(reader_, "creating a reader for " + std::string(Binding<Msg>::topic));
+  }
+  waitset_ = check(dds_create_waitset(participant.handle()), "creating a waitset");
+  condition_ = check(dds_create_readcondition(reader_, DDS_ANY_STATE), "creating a read condition");
+  check(dds_waitset_attach(waitset_, condition_, reader_), "attaching the read condition");
+}
+
+template <class Msg>
+Reader<Msg>::~Reader() {
+  dds_delete(waitset_);
+  dds_delete(condition_);
+  dds_delete(reader_);
+  dds_delete(topic_);
+}
+
+template <class Msg>
+std::size_t Reader<Msg>::take(std::span<Msg> out) {
+  constexpr std::size_t kBatch = 16;
+  using Sample = typename Binding<Msg>::Sample;
+  std::array<Sample, kBatch> samples{};
+  std::array<void*, kBatch> pointers{};
+  std::array<dds_sample_info_t, kBatch> infos{};
+  std::size_t n = 0;
+  while (n < out.size()) {
+    const std::size_t want = std::min(kBatch, out.size() - n);
+    for (std::size_t i = 0; i < want; ++i) pointers[i] = &samples[i];
+    const dds_return_t got =
+        dds_take(reader_, pointers.data(), infos.data(), want, static_cast<std::uint32_t>(want));
+    if (got < 0) {
+      throw DdsError("DDS: taking from " + std::string(Binding<Msg>::topic) +
+                     " failed: " + dds_text(got));
+    }
+    if (got == 0) break;
+    for (std::size_t i = 0; i < static_cast<std::size_t>(got); ++i) {
+      if (infos[i].valid_data) Binding<Msg>::from_dds(samples[i], out[n++]);
+    }
+  }
+  return n;
+}
+
+template <class Msg>
+bool Reader<Msg>::wait_for_data(std::chrono::nanoseconds timeout) {
+  const dds_return_t rc =
+      dds_waitset_wait(waitset_, nullptr, 0, static_cast<dds_duration_t>(timeout.count()));
+  if (rc < 0) throw DdsError("DDS: waiting for data failed: " + dds_text(rc));
+  return rc > 0;
+}
+
+template <class Msg>
+std::uint32_t Reader<Msg>::matched_writers() const {
+  dds_subscription_matched_status_t status{};
+  check(dds_get_subscription_matched_status(reader_, &status), "subscription matched status");
+  return status.current_count;
+}
+
+template <class Msg>
+Subscription<Msg>::Subscription(const Participant& participant, Sink sink)
+    : reader_(participant), sink_(std::move(sink)) {
+  waitset_ = check(dds_create_waitset(participant.handle()), "creating a waitset");
+  guard_ = check(dds_create_guardcondition(participant.handle()), "creating a guard condition");
+  condition_ =
+      check(dds_create_readcondition(reader_.handle(), DDS_ANY_STATE), "creating a read condition");
+  check(dds_waitset_attach(waitset_, guard_, guard_), "attaching the guard condition");
+  check(dds_waitset_attach(waitset_, condition_, condition_), "attaching the read condition");
+  thread_ = std::thread([this] { run(); });
+}
+
+template <class Msg>
+Subscription<Msg>::~Subscription() {
+  dds_set_guardcondition(guard_, true);
+  thread_.join();
+  dds_delete(waitset_);
+  dds_delete(condition_);
+  dds_delete(guard_);
+}
+
+template <class Msg>
+void Subscription<Msg>::run() {
+  std::array<Msg, 16> batch{};
+  for (;;) {
+    std::array<dds_attach_t, 2> triggered{};
+    const dds_return_t n =
+        dds_waitset_wait(waitset_, triggered.data(), triggered.size(), DDS_INFINITY);
+    if (n < 0) return;  // entity deleted under us: shutting down
+    bool stop = false;
+    for (dds_return_t i = 0; i < n; ++i) {
+      if (triggered[static_cast<std::size_t>(i)] == static_cast<dds_attach_t>(guard_)) stop = true;
+    }
+    if (stop) return;
+    for (;;) {
+      std::size_t got = 0;
+      try {
+        got = reader_.take(batch);
+      } catch (const DdsError&) {
+        return;
+      }
+      for (std::size_t i = 0; i < got; ++i) sink_(batch[i]);
+      received_.fetch_add(got, std::memory_order_relaxed);
+      if (got < batch.size()) break;
+    }
+  }
+}
+
+template class Writer<TaskLabel>;
+template class Writer<ThresholdUpdate>;
+template class Writer<RtStatus>;
+template class Writer<OperatorInput>;
+template class Reader<TaskLabel>;
+template class Reader<ThresholdUpdate>;
+template class Reader<RtStatus>;
+template class Reader<OperatorInput>;
+template class Subscription<TaskLabel>;
+template class Subscription<ThresholdUpdate>;
+template class Subscription<RtStatus>;
+template class Subscription<OperatorInput>;
+
+}  // namespace teleassist::ipc::dds

@@ -1,0 +1,421 @@
+// The shared-memory event stream [DESIGN §6]; protocol in event_stream.hpp and docs/ipc.md.
+
+#include "teleassist/ipc/event_stream.hpp"
+
+#include <fcntl.h>
+#include <grp.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <new>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+namespace teleassist::ipc {
+
+namespace {
+
+constexpr std::uint64_t align_up(std::uint64_t n) noexcept {
+  return (n + kCacheLineBytes - 1) / kCacheLineBytes * kCacheLineBytes;
+}
+
+std::string errno_text(int error) {
+  return std::string(std::strerror(error));
+}
+
+std::string describe(const std::string& name) {
+  return "event stream segment " + name;
+}
+
+void check_options(const EventStreamOptions& options) {
+  const auto& g = options.geometry;
+  if (options.name.size() < 2 || options.name[0] != '/' ||
+      options.name.find('/', 1) != std::string::npos || options.name.size() > 255) {
+    throw IpcError("event stream name \"" + options.name +
+                   "\": expected one leading '/' followed by 1-254 characters without '/'");
+  }
+  if (!is_power_of_two(g.event_capacity) || !is_power_of_two(g.sample_capacity)) {
+    throw IpcError(describe(options.name) + ": capacities must be powers of two (event " +
+                   std::to_string(g.event_capacity) + ", sample " +
+                   std::to_string(g.sample_capacity) + ")");
+  }
+}
+
+RingControl* control_at(const MappedSegment& s, std::uint64_t offset) noexcept {
+  return std::launder(reinterpret_cast<RingControl*>(s.bytes() + offset));
+}
+template <class T>
+T* slots_at(const MappedSegment& s, std::uint64_t offset) noexcept {
+  return reinterpret_cast<T*>(s.bytes() + offset + sizeof(RingControl));
+}
+
+// Maps the whole of `fd` (its current size); throws on failure.
+MappedSegment map_fd(int fd, const std::string& name) {
+  struct stat st {};
+  if (fstat(fd, &st) != 0) {
+    const int e = errno;
+    close(fd);
+    throw IpcError(describe(name) + ": fstat failed: " + errno_text(e));
+  }
+  const auto bytes = static_cast<std::size_t>(st.st_size);
+  if (bytes == 0) return MappedSegment(fd, nullptr, 0);
+  void* base = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+  if (base == MAP_FAILED) {
+    const int e = errno;
+    close(fd);
+    throw IpcError(describe(name) + ": mmap failed: " + errno_text(e));
+  }
+  return MappedSegment(fd, base, bytes);
+}
+
+void apply_access(int fd, const EventStreamOptions& options) {
+  // shm_open's mode is filtered by the umask; set it explicitly.
+  const mode_t mode = options.access == SegmentAccess::group ? 0660 : 0600;
+  if (options.access == SegmentAccess::group) {
+    std::vector<char> buffer(16384);
+    group entry{};
+    group* found = nullptr;
+    const int rc = getgrnam_r(options.group.c_str(), &entry, buffer.data(), buffer.size(), &found);
+    if (rc != 0 || found == nullptr) {
+      throw IpcError(describe(options.name) + ": group \"" + options.group + "\" does not exist");
+    }
+    if (fchown(fd, static_cast<uid_t>(-1), found->gr_gid) != 0) {
+      throw IpcError(describe(options.name) + ": cannot give the segment to group \"" +
+                     options.group + "\": " + errno_text(errno));
+    }
+  }
+  if (fchmod(fd, mode) != 0) {
+    throw IpcError(describe(options.name) + ": fchmod failed: " + errno_text(errno));
+  }
+}
+
+// A fresh segment under `name`; nullopt if the name exists (another writer raced us).
+std::optional<MappedSegment> create_segment(const EventStreamOptions& options) {
+  const auto& g = options.geometry;
+  const int fd = shm_open(options.name.c_str(), O_RDWR | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) {
+    if (errno == EEXIST) return std::nullopt;
+    throw IpcError(describe(options.name) + ": shm_open(O_CREAT) failed: " + errno_text(errno));
+  }
+  try {
+    apply_access(fd, options);
+  } catch (...) {
+    close(fd);
+    shm_unlink(options.name.c_str());
+    throw;
+  }
+  if (ftruncate(fd, static_cast<off_t>(g.segment_bytes())) != 0) {
+    const int e = errno;
+    close(fd);
+    shm_unlink(options.name.c_str());
+    throw IpcError(describe(options.name) + ": ftruncate to " + std::to_string(g.segment_bytes()) +
+                   " bytes failed: " + errno_text(e));
+  }
+  MappedSegment segment = map_fd(fd, options.name);
+  // ftruncate zero-fills; construct the shared objects in place (atomics need construction).
+  auto* header = new (segment.bytes()) SegmentHeader{};
+  new (segment.bytes() + g.event_ring_offset()) RingControl{};
+  new (segment.bytes() + g.sample_ring_offset()) RingControl{};
+  header->abi_version = kSegmentAbiVersion;
+  header->header_bytes = sizeof(SegmentHeader);
+  header->event_record_bytes = sizeof(FeatureEventRecord);
+  header->sample_record_bytes = sizeof(SignalSampleRecord);
+  header->event_capacity = g.event_capacity;
+  header->sample_capacity = g.sample_capacity;
+  header->event_ring_offset = g.event_ring_offset();
+  header->sample_ring_offset = g.sample_ring_offset();
+  header->segment_bytes = g.segment_bytes();
+  // A reader that sees the magic (acquire) sees every field above.
+  header->magic.store(kSegmentMagic, std::memory_order_release);
+  return segment;
+}
+
+// Opens an existing segment; nullopt when it does not exist or is not initialised yet.
+std::optional<MappedSegment> open_existing(const std::string& name) {
+  const int fd = shm_open(name.c_str(), O_RDWR, 0);
+  if (fd < 0) {
+    if (errno == ENOENT) return std::nullopt;
+    throw IpcError(describe(name) + ": shm_open failed: " + errno_text(errno));
+  }
+  MappedSegment segment = map_fd(fd, name);
+  if (segment.size() < sizeof(SegmentHeader)) return std::nullopt;  // being created
+  if (segment.header().magic.load(std::memory_order_acquire) == 0) return std::nullopt;
+  return segment;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+std::uint64_t SegmentGeometry::event_ring_offset() const noexcept {
+  return align_up(sizeof(SegmentHeader));
+}
+std::uint64_t SegmentGeometry::sample_ring_offset() const noexcept {
+  return align_up(event_ring_offset() + sizeof(RingControl) +
+                  event_capacity * sizeof(FeatureEventRecord));
+}
+std::uint64_t SegmentGeometry::segment_bytes() const noexcept {
+  return align_up(sample_ring_offset() + sizeof(RingControl) +
+                  sample_capacity * sizeof(SignalSampleRecord));
+}
+
+std::string check_segment_header(const SegmentHeader& header, std::size_t mapped_bytes,
+                                 const SegmentGeometry& expected) {
+  const auto mismatch = [](std::string_view field, auto got, auto want) {
+    return std::string(field) + " is " + std::to_string(got) + ", expected " + std::to_string(want);
+  };
+  const std::uint64_t magic = header.magic.load(std::memory_order_acquire);
+  if (magic != kSegmentMagic) return mismatch("magic", magic, kSegmentMagic);
+  if (header.abi_version != kSegmentAbiVersion) {
+    return mismatch("ABI version", header.abi_version, kSegmentAbiVersion);
+  }
+  if (header.header_bytes != sizeof(SegmentHeader)) {
+    return mismatch("header size (bytes)", header.header_bytes, sizeof(SegmentHeader));
+  }
+  if (header.event_record_bytes != sizeof(FeatureEventRecord)) {
+    return mismatch("event record size (bytes)", header.event_record_bytes,
+                    sizeof(FeatureEventRecord));
+  }
+  if (header.sample_record_bytes != sizeof(SignalSampleRecord)) {
+    return mismatch("sample record size (bytes)", header.sample_record_bytes,
+                    sizeof(SignalSampleRecord));
+  }
+  if (header.event_capacity != expected.event_capacity) {
+    return mismatch("event capacity (records)", header.event_capacity, expected.event_capacity);
+  }
+  if (header.sample_capacity != expected.sample_capacity) {
+    return mismatch("sample capacity (records)", header.sample_capacity, expected.sample_capacity);
+  }
+  if (header.event_ring_offset != expected.event_ring_offset()) {
+    return mismatch("event ring offset", header.event_ring_offset, expected.event_ring_offset());
+  }
+  if (header.sample_ring_offset != expected.sample_ring_offset()) {
+    return mismatch("sample ring offset", header.sample_ring_offset, expected.sample_ring_offset());
+  }
+  if (header.segment_bytes != expected.segment_bytes()) {
+    return mismatch("segment size (bytes)", header.segment_bytes, expected.segment_bytes());
+  }
+  if (mapped_bytes < header.segment_bytes) {
+    return mismatch("mapped size (bytes)", mapped_bytes, header.segment_bytes);
+  }
+  return {};
+}
+
+bool process_alive(pid_t pid) noexcept {
+  if (pid <= 0) return false;
+  return kill(pid, 0) == 0 || errno == EPERM;
+}
+
+std::int64_t monotonic_now_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
+}
+
+std::string_view to_string(WriterState state) noexcept {
+  switch (state) {
+    case WriterState::alive:
+      return "alive";
+    case WriterState::absent:
+      return "absent";
+    case WriterState::dead:
+      return "dead";
+    case WriterState::stale:
+      return "stale";
+  }
+  return "?";
+}
+
+// ---------------------------------------------------------------------------------------------
+// MappedSegment
+
+MappedSegment::MappedSegment(int fd, void* base, std::size_t bytes) noexcept
+    : fd_(fd), base_(base), bytes_(bytes) {}
+
+MappedSegment::~MappedSegment() {
+  reset();
+}
+
+MappedSegment::MappedSegment(MappedSegment&& other) noexcept
+    : fd_(other.fd_), base_(other.base_), bytes_(other.bytes_) {
+  other.fd_ = -1;
+  other.base_ = nullptr;
+  other.bytes_ = 0;
+}
+
+MappedSegment& MappedSegment::operator=(MappedSegment&& other) noexcept {
+  if (this != &other) {
+    reset();
+    fd_ = other.fd_;
+    base_ = other.base_;
+    bytes_ = other.bytes_;
+    other.fd_ = -1;
+    other.base_ = nullptr;
+    other.bytes_ = 0;
+  }
+  return *this;
+}
+
+void MappedSegment::reset() noexcept {
+  if (base_ != nullptr) munmap(base_, bytes_);
+  if (fd_ >= 0) close(fd_);
+  fd_ = -1;
+  base_ = nullptr;
+  bytes_ = 0;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writer
+
+EventStreamWriter::EventStreamWriter(std::string name, MappedSegment segment)
+    : name_(std::move(name)), segment_(std::move(segment)) {
+  SegmentHeader& h = segment_.header();
+  events_ = SpscRingWriter<FeatureEventRecord>(
+      control_at(segment_, h.event_ring_offset),
+      slots_at<FeatureEventRecord>(segment_, h.event_ring_offset), h.event_capacity);
+  samples_ = SpscRingWriter<SignalSampleRecord>(
+      control_at(segment_, h.sample_ring_offset),
+      slots_at<SignalSampleRecord>(segment_, h.sample_ring_offset), h.sample_capacity);
+  h.writer_heartbeat_ns.store(monotonic_now_ns(), std::memory_order_relaxed);
+  h.writer_pid.store(static_cast<std::int32_t>(getpid()), std::memory_order_relaxed);
+  // The indices carry on from the previous writer (a reader may be mid-pop); the new epoch tells
+  // readers to skip what the previous writer left (release: after the fields above).
+  epoch_ = h.epoch.fetch_add(1, std::memory_order_acq_rel) + 1;
+}
+
+EventStreamWriter EventStreamWriter::create(const EventStreamOptions& options) {
+  check_options(options);
+  if (options.access == SegmentAccess::group && options.group.empty()) {
+    throw IpcError(describe(options.name) + ": access 'group' needs a group name");
+  }
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    std::optional<MappedSegment> existing = open_existing(options.name);
+    if (!existing) {
+      // Absent, or a segment some earlier writer died while creating: start afresh.
+      shm_unlink(options.name.c_str());
+      if (auto created = create_segment(options)) {
+        return EventStreamWriter(options.name, std::move(*created));
+      }
+      continue;  // another writer raced us; look again (and refuse it if it is live)
+    }
+    SegmentHeader& h = existing->header();
+    const pid_t other = h.writer_pid.load(std::memory_order_relaxed);
+    if (other != 0 && other != getpid() && process_alive(other)) {
+      throw IpcError(describe(options.name) + " already has a live writer (pid " +
+                     std::to_string(other) + ")");
+    }
+    if (check_segment_header(h, existing->size(), options.geometry).empty()) {
+      apply_access(existing->fd(), options);
+      return EventStreamWriter(options.name, std::move(*existing));
+    }
+    // Incompatible (older build, other capacities) and nobody writes it: replace it. Readers
+    // still mapping the old one see segment_replaced().
+    shm_unlink(options.name.c_str());
+  }
+  throw IpcError(describe(options.name) + ": could not create the segment (raced 3 times)");
+}
+
+void EventStreamWriter::remove(const std::string& name) noexcept {
+  shm_unlink(name.c_str());
+}
+
+EventStreamWriter::~EventStreamWriter() {
+  if (segment_.bytes() == nullptr) return;  // moved from
+  auto& pid = segment_.header().writer_pid;
+  std::int32_t self = static_cast<std::int32_t>(getpid());
+  pid.compare_exchange_strong(self, 0, std::memory_order_acq_rel);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reader
+
+EventStreamReader::EventStreamReader(std::string name, MappedSegment segment)
+    : name_(std::move(name)), segment_(std::move(segment)) {
+  SegmentHeader& h = segment_.header();
+  events_ = SpscRingReader<FeatureEventRecord>(
+      control_at(segment_, h.event_ring_offset),
+      slots_at<FeatureEventRecord>(segment_, h.event_ring_offset), h.event_capacity);
+  samples_ = SpscRingReader<SignalSampleRecord>(
+      control_at(segment_, h.sample_ring_offset),
+      slots_at<SignalSampleRecord>(segment_, h.sample_ring_offset), h.sample_capacity);
+  // Start at the current write position (counted as missed, like every resync).
+  resync(h.epoch.load(std::memory_order_acquire));
+  resyncs_ = 0;
+}
+
+std::optional<EventStreamReader> EventStreamReader::try_open(const EventStreamOptions& options) {
+  check_options(options);
+  std::optional<MappedSegment> segment = open_existing(options.name);
+  if (!segment) return std::nullopt;
+  const std::string problem =
+      check_segment_header(segment->header(), segment->size(), options.geometry);
+  if (!problem.empty()) throw IpcError(describe(options.name) + ": " + problem);
+
+  auto& reader_pid = segment->header().reader_pid;
+  const auto self = static_cast<std::int32_t>(getpid());
+  std::int32_t current = reader_pid.load(std::memory_order_relaxed);
+  for (;;) {
+    if (current != 0 && current != self && process_alive(current)) {
+      throw IpcError(describe(options.name) + " already has a live reader (pid " +
+                     std::to_string(current) + "); the rings are single-consumer");
+    }
+    if (reader_pid.compare_exchange_weak(current, self, std::memory_order_acq_rel)) break;
+  }
+  return EventStreamReader(options.name, std::move(*segment));
+}
+
+std::optional<EventStreamReader> EventStreamReader::wait_for(const EventStreamOptions& options,
+                                                             std::chrono::nanoseconds timeout,
+                                                             std::chrono::nanoseconds poll) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    if (auto reader = try_open(options)) return reader;
+    if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+    std::this_thread::sleep_for(poll);
+  }
+}
+
+EventStreamReader::~EventStreamReader() {
+  if (segment_.bytes() == nullptr) return;  // moved from
+  auto& pid = segment_.header().reader_pid;
+  std::int32_t self = static_cast<std::int32_t>(getpid());
+  pid.compare_exchange_strong(self, 0, std::memory_order_acq_rel);
+}
+
+void EventStreamReader::resync(std::uint64_t new_epoch) noexcept {
+  epoch_ = new_epoch;
+  ++resyncs_;
+  events_missed_ += events_.resync();
+  samples_missed_ += samples_.resync();
+}
+
+WriterState EventStreamReader::writer_state(std::int64_t now_ns,
+                                            std::int64_t stale_after_ns) const noexcept {
+  const SegmentHeader& h = segment_.header();
+  const pid_t pid = h.writer_pid.load(std::memory_order_relaxed);
+  if (pid == 0) return WriterState::absent;
+  if (!process_alive(pid)) return WriterState::dead;
+  if (now_ns - h.writer_heartbeat_ns.load(std::memory_order_relaxed) > stale_after_ns) {
+    return WriterState::stale;
+  }
+  return WriterState::alive;
+}
+
+bool EventStreamReader::segment_replaced() const noexcept {
+  struct stat mine {};
+  if (fstat(segment_.fd(), &mine) != 0 || mine.st_nlink == 0) return true;
+  const int fd = shm_open(name_.c_str(), O_RDONLY, 0);
+  if (fd < 0) return true;
+  struct stat now {};
+  const bool same = fstat(fd, &now) == 0 && now.st_ino == mine.st_ino && now.st_dev == mine.st_dev;
+  close(fd);
+  return !same;
+}
+
+}  // namespace teleassist::ipc
