@@ -62,7 +62,7 @@ class SeqlockMailbox {
       for (std::size_t i = 0; i < kWords; ++i) words[i] = data_[i].load(std::memory_order_acquire);
       const std::uint64_t s2 = seq_.load(std::memory_order_relaxed);
       if (s1 != s2) continue;  // torn: overlapped a write
-      std::memcpy(&out, words.data(), sizeof(T));
+      std::memcpy(static_cast<void*>(&out), words.data(), sizeof(T));
       const bool fresh = s1 != last_seen;
       last_seen = s1;
       return fresh ? MailboxRead::fresh : MailboxRead::same;
