@@ -1,0 +1,250 @@
+// DDS on loopback only (the shipped profile): type and topic names, round trips between two
+// participants of one process and between two processes, QoS durability, malformed labels
+// through the LabelGate.
+#include "teleassist/ipc/dds.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <limits>
+#include <thread>
+
+#include "ipc_test_support.hpp"
+#include "teleassist/ipc/label_gate.hpp"
+#include "teleassist/ipc/mailbox.hpp"
+
+namespace teleassist::ipc::dds {
+namespace {
+
+using namespace std::chrono_literals;
+using ::testing::HasSubstr;
+
+// A domain id per test process, so parallel test runs on this host do not meet.
+std::uint32_t test_domain() {
+  return 1 + static_cast<std::uint32_t>(getpid()) % 200;
+}
+
+TaskLabel label(std::uint64_t sequence) {
+  TaskLabel l;
+  l.classifier_instance = 42;
+  l.sequence = sequence;
+  l.source_event_sequence = 1000 + sequence;
+  l.source_event_timestamp_ns = monotonic_now_ns();
+  l.publish_timestamp_ns = l.source_event_timestamp_ns + 5;
+  l.ranking = {3, 1, 0, 2};
+  l.scores = {-1.5, -0.25, -4.0, -0.125};
+  return l;
+}
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout = 20s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(1ms);
+  }
+  return true;
+}
+
+TEST(IpcDds, TypeAndTopicNamesFollowTheRos2Convention) {
+  EXPECT_EQ(type_name<TaskLabel>(), "teleassist_msgs::msg::dds_::TaskLabel_");
+  EXPECT_EQ(type_name<ThresholdUpdate>(), "teleassist_msgs::msg::dds_::ThresholdUpdate_");
+  EXPECT_EQ(type_name<RtStatus>(), "teleassist_msgs::msg::dds_::RtStatus_");
+  EXPECT_EQ(type_name<OperatorInput>(), "teleassist_msgs::msg::dds_::OperatorInput_");
+  EXPECT_EQ(topic_name<TaskLabel>(), "rt/teleassist/task_label");
+  EXPECT_EQ(topic_name<ThresholdUpdate>(), "rt/teleassist/thresholds");
+  EXPECT_EQ(topic_name<RtStatus>(), "rt/teleassist/status");
+  EXPECT_EQ(topic_name<OperatorInput>(), "rt/teleassist/operator_input");
+}
+
+TEST(IpcDds, MissingOrBrokenProfileIsAClearError) {
+  EXPECT_THAT([] { Domain d(test_domain(), "/nonexistent/profile.xml"); },
+              ::testing::ThrowsMessage<DdsError>(
+                  HasSubstr("/nonexistent/profile.xml: expected a readable XML file")));
+  test::ShmName unique;  // only for a unique file name
+  const std::string path = "/tmp" + unique.str() + ".xml";
+  FILE* f = std::fopen(path.c_str(), "w");
+  std::fputs("<CycloneDDS><Domain><General><NoSuchElement/></General></Domain></CycloneDDS>", f);
+  std::fclose(f);
+  EXPECT_THAT([&] { Domain d(test_domain(), path); },
+              ::testing::ThrowsMessage<DdsError>(HasSubstr("from profile " + path)));
+  std::remove(path.c_str());
+}
+
+TEST(IpcDds, LabelRoundTripBetweenTwoParticipantsIntoAMailbox) {
+  Domain domain(test_domain(), default_profile());
+  Participant classifier(domain);
+  Participant rt(domain);
+  TripleBuffer<TaskLabel> mailbox;
+  Subscription<TaskLabel> subscription(rt, [&](const TaskLabel& l) { mailbox.write(l); });
+  Writer<TaskLabel> writer(classifier);
+  ASSERT_TRUE(writer.wait_for_readers(1, 20s));
+  const TaskLabel sent = label(1);
+  writer.write(sent);
+  TaskLabel got;
+  ASSERT_TRUE(eventually([&] { return mailbox.read(got) == MailboxRead::fresh; }));
+  EXPECT_EQ(got.classifier_instance, sent.classifier_instance);
+  EXPECT_EQ(got.sequence, sent.sequence);
+  EXPECT_EQ(got.source_event_sequence, sent.source_event_sequence);
+  EXPECT_EQ(got.source_event_timestamp_ns, sent.source_event_timestamp_ns);
+  EXPECT_EQ(got.publish_timestamp_ns, sent.publish_timestamp_ns);
+  EXPECT_EQ(got.ranking, sent.ranking);
+  EXPECT_EQ(got.scores, sent.scores);
+  EXPECT_EQ(subscription.received(), 1U);
+}
+
+TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
+  Domain domain(test_domain(), default_profile());
+  Participant a(domain);
+  Participant b(domain);
+  // Thresholds and operator input are transient-local: written before the reader exists, the
+  // reader still gets the current value.
+  Writer<ThresholdUpdate> thresholds_out(a);
+  ThresholdUpdate t;
+  t.sequence = 3;
+  t.signal_count = 4;
+  t.thresholds_per_signal = 3;
+  t.thresholds[2] = {0.5, 1.5, 2.5};
+  t.thresholds[3][14] = 9.0;
+  thresholds_out.write(t);
+  Writer<OperatorInput> input_out(a);
+  OperatorInput in;
+  in.sequence = 8;
+  in.deadman_pressed = 1;
+  in.estop_pressed = 1;
+  in.gripper_closed = 1;
+  in.recovery_requests = 12;
+  input_out.write(in);
+
+  Reader<ThresholdUpdate> thresholds_in(b);
+  Reader<OperatorInput> input_in(b);
+  ThresholdUpdate t_got;
+  ASSERT_TRUE(eventually([&] { return thresholds_in.take({&t_got, 1}) == 1; }));
+  EXPECT_EQ(t_got.sequence, 3U);
+  EXPECT_EQ(t_got.signal_count, 4);
+  EXPECT_EQ(t_got.thresholds_per_signal, 3);
+  EXPECT_EQ(t_got.thresholds, t.thresholds);
+  OperatorInput in_got;
+  ASSERT_TRUE(eventually([&] { return input_in.take({&in_got, 1}) == 1; }));
+  EXPECT_EQ(in_got.sequence, 8U);
+  EXPECT_EQ(in_got.deadman_pressed, 1);
+  EXPECT_EQ(in_got.estop_pressed, 1);
+  EXPECT_EQ(in_got.gripper_closed, 1);
+  EXPECT_EQ(in_got.recovery_requests, 12U);
+
+  Reader<RtStatus> status_in(b);
+  Writer<RtStatus> status_out(a);
+  ASSERT_TRUE(status_out.wait_for_readers(1, 20s));
+  RtStatus s;
+  s.sequence = 1;
+  s.cycles = 123456;
+  s.overruns = 2;
+  s.max_cycle_time_ns = 812345;
+  s.labels_rejected = 4;
+  s.active_task = 2;
+  s.safe_stop_latched = 1;
+  RtStatus s_got;
+  // Best effort: repeat until one arrives.
+  ASSERT_TRUE(eventually([&] {
+    status_out.write(s);
+    return status_in.wait_for_data(10ms) && status_in.take({&s_got, 1}) == 1;
+  }));
+  EXPECT_EQ(s_got.cycles, 123456U);
+  EXPECT_EQ(s_got.overruns, 2U);
+  EXPECT_EQ(s_got.max_cycle_time_ns, 812345);
+  EXPECT_EQ(s_got.labels_rejected, 4U);
+  EXPECT_EQ(s_got.active_task, 2);
+  EXPECT_EQ(s_got.safe_stop_latched, 1);
+}
+
+// Malformed and out-of-range labels cross DDS unchanged and are stopped by the gate.
+TEST(IpcDds, MalformedLabelsAreStoppedByTheLabelGate) {
+  Domain domain(test_domain(), default_profile());
+  Participant classifier(domain);
+  Participant rt(domain);
+  Writer<TaskLabel> writer(classifier);
+  Reader<TaskLabel> reader(rt);
+  ASSERT_TRUE(writer.wait_for_readers(1, 20s));
+  LabelGate gate({.timeout_ns = 500'000'000, .future_tolerance_ns = 1'000'000});
+
+  std::vector<std::pair<TaskLabel, LabelVerdict>> cases;
+  cases.emplace_back(label(1), LabelVerdict::accepted);
+  auto bad_id = label(2);
+  bad_id.ranking = {0, 1, 2, 200};
+  cases.emplace_back(bad_id, LabelVerdict::bad_task_id);
+  auto repeated = label(3);
+  repeated.ranking = {1, 1, 1, 1};
+  cases.emplace_back(repeated, LabelVerdict::not_a_permutation);
+  auto nan = label(4);
+  nan.scores[1] = std::numeric_limits<double>::quiet_NaN();
+  cases.emplace_back(nan, LabelVerdict::non_finite_score);
+  auto stale = label(5);
+  stale.source_event_timestamp_ns -= 2'000'000'000;
+  cases.emplace_back(stale, LabelVerdict::stale);
+  cases.emplace_back(label(1), LabelVerdict::not_newer);
+  auto zero = label(6);
+  zero.classifier_instance = 0;
+  cases.emplace_back(zero, LabelVerdict::bad_instance);
+  cases.emplace_back(label(7), LabelVerdict::accepted);
+
+  for (const auto& [sent, expected] : cases) {
+    SCOPED_TRACE(std::string(to_string(expected)));
+    writer.write(sent);  // lock-step: keep-last 1 must not overwrite an untaken sample
+    TaskLabel got;
+    ASSERT_TRUE(eventually([&] { return reader.take({&got, 1}) == 1; }));
+    EXPECT_EQ(gate.offer(got, monotonic_now_ns()), expected);
+  }
+  EXPECT_EQ(gate.accepted(), 2U);
+  EXPECT_EQ(gate.rejected_total(), 6U);
+  ASSERT_NE(gate.valid_label(monotonic_now_ns()), nullptr);
+  EXPECT_EQ(gate.valid_label(monotonic_now_ns())->sequence, 7U);
+}
+
+// Two processes: a forked classifier publishes labels, this process receives them. The child
+// forks before it touches DDS (Cyclone's threads do not survive fork()).
+TEST(IpcDds, LabelsBetweenTwoProcesses) {
+  constexpr std::uint64_t kLabels = 20;
+  const std::uint32_t domain_id = test_domain();
+  const pid_t child = test::fork_child([&] {
+    Domain domain(domain_id, default_profile());
+    Participant participant(domain);
+    Writer<TaskLabel> writer(participant);
+    if (!writer.wait_for_readers(1, 30s)) return 2;
+    for (std::uint64_t i = 1; i <= kLabels; ++i) {
+      writer.write(label(i));
+      std::this_thread::sleep_for(2ms);
+    }
+    // Stay until the reader has seen the last one (it disappears then), at most 30 s.
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (writer.matched_readers() > 0 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(5ms);
+    }
+    return 0;
+  });
+  {
+    Domain domain(domain_id, default_profile());
+    Participant participant(domain);
+    TripleBuffer<TaskLabel> mailbox;
+    Subscription<TaskLabel> subscription(participant,
+                                         [&](const TaskLabel& l) { mailbox.write(l); });
+    LabelGate gate({.timeout_ns = 5'000'000'000, .future_tolerance_ns = 1'000'000});
+    TaskLabel got;
+    std::uint64_t last = 0;
+    ASSERT_TRUE(eventually(
+        [&] {
+          if (mailbox.read(got) == MailboxRead::fresh) {
+            EXPECT_EQ(gate.offer(got, monotonic_now_ns()), LabelVerdict::accepted);
+            last = got.sequence;
+          }
+          return last == kLabels;
+        },
+        60s));
+    EXPECT_EQ(gate.rejected_total(), 0U);
+    EXPECT_GE(subscription.received(), 1U);
+  }
+  EXPECT_EQ(test::wait_child(child), 0);
+}
+
+}  // namespace
+}  // namespace teleassist::ipc::dds
