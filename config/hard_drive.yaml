@@ -65,3 +65,20 @@ agreement:                        # agreement criterion and correction, AGR §2.
     axes: [x, y, z]
     interactive_acceleration_m_per_s2: [1.2, 1.2, 1.2]   # AGR §3.1, per axis
     lowpass_hz: 8.0               # AGR §3.1
+
+ipc:                              # DESIGN §6, docs/ipc.md
+  event_stream:                   # POSIX shared memory, RT process -> classifier (same host)
+    name: /teleassist-events      # shm name ('/' + name, no further '/')
+    event_capacity: 4096          # feature events, power of two; the RT side drops (and counts) when full
+    sample_capacity: 16384        # 1 kHz signal samples, power of two: 16 s of backlog
+    access: owner                 # owner: mode 0600 | group: mode 0660 for the group below
+    # group: teleassist           # required with access: group
+  dds:
+    domain_id: 0                  # [0, 232]
+    profile: dds/cyclonedds-loopback.xml   # relative to this file; loopback only, no multicast
+    status_rate_hz: 10.0          # RtStatus on rt/teleassist/status
+  labels:
+    timeout_s: 0.5                # older labels are ignored: assistance falls back to none
+  classifier:                     # the teleassist-classifier process
+    priority: 40                  # SCHED_FIFO, below the RT loop
+    cpu_affinity: []              # CPUs to pin to; [] = no pinning

@@ -306,6 +306,7 @@ constexpr Section kSections[] = {
     {"scenario", true, "", load_scenario, write_scenario},
     {"recognition", false, "THMS §IV", load_recognition, write_recognition},
     {"agreement", false, "AGR §2.4-2.5", load_agreement, write_agreement},
+    {"ipc", false, "DESIGN §6", load_ipc, write_ipc},
 };
 
 Configuration load_document(const YamlDocument& document, const std::filesystem::path& file) {

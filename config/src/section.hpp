@@ -142,4 +142,7 @@ using SectionWriter = void (*)(const Configuration&, YamlWriter&);
 // Sections defined in their own section_<key>.cpp (scenario, recognition and agreement live in
 // loader.cpp). Add one pair per new section here and one row in kSections.
 
+void load_ipc(MapReader& m, Configuration& c, const LoadContext& context);  // section_ipc.cpp
+void write_ipc(const Configuration& c, YamlWriter& w);
+
 }  // namespace teleassist::config::detail

@@ -13,6 +13,7 @@
 
 #include "teleassist/config/can.hpp"
 #include "teleassist/config/enum_names.hpp"
+#include "teleassist/config/ipc.hpp"
 #include "teleassist/config/recognition_modes.hpp"
 
 namespace teleassist::config {
@@ -192,6 +193,7 @@ struct Configuration {
   RecognitionParameters recognition;
   AgreementParameters agreement;
   CanParameters can;  // DESIGN §5: buses, JR3 sensors and drives (section_can.cpp)
+  IpcParameters ipc;  // DESIGN §6: event stream, DDS, labels (section_ipc.cpp)
   friend bool operator==(const Configuration&, const Configuration&) = default;
 };
 
