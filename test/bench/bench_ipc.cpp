@@ -1,0 +1,411 @@
+// IPC benchmark (DESIGN §11: speed is a report, not a test). Between two processes on this host:
+//   1. the teleassist event-stream ring (shared memory, SPSC): one-way latency p50/p99/max and
+//      throughput, 56-byte FeatureEventRecord;
+//   2. iceoryx (if found at configure time; iox-roudi is started by this program) with the same
+//      payload size, measured the same way in the same run;
+//   3. a plain Cyclone DDS ping-pong round trip on the loopback profile (TaskLabel, 80 bytes).
+// One-way latency = receive time − the send timestamp in the payload (CLOCK_MONOTONIC is shared
+// by the processes of one host); the receiver busy-polls, the sender paces its messages.
+//
+//   bench_ipc [--records N] [--throughput-records N] [--dds-rounds N] [--gap-us G]
+
+#include <dds/dds.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "TaskLabel.h"
+#include "teleassist/ipc/dds.hpp"
+#include "teleassist/ipc/event_stream.hpp"
+
+#ifdef TELEASSIST_HAVE_ICEORYX
+extern "C" {  // the C binding's headers do not declare C linkage themselves
+#include "iceoryx_binding_c/publisher.h"
+#include "iceoryx_binding_c/runtime.h"
+#include "iceoryx_binding_c/subscriber.h"
+}
+#endif
+
+extern char** environ;
+
+namespace {
+
+using teleassist::ipc::EventStreamOptions;
+using teleassist::ipc::EventStreamReader;
+using teleassist::ipc::EventStreamWriter;
+using teleassist::ipc::FeatureEventRecord;
+using teleassist::ipc::monotonic_now_ns;
+
+struct Settings {
+  std::uint64_t records = 20000;               // latency samples per transport
+  std::uint64_t throughput_records = 2000000;  // records in the throughput run
+  std::uint64_t dds_rounds = 2000;
+  std::int64_t gap_ns = 100000;  // sender pacing in the latency runs (10 kHz)
+};
+
+struct Latency {
+  double p50_us = 0, p99_us = 0, max_us = 0;
+};
+
+Latency summarise(std::vector<std::int64_t>& ns) {
+  Latency l;
+  if (ns.empty()) return l;
+  std::sort(ns.begin(), ns.end());
+  const auto at = [&](double q) {
+    return static_cast<double>(
+               ns[static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1))]) /
+           1000.0;
+  };
+  l.p50_us = at(0.5);
+  l.p99_us = at(0.99);
+  l.max_us = static_cast<double>(ns.back()) / 1000.0;
+  return l;
+}
+
+void spin_until(std::int64_t t_ns) {
+  while (monotonic_now_ns() < t_ns) {
+  }
+}
+
+int wait_child(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+FeatureEventRecord record(std::uint64_t i) {
+  FeatureEventRecord r;
+  r.sequence = i;
+  r.timestamp_ns = monotonic_now_ns();
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------------
+// teleassist ring
+
+struct RingResult {
+  Latency latency;
+  double throughput_mps = 0;  // million records per second
+  std::uint64_t lost = 0;
+};
+
+RingResult bench_ring(const Settings& s) {
+  RingResult result;
+  EventStreamOptions o;
+  o.name = "/teleassist-bench-" + std::to_string(getpid());
+  o.geometry.event_capacity = 256;  // = iceoryx's maximum subscriber queue, for a fair queue depth
+  o.geometry.sample_capacity = 2;
+  for (const bool throughput : {false, true}) {
+    // A fresh segment per run, so the reader cannot attach to the previous run's one.
+    EventStreamWriter::remove(o.name);
+    const std::uint64_t n = throughput ? s.throughput_records : s.records;
+    int go[2];
+    if (pipe(go) != 0) std::exit(1);
+    const pid_t child = fork();
+    if (child == 0) {
+      auto w = EventStreamWriter::create(o);
+      char byte = 0;
+      if (read(go[0], &byte, 1) != 1) _exit(2);
+      std::int64_t next = monotonic_now_ns();
+      for (std::uint64_t i = 0; i < n; ++i) {
+        if (!throughput) {
+          next += s.gap_ns;
+          spin_until(next);
+        }
+        while (!w.push_event(record(i))) {
+        }
+      }
+      _exit(0);
+    }
+    auto reader = EventStreamReader::wait_for(o, std::chrono::seconds(10));
+    if (!reader) std::exit(1);
+    std::vector<std::int64_t> latencies;
+    latencies.reserve(n);
+    if (write(go[1], "x", 1) != 1) std::exit(1);
+    FeatureEventRecord r;
+    std::uint64_t got = 0;
+    std::int64_t first = 0;
+    while (got < n) {
+      if (!reader->pop_event(r)) continue;
+      const std::int64_t now = monotonic_now_ns();
+      if (got == 0) first = now;
+      if (!throughput) latencies.push_back(now - r.timestamp_ns);
+      result.lost += r.sequence - got;
+      got = r.sequence + 1;
+      if (throughput && got == n) {
+        result.throughput_mps = static_cast<double>(n) / static_cast<double>(now - first) * 1e3;
+      }
+    }
+    wait_child(child);
+    close(go[0]);
+    close(go[1]);
+    if (!throughput) result.latency = summarise(latencies);
+    reader.reset();
+  }
+  EventStreamWriter::remove(o.name);
+  return result;
+}
+
+// ---------------------------------------------------------------------------------------------
+// iceoryx
+
+#ifdef TELEASSIST_HAVE_ICEORYX
+struct Roudi {
+  pid_t pid = -1;
+  bool ours = false;
+};
+
+Roudi start_roudi() {
+  Roudi r;
+  const char* argv[] = {"iox-roudi", nullptr};
+  if (posix_spawnp(&r.pid, "iox-roudi", nullptr, nullptr, const_cast<char**>(argv), environ) != 0) {
+    r.pid = -1;
+    return r;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  int status = 0;
+  if (waitpid(r.pid, &status, WNOHANG) == r.pid) {
+    r.pid = -1;  // exited at once: another RouDi is probably running; use it
+    return r;
+  }
+  r.ours = true;
+  return r;
+}
+
+// RouDi SIGTERMs the processes still registered with it when it shuts down; this one has
+// deregistered (iox_runtime_shutdown) but RouDi may not have processed it yet.
+void stop_roudi(Roudi& r) {
+  if (!r.ours) return;
+  struct sigaction ignore {};
+  struct sigaction previous {};
+  ignore.sa_handler = SIG_IGN;
+  sigaction(SIGTERM, &ignore, &previous);
+  kill(r.pid, SIGINT);
+  wait_child(r.pid);
+  sigaction(SIGTERM, &previous, nullptr);
+}
+
+// One publisher process for both phases (latency, then throughput): iceoryx's runtime is a
+// per-process singleton that must not be inherited through fork(), so the child is forked before
+// this process initialises its own.
+RingResult bench_iceoryx(const Settings& s) {
+  RingResult result;
+  const std::uint64_t n_latency = s.records;
+  const std::uint64_t n_total = s.records + s.throughput_records;
+  const pid_t child = fork();
+  if (child == 0) {
+    iox_runtime_init("teleassist-bench-pub");
+    iox_pub_options_t options;
+    iox_pub_options_init(&options);
+    options.historyCapacity = 0;
+    options.subscriberTooSlowPolicy = ConsumerTooSlowPolicy_WAIT_FOR_CONSUMER;
+    iox_pub_storage_t storage;
+    iox_pub_t pub = iox_pub_init(&storage, "teleassist", "bench", "events", &options);
+    while (!iox_pub_has_subscribers(pub)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    std::int64_t next = monotonic_now_ns();
+    for (std::uint64_t i = 0; i < n_total; ++i) {
+      if (i < n_latency) {
+        next += s.gap_ns;
+        spin_until(next);
+      }
+      void* chunk = nullptr;
+      while (iox_pub_loan_chunk(pub, &chunk, sizeof(FeatureEventRecord)) !=
+             AllocationResult_SUCCESS) {
+      }
+      const FeatureEventRecord r = record(i);
+      std::memcpy(chunk, &r, sizeof r);
+      iox_pub_publish_chunk(pub, chunk);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    iox_pub_deinit(pub);
+    iox_runtime_shutdown();
+    _exit(0);
+  }
+  iox_runtime_init("teleassist-bench-sub");
+  iox_sub_options_t options;
+  iox_sub_options_init(&options);
+  options.queueCapacity = 256;  // iceoryx's maximum
+  options.queueFullPolicy = QueueFullPolicy_BLOCK_PRODUCER;
+  iox_sub_storage_t storage;
+  iox_sub_t sub = iox_sub_init(&storage, "teleassist", "bench", "events", &options);
+  iox_sub_subscribe(sub);
+  std::vector<std::int64_t> latencies;
+  latencies.reserve(n_latency);
+  std::uint64_t got = 0;
+  std::int64_t first = 0;
+  const std::int64_t deadline = monotonic_now_ns() + 120'000'000'000;
+  while (got < n_total && monotonic_now_ns() < deadline) {
+    const void* chunk = nullptr;
+    if (iox_sub_take_chunk(sub, &chunk) != ChunkReceiveResult_SUCCESS) continue;
+    const std::int64_t now = monotonic_now_ns();
+    FeatureEventRecord r;
+    std::memcpy(&r, chunk, sizeof r);
+    iox_sub_release_chunk(sub, chunk);
+    if (r.sequence < n_latency) {
+      latencies.push_back(now - r.timestamp_ns);
+    } else if (r.sequence == n_latency) {
+      first = now;
+    }
+    result.lost += r.sequence - got;
+    got = r.sequence + 1;
+    if (got == n_total) {
+      result.throughput_mps =
+          static_cast<double>(s.throughput_records - 1) / static_cast<double>(now - first) * 1e3;
+    }
+  }
+  result.lost += n_total - got;
+  wait_child(child);
+  iox_sub_deinit(sub);
+  iox_runtime_shutdown();
+  result.latency = summarise(latencies);
+  return result;
+}
+#endif
+
+// ---------------------------------------------------------------------------------------------
+// Cyclone DDS ping-pong (plain C API, TaskLabel type, topics bench/ping and bench/pong)
+
+struct DdsEndpoint {
+  dds_entity_t participant, reader, writer, waitset, condition;
+};
+
+DdsEndpoint dds_endpoint(std::uint32_t domain, const char* in, const char* out) {
+  DdsEndpoint e{};
+  e.participant = dds_create_participant(domain, nullptr, nullptr);
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+  const dds_entity_t t_in =
+      dds_create_topic(e.participant, &teleassist_msgs_msg_dds__TaskLabel__desc, in, qos, nullptr);
+  const dds_entity_t t_out =
+      dds_create_topic(e.participant, &teleassist_msgs_msg_dds__TaskLabel__desc, out, qos, nullptr);
+  e.reader = dds_create_reader(e.participant, t_in, qos, nullptr);
+  e.writer = dds_create_writer(e.participant, t_out, qos, nullptr);
+  dds_delete_qos(qos);
+  e.waitset = dds_create_waitset(e.participant);
+  e.condition = dds_create_readcondition(e.reader, DDS_ANY_STATE);
+  dds_waitset_attach(e.waitset, e.condition, 0);
+  return e;
+}
+
+void wait_matched(const DdsEndpoint& e) {
+  for (;;) {
+    dds_publication_matched_status_t p{};
+    dds_subscription_matched_status_t s{};
+    dds_get_publication_matched_status(e.writer, &p);
+    dds_get_subscription_matched_status(e.reader, &s);
+    if (p.current_count > 0 && s.current_count > 0) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+bool take_one(const DdsEndpoint& e, teleassist_msgs_msg_dds__TaskLabel_& sample) {
+  void* ptr = &sample;
+  dds_sample_info_t info;
+  for (;;) {
+    dds_waitset_wait(e.waitset, nullptr, 0, DDS_SECS(5));
+    const dds_return_t n = dds_take(e.reader, &ptr, &info, 1, 1);
+    if (n < 0) return false;
+    if (n == 1 && info.valid_data) return true;
+  }
+}
+
+Latency bench_dds(const Settings& s) {
+  const std::uint32_t domain = 200 + static_cast<std::uint32_t>(getpid()) % 30;
+  const auto profile = teleassist::ipc::dds::default_profile();
+  const pid_t child = fork();
+  if (child == 0) {
+    teleassist::ipc::dds::Domain d(domain, profile);
+    const DdsEndpoint echo = dds_endpoint(domain, "bench/ping", "bench/pong");
+    wait_matched(echo);
+    teleassist_msgs_msg_dds__TaskLabel_ sample{};
+    for (std::uint64_t i = 0; i < s.dds_rounds; ++i) {
+      if (!take_one(echo, sample)) _exit(2);
+      dds_write(echo.writer, &sample);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    dds_delete(echo.participant);
+    _exit(0);
+  }
+  std::vector<std::int64_t> rtt;
+  {
+    teleassist::ipc::dds::Domain d(domain, profile);
+    const DdsEndpoint ping = dds_endpoint(domain, "bench/pong", "bench/ping");
+    wait_matched(ping);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    teleassist_msgs_msg_dds__TaskLabel_ sample{};
+    for (std::uint64_t i = 0; i < s.dds_rounds; ++i) {
+      sample.sequence_number = i;
+      const std::int64_t t0 = monotonic_now_ns();
+      dds_write(ping.writer, &sample);
+      if (!take_one(ping, sample)) break;
+      rtt.push_back(monotonic_now_ns() - t0);
+    }
+    dds_delete(ping.participant);
+  }
+  wait_child(child);
+  return summarise(rtt);
+}
+
+void print_row(const char* what, const RingResult& r) {
+  std::printf("%-28s %9.2f %9.2f %9.2f %12.2f %8llu\n", what, r.latency.p50_us, r.latency.p99_us,
+              r.latency.max_us, r.throughput_mps, static_cast<unsigned long long>(r.lost));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
+  Settings s;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string key = argv[i];
+    const auto value = std::strtoull(argv[i + 1], nullptr, 10);
+    if (key == "--records") {
+      s.records = value;
+    } else if (key == "--throughput-records") {
+      s.throughput_records = value;
+    } else if (key == "--dds-rounds") {
+      s.dds_rounds = value;
+    } else if (key == "--gap-us") {
+      s.gap_ns = static_cast<std::int64_t>(value) * 1000;
+    } else {
+      std::fprintf(stderr, "bench_ipc: unknown option %s\n", key.c_str());
+      return 2;
+    }
+  }
+  std::printf(
+      "bench_ipc: %llu latency samples (sender gap %lld us), %llu throughput records, "
+      "payload %zu bytes, two processes, receiver busy-polls\n",
+      static_cast<unsigned long long>(s.records), static_cast<long long>(s.gap_ns / 1000),
+      static_cast<unsigned long long>(s.throughput_records), sizeof(FeatureEventRecord));
+  std::printf("%-28s %9s %9s %9s %12s %8s\n", "transport", "p50_us", "p99_us", "max_us",
+              "Mrecords/s", "lost");
+  print_row("teleassist shm ring", bench_ring(s));
+#ifdef TELEASSIST_HAVE_ICEORYX
+  Roudi roudi = start_roudi();
+  if (roudi.pid < 0 && !roudi.ours) {
+    std::printf("%-28s started no iox-roudi (already running?); using the running one\n",
+                "iceoryx");
+  }
+  print_row("iceoryx (C binding)", bench_iceoryx(s));
+  stop_roudi(roudi);
+#else
+  std::printf("%-28s not built: iceoryx_binding_c not found at configure time\n", "iceoryx");
+#endif
+  const Latency dds = bench_dds(s);
+  std::printf("%-28s %9.2f %9.2f %9.2f   (round trip, %llu rounds, loopback profile)\n",
+              "Cyclone DDS ping-pong RTT", dds.p50_us, dds.p99_us, dds.max_us,
+              static_cast<unsigned long long>(s.dds_rounds));
+  return 0;
+}
