@@ -8,6 +8,8 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libfmt-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libghmm-dev
+  cyclonedds-dev cyclonedds-tools
+  iceoryx libiceoryx-posh-dev libiceoryx-binding-c-dev   # bench_ipc only; optional in CMake
   clang-format clang-tidy
   python3 python3-matplotlib
 )

@@ -146,6 +146,9 @@ std::optional<MappedSegment> open_existing(const std::string& name) {
   MappedSegment segment = map_fd(fd, name);
   if (segment.size() < sizeof(SegmentHeader)) return std::nullopt;  // being created
   if (segment.header().magic.load(std::memory_order_acquire) == 0) return std::nullopt;
+  // A fresh segment has epoch 0 until its writer has attached; a reader that attached earlier
+  // would see the epoch change at its first pop and skip the writer's first records.
+  if (segment.header().epoch.load(std::memory_order_acquire) == 0) return std::nullopt;
   return segment;
 }
 

@@ -369,8 +369,14 @@ TEST(IpcEventStream, UninitialisedSegmentIsNotYetThere) {
   close(fd);
   EXPECT_FALSE(EventStreamReader::try_open(test::options_for(name)));
   // ...and the next writer starts afresh.
-  auto writer = EventStreamWriter::create(test::options_for(name));
+  std::optional<EventStreamWriter> writer(EventStreamWriter::create(test::options_for(name)));
   EXPECT_TRUE(EventStreamReader::try_open(test::options_for(name)));
+  // Epoch 0 = initialised but no writer attached yet: a reader attaching then would resync at
+  // its first pop and skip the writer's first records, so it waits instead.
+  writer.reset();
+  RawSegment raw(name.str());
+  raw.header().epoch.store(0);
+  EXPECT_FALSE(EventStreamReader::try_open(test::options_for(name)));
 }
 
 TEST(IpcEventStream, RtOperationsAllocateNothing) {
