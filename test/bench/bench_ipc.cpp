@@ -5,7 +5,7 @@
 //      payload size, measured the same way in the same run;
 //   3. a plain Cyclone DDS ping-pong round trip on the loopback profile (TaskLabel, 80 bytes).
 // One-way latency = receive time − the send timestamp in the payload (CLOCK_MONOTONIC is shared
-// by the processes of one host); the receiver busy-polls, the sender paces its messages.
+// by the processes of one host); the receiver busy-polls, the sender sleeps between messages.
 //
 //   bench_ipc [--records N] [--throughput-records N] [--dds-rounds N] [--gap-us G]
 
@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <thread>
 #include <vector>
@@ -47,10 +48,10 @@ using teleassist::ipc::FeatureEventRecord;
 using teleassist::ipc::monotonic_now_ns;
 
 struct Settings {
-  std::uint64_t records = 20000;               // latency samples per transport
+  std::uint64_t records = 10000;               // latency samples per transport
   std::uint64_t throughput_records = 2000000;  // records in the throughput run
   std::uint64_t dds_rounds = 2000;
-  std::int64_t gap_ns = 100000;  // sender pacing in the latency runs (10 kHz)
+  std::int64_t gap_ns = 500000;  // sender period in the latency runs (2 kHz)
 };
 
 struct Latency {
@@ -72,8 +73,13 @@ Latency summarise(std::vector<std::int64_t>& ns) {
   return l;
 }
 
-void spin_until(std::int64_t t_ns) {
-  while (monotonic_now_ns() < t_ns) {
+// The sender sleeps to its next send time (absolute, like the RT loop's period wait), so on a
+// loaded machine only the receiver occupies a CPU.
+void sleep_until(std::int64_t t_ns) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(t_ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
   }
 }
 
@@ -120,7 +126,7 @@ RingResult bench_ring(const Settings& s) {
       for (std::uint64_t i = 0; i < n; ++i) {
         if (!throughput) {
           next += s.gap_ns;
-          spin_until(next);
+          sleep_until(next);
         }
         while (!w.push_event(record(i))) {
         }
@@ -217,7 +223,7 @@ RingResult bench_iceoryx(const Settings& s) {
     for (std::uint64_t i = 0; i < n_total; ++i) {
       if (i < n_latency) {
         next += s.gap_ns;
-        spin_until(next);
+        sleep_until(next);
       }
       void* chunk = nullptr;
       while (iox_pub_loan_chunk(pub, &chunk, sizeof(FeatureEventRecord)) !=
