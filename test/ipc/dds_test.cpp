@@ -67,6 +67,44 @@ TEST(IpcDds, TypeAndTopicNamesFollowTheRos2Convention) {
   EXPECT_EQ(topic_name<OperatorInput>(), "rt/teleassist/operator_input");
 }
 
+// The QoS each topic's reader is created with (docs/ipc.md table), XCDR1 everywhere.
+template <class Msg>
+void expect_qos(const Participant& p, dds_reliability_kind_t reliability,
+                dds_durability_kind_t durability) {
+  SCOPED_TRACE(std::string(topic_name<Msg>()));
+  Reader<Msg> reader(p);
+  dds_qos_t* qos = dds_create_qos();
+  ASSERT_EQ(dds_get_qos(reader.handle(), qos), DDS_RETCODE_OK);
+  dds_reliability_kind_t r{};
+  dds_duration_t blocking = 0;
+  ASSERT_TRUE(dds_qget_reliability(qos, &r, &blocking));
+  EXPECT_EQ(r, reliability);
+  dds_durability_kind_t d{};
+  ASSERT_TRUE(dds_qget_durability(qos, &d));
+  EXPECT_EQ(d, durability);
+  dds_history_kind_t h{};
+  int32_t depth = 0;
+  ASSERT_TRUE(dds_qget_history(qos, &h, &depth));
+  EXPECT_EQ(h, DDS_HISTORY_KEEP_LAST);
+  EXPECT_EQ(depth, 1);
+  uint32_t n = 0;
+  dds_data_representation_id_t* ids = nullptr;
+  ASSERT_TRUE(dds_qget_data_representation(qos, &n, &ids));
+  ASSERT_EQ(n, 1U);
+  EXPECT_EQ(ids[0], DDS_DATA_REPRESENTATION_XCDR1);
+  dds_free(ids);
+  dds_delete_qos(qos);
+}
+
+TEST(IpcDds, EachTopicHasItsDocumentedQos) {
+  Domain domain(test_domain(), default_profile());
+  Participant p(domain);
+  expect_qos<TaskLabel>(p, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_VOLATILE);
+  expect_qos<ThresholdUpdate>(p, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_TRANSIENT_LOCAL);
+  expect_qos<RtStatus>(p, DDS_RELIABILITY_BEST_EFFORT, DDS_DURABILITY_VOLATILE);
+  expect_qos<OperatorInput>(p, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_TRANSIENT_LOCAL);
+}
+
 TEST(IpcDds, MissingOrBrokenProfileIsAClearError) {
   EXPECT_THAT([] { Domain d(test_domain(), "/nonexistent/profile.xml"); },
               ::testing::ThrowsMessage<DdsError>(
