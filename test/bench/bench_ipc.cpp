@@ -236,45 +236,60 @@ RingResult bench_iceoryx(const Settings& s) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     iox_pub_deinit(pub);
     iox_runtime_shutdown();
-    _exit(0);
+    std::exit(0);  // not _exit: the runtime deregisters from RouDi in its static destructor
   }
-  iox_runtime_init("teleassist-bench-sub");
-  iox_sub_options_t options;
-  iox_sub_options_init(&options);
-  options.queueCapacity = 256;  // iceoryx's maximum
-  options.queueFullPolicy = QueueFullPolicy_BLOCK_PRODUCER;
-  iox_sub_storage_t storage;
-  iox_sub_t sub = iox_sub_init(&storage, "teleassist", "bench", "events", &options);
-  iox_sub_subscribe(sub);
-  std::vector<std::int64_t> latencies;
-  latencies.reserve(n_latency);
-  std::uint64_t got = 0;
-  std::int64_t first = 0;
-  const std::int64_t deadline = monotonic_now_ns() + 120'000'000'000;
-  while (got < n_total && monotonic_now_ns() < deadline) {
-    const void* chunk = nullptr;
-    if (iox_sub_take_chunk(sub, &chunk) != ChunkReceiveResult_SUCCESS) continue;
-    const std::int64_t now = monotonic_now_ns();
-    FeatureEventRecord r;
-    std::memcpy(&r, chunk, sizeof r);
-    iox_sub_release_chunk(sub, chunk);
-    if (r.sequence < n_latency) {
-      latencies.push_back(now - r.timestamp_ns);
-    } else if (r.sequence == n_latency) {
-      first = now;
+  // The subscriber runs in a child too, so both clients have deregistered before RouDi stops
+  // (RouDi SIGTERMs registered clients at shutdown and then leaves its segments behind).
+  int results[2];
+  if (pipe(results) != 0) std::exit(1);
+  const pid_t subscriber = fork();
+  if (subscriber == 0) {
+    iox_runtime_init("teleassist-bench-sub");
+    iox_sub_options_t options;
+    iox_sub_options_init(&options);
+    options.queueCapacity = 256;  // iceoryx's maximum
+    options.queueFullPolicy = QueueFullPolicy_BLOCK_PRODUCER;
+    iox_sub_storage_t storage;
+    iox_sub_t sub = iox_sub_init(&storage, "teleassist", "bench", "events", &options);
+    iox_sub_subscribe(sub);
+    std::vector<std::int64_t> latencies;
+    latencies.reserve(n_latency);
+    std::uint64_t got = 0;
+    std::int64_t first = 0;
+    const std::int64_t deadline = monotonic_now_ns() + 120'000'000'000;
+    while (got < n_total && monotonic_now_ns() < deadline) {
+      const void* chunk = nullptr;
+      if (iox_sub_take_chunk(sub, &chunk) != ChunkReceiveResult_SUCCESS) continue;
+      const std::int64_t now = monotonic_now_ns();
+      FeatureEventRecord r;
+      std::memcpy(&r, chunk, sizeof r);
+      iox_sub_release_chunk(sub, chunk);
+      if (r.sequence < n_latency) {
+        latencies.push_back(now - r.timestamp_ns);
+      } else if (r.sequence == n_latency) {
+        first = now;
+      }
+      result.lost += r.sequence - got;
+      got = r.sequence + 1;
+      if (got == n_total) {
+        result.throughput_mps =
+            static_cast<double>(s.throughput_records - 1) / static_cast<double>(now - first) * 1e3;
+      }
     }
-    result.lost += r.sequence - got;
-    got = r.sequence + 1;
-    if (got == n_total) {
-      result.throughput_mps =
-          static_cast<double>(s.throughput_records - 1) / static_cast<double>(now - first) * 1e3;
-    }
+    result.lost += n_total - got;
+    iox_sub_deinit(sub);
+    iox_runtime_shutdown();
+    result.latency = summarise(latencies);
+    if (write(results[1], &result, sizeof result) != static_cast<ssize_t>(sizeof result)) _exit(3);
+    std::exit(0);
   }
-  result.lost += n_total - got;
+  if (read(results[0], &result, sizeof result) != static_cast<ssize_t>(sizeof result)) {
+    std::printf("iceoryx subscriber failed\n");
+  }
+  wait_child(subscriber);
   wait_child(child);
-  iox_sub_deinit(sub);
-  iox_runtime_shutdown();
-  result.latency = summarise(latencies);
+  close(results[0]);
+  close(results[1]);
   return result;
 }
 #endif
