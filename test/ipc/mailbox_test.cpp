@@ -152,5 +152,26 @@ TEST(IpcMailboxes, ReadsAndWritesAllocateNothing) {
   EXPECT_EQ(counter.count(), 0U);
 }
 
+TEST(IpcRtInbox, CarriesEachValueToTheLoop) {
+  RtInbox inbox;
+  TaskLabel l;
+  l.sequence = 4;
+  inbox.label.write(l);
+  OperatorInput in;
+  in.recovery_requests = 1;
+  inbox.operator_input.write(in);
+  TaskLabel l_out;
+  OperatorInput in_out;
+  ThresholdUpdate t_out;
+  std::uint64_t seen_in = 0, seen_t = 0;
+  teleassist::test::AllocationCounter counter;
+  EXPECT_EQ(inbox.label.read(l_out), MailboxRead::fresh);
+  EXPECT_EQ(inbox.operator_input.read(in_out, seen_in), MailboxRead::fresh);
+  EXPECT_EQ(inbox.thresholds.read(t_out, seen_t), MailboxRead::empty);
+  EXPECT_EQ(counter.count(), 0U);
+  EXPECT_EQ(l_out.sequence, 4U);
+  EXPECT_EQ(in_out.recovery_requests, 1U);
+}
+
 }  // namespace
 }  // namespace teleassist::ipc

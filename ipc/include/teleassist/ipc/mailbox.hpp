@@ -15,6 +15,8 @@
 #include <cstring>
 #include <type_traits>
 
+#include "teleassist/ipc/messages.hpp"
+
 namespace teleassist::ipc {
 
 enum class MailboxRead {
@@ -127,6 +129,15 @@ class TripleBuffer {
   alignas(64) std::uint8_t back_ = 0;   // writer-owned
   alignas(64) std::uint8_t front_ = 2;  // reader-owned
   bool has_value_ = false;              // reader-owned
+};
+
+// What the non-RT threads of teleassist-rt hand to the loop (DESIGN §1): the DDS subscriptions
+// write, the RT cycle reads. Labels change after every event (wait-free triple buffer); the
+// thresholds and the operator's switches with the recovery counter change rarely (seqlock).
+struct RtInbox {
+  TripleBuffer<TaskLabel> label;
+  SeqlockMailbox<ThresholdUpdate> thresholds;
+  SeqlockMailbox<OperatorInput> operator_input;
 };
 
 }  // namespace teleassist::ipc
