@@ -10,6 +10,8 @@ packages=(
   libghmm-dev
   rt-tests
   can-utils
+  cyclonedds-dev cyclonedds-tools
+  iceoryx libiceoryx-posh-dev libiceoryx-binding-c-dev   # bench_ipc only; optional in CMake
   clang-format clang-tidy
   python3 python3-matplotlib
 )

@@ -168,4 +168,7 @@ double sampled_spring_spectral_radius(double mass, double damping, double stiffn
 void load_can(MapReader& m, Configuration& c, const LoadContext& context);  // section_can.cpp
 void write_can(const Configuration& c, YamlWriter& w);
 
+void load_ipc(MapReader& m, Configuration& c, const LoadContext& context);  // section_ipc.cpp
+void write_ipc(const Configuration& c, YamlWriter& w);
+
 }  // namespace teleassist::config::detail

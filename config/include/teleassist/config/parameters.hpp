@@ -15,6 +15,7 @@
 #include "teleassist/config/control.hpp"
 #include "teleassist/config/devices.hpp"
 #include "teleassist/config/enum_names.hpp"
+#include "teleassist/config/ipc.hpp"
 #include "teleassist/config/recognition_modes.hpp"
 #include "teleassist/config/runtime.hpp"
 #include "teleassist/config/safety.hpp"
@@ -200,6 +201,7 @@ struct Configuration {
   DevicesParameters devices;  // DESIGN §4: master and slave kinematics (section_devices.cpp)
   SafetyParameters safety;    // DESIGN §4: safety supervisor limits (section_safety.cpp)
   RuntimeParameters runtime;  // DESIGN §4: RT thread set-up (section_runtime.cpp)
+  IpcParameters ipc;          // DESIGN §6: event stream, DDS, labels (section_ipc.cpp)
   friend bool operator==(const Configuration&, const Configuration&) = default;
 };
 
