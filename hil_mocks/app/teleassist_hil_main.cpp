@@ -1,0 +1,280 @@
+// teleassist-hil — the simulated JR3 sensors and CiA 402 drives of a configuration on its
+// shared-memory CAN buses, at 1 kHz in real time (DESIGN §8, §10; docs/hil.md).
+// Exit codes: 0 success (duration elapsed, SIGINT or SIGTERM), 2 bad input (arguments,
+// configuration, candump directory), 1 any other failure (e.g. a bus that cannot be opened).
+
+#include <fmt/format.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "teleassist/config/error.hpp"
+#include "teleassist/config/loader.hpp"
+#include "teleassist/drivers/can_port_factory.hpp"
+#include "teleassist/drivers/candump.hpp"
+#include "teleassist/drivers/shm_can_port.hpp"
+#include "teleassist/hil_mocks/hil_fault.hpp"
+#include "teleassist/hil_mocks/hil_node_host.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using teleassist::hil_mocks::HilFault;
+using teleassist::hil_mocks::HilNodeHost;
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_stop_signal(int /*signal*/) {
+  g_stop.store(true, std::memory_order_relaxed);
+}
+
+constexpr std::int64_t kPeriodNs = 1'000'000;  // 1 kHz, the controller's cycle
+
+struct Args {
+  std::string config;
+  double duration_s = 0.0;
+  std::uint64_t seed = 1;
+  std::string candump_dir;
+  std::vector<std::string> inject;
+  double push_amplitude_n = 10.0;
+  double push_frequency_hz = 0.2;
+  bool verbose = false;
+  bool keep_shm = false;
+};
+
+[[noreturn]] void bad(const std::string& what) {
+  throw std::invalid_argument(what);
+}
+
+void add_ns(timespec& t, std::int64_t ns) {
+  const std::int64_t total = static_cast<std::int64_t>(t.tv_nsec) + ns;
+  t.tv_sec += static_cast<time_t>(total / 1'000'000'000);
+  t.tv_nsec = static_cast<long>(total % 1'000'000'000);
+}
+
+std::int64_t to_ns(const timespec& t) {
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
+// The shm segments of the configuration: removed at exit when no other process is attached
+// (docs/hil.md: the last endpoint out removes the name; a controller still attached keeps it).
+std::vector<std::string> shm_names(const teleassist::config::Configuration& c) {
+  std::vector<std::string> names;
+  for (const auto& b : c.can.buses) {
+    const auto uri = teleassist::drivers::parse_can_uri(b.uri, b.name);
+    if (uri.scheme == teleassist::drivers::CanUriScheme::shm) names.emplace_back(uri.name);
+  }
+  return names;
+}
+
+bool other_endpoints_alive(const HilNodeHost& host) {
+  const int self = static_cast<int>(::getpid());
+  for (std::size_t b = 0; b < host.bus_count(); ++b) {
+    const auto* shm = dynamic_cast<const teleassist::drivers::ShmCanPort*>(&host.port(b));
+    if (shm == nullptr) continue;
+    for (const auto& e : shm->endpoints()) {
+      if (e.alive && e.pid != self) return true;
+    }
+  }
+  return false;
+}
+
+int run(const Args& a) {
+  if (!(a.duration_s >= 0.0)) {
+    bad(fmt::format("--duration: expected seconds ≥ 0 (0 = until SIGINT/SIGTERM), got {}",
+                    a.duration_s));
+  }
+  std::vector<HilFault> faults;
+  for (const auto& text : a.inject) {
+    std::string expected;
+    auto f = teleassist::hil_mocks::parse_hil_fault(text, expected);
+    if (!f) bad("--inject: " + expected);
+    faults.push_back(*f);
+  }
+  const auto config = teleassist::config::load_configuration(a.config);
+  if (config.can.buses.empty()) {
+    bad(fmt::format("{}: can.buses: expected at least one bus to host nodes on, got none",
+                    a.config));
+  }
+  for (const auto& f : faults) {
+    if (f.bus.empty()) continue;
+    bool known = false;
+    for (const auto& b : config.can.buses) known = known || b.name == f.bus;
+    if (!known) bad(fmt::format("--inject: expected a bus of {}, got '{}'", a.config, f.bus));
+  }
+  const bool record = !a.candump_dir.empty();
+  if (record) {
+    std::error_code ec;
+    fs::create_directories(a.candump_dir, ec);
+    if (ec || !fs::is_directory(a.candump_dir)) {
+      bad(fmt::format("--candump: expected a writable directory, got '{}' ({})", a.candump_dir,
+                      ec ? ec.message() : "not a directory"));
+    }
+  }
+
+  teleassist::hil_mocks::HilNodeHostOptions options;
+  options.profile.seed = a.seed;
+  options.profile.push_amplitude_n = a.push_amplitude_n;
+  options.profile.push_frequency_hz = a.push_frequency_hz;
+  options.record_candump = record;
+  options.budget_period_ns = kPeriodNs;
+
+  // Open the log files before the buses, so an unwritable directory is bad input (exit 2).
+  std::vector<std::unique_ptr<std::ofstream>> files;
+  if (record) {
+    for (const auto& b : config.can.buses) {
+      const fs::path file = fs::path(a.candump_dir) / (b.name + ".log");
+      auto out = std::make_unique<std::ofstream>(file, std::ios::trunc);
+      if (!*out) bad(fmt::format("--candump: cannot write '{}'", file.string()));
+      files.push_back(std::move(out));
+    }
+  }
+
+  HilNodeHost host(config, teleassist::drivers::monotonic_can_clock(), options);
+  std::vector<teleassist::drivers::CandumpWriter> writers;
+  // Wall-clock stamps, like candump's, so captures line up with other logs of the run.
+  const std::int64_t offset = teleassist::drivers::realtime_offset_ns();
+  for (auto& f : files) writers.emplace_back(*f, offset);
+
+  std::atomic<bool> done{false};
+  std::thread flusher;
+  if (record) {
+    // The non-RT side of the CandumpRecorders: every 50 ms, so a ring of 65536 frames never
+    // fills at a few frames per bus and millisecond.
+    flusher = std::thread([&] {
+      while (!done.load(std::memory_order_acquire)) {
+        for (std::size_t b = 0; b < host.bus_count(); ++b) host.flush_candump(b, writers[b]);
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      for (std::size_t b = 0; b < host.bus_count(); ++b) host.flush_candump(b, writers[b]);
+      for (auto& f : files) f->flush();
+    });
+  }
+
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  ::sigaction(SIGINT, &sa, nullptr);
+  ::sigaction(SIGTERM, &sa, nullptr);
+
+  const bool verbose = a.verbose || ::isatty(STDOUT_FILENO) == 1;
+  timespec next{};
+  ::clock_gettime(CLOCK_MONOTONIC, &next);
+  const std::int64_t start_ns = to_ns(next);
+  const std::int64_t end_ns =
+      a.duration_s > 0.0 ? start_ns + static_cast<std::int64_t>(a.duration_s * 1e9) : -1;
+  std::int64_t next_status_ns = start_ns + 1'000'000'000;
+  std::vector<bool> applied(faults.size(), false);
+  std::uint64_t cycles = 0;
+  std::uint64_t overruns = 0;
+  while (!g_stop.load(std::memory_order_relaxed)) {
+    const std::int64_t now = teleassist::drivers::monotonic_now_ns();
+    if (end_ns >= 0 && now >= end_ns) break;
+    for (std::size_t i = 0; i < faults.size(); ++i) {
+      if (!applied[i] && now - start_ns >= static_cast<std::int64_t>(faults[i].at_s * 1e9)) {
+        applied[i] = true;
+        teleassist::hil_mocks::apply_hil_fault(host, faults[i]);
+      }
+    }
+    host.step(now);
+    ++cycles;
+    if (verbose && now >= next_status_ns) {
+      // Once a second, in the slack of the cycle (the simulator is soft real time).
+      next_status_ns += 1'000'000'000;
+      std::printf("t=%llds %s\n", static_cast<long long>((now - start_ns) / 1'000'000'000),
+                  host.status_line().c_str());
+      std::fflush(stdout);
+    }
+    add_ns(next, kPeriodNs);
+    const std::int64_t after = teleassist::drivers::monotonic_now_ns();
+    if (after > to_ns(next)) {
+      // Overrun: resume on the period grid after now, never catch up with a burst of ticks.
+      const std::int64_t missed = (after - to_ns(next)) / kPeriodNs + 1;
+      overruns += static_cast<std::uint64_t>(missed);
+      add_ns(next, missed * kPeriodNs);
+    }
+    while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr) == EINTR) {
+      if (g_stop.load(std::memory_order_relaxed)) break;
+    }
+  }
+
+  done.store(true, std::memory_order_release);
+  if (flusher.joinable()) flusher.join();
+  std::uint64_t dropped = 0;
+  for (std::size_t b = 0; b < host.bus_count(); ++b) dropped += host.candump_dropped(b);
+  const bool others = other_endpoints_alive(host);
+  if (verbose) {
+    std::printf("teleassist-hil: %llu cycles, %llu missed periods, %llu candump frames dropped\n",
+                static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(overruns),
+                static_cast<unsigned long long>(dropped));
+  }
+  if (!a.keep_shm && !others) {
+    // Our endpoints detach when `host` is destroyed; nobody else is attached, so the names go.
+    for (const auto& name : shm_names(config)) teleassist::drivers::ShmCanPort::remove(name);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "teleassist-hil: the simulated JR3 sensors and CiA 402 drives of a configuration, on its\n"
+      "CAN buses (shm: between processes), stepped at 1 kHz in real time. See docs/hil.md."};
+  Args a;
+  app.add_option("--config", a.config, "configuration file (YAML)")->required();
+  app.add_option("--duration", a.duration_s, "seconds to run; 0 = until SIGINT/SIGTERM")
+      ->default_val(0.0);
+  app.add_option("--seed", a.seed, "seed of the force profile and the sensor noise")
+      ->default_val(1);
+  app.add_option("--candump", a.candump_dir, "record every bus to DIR/<bus>.log (candump -L)");
+  app.add_option("--inject", a.inject,
+                 "test hook: fault KIND[:BUS]@SECONDS (drive-fault, heartbeat-loss, "
+                 "drive-silence, jr3-silence, jr3-reboot, bus-off, bus-restart, error-passive, "
+                 "malformed); repeatable");
+  app.add_option("--push-amplitude", a.push_amplitude_n,
+                 "peak operator push on the master sensor, N [0, 1000]")
+      ->default_val(10.0);
+  app.add_option("--push-frequency", a.push_frequency_hz, "frequency of the push, Hz [0, 50]")
+      ->default_val(0.2);
+  app.add_flag("--verbose,-v", a.verbose, "status line every second even when not on a terminal");
+  app.add_flag("--keep-shm", a.keep_shm, "leave the shm: segments in place at exit");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  try {
+    return run(a);
+  } catch (const teleassist::config::ConfigErrors& e) {
+    std::cerr << e.what() << '\n';
+    return 2;
+  } catch (const teleassist::config::ConfigError& e) {
+    std::cerr << e.what() << '\n';
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "teleassist-hil: " << e.what() << '\n';
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "teleassist-hil: " << e.what() << '\n';
+    return 1;
+  }
+}
