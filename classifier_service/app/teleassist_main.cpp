@@ -1,4 +1,5 @@
-// teleassist — the offline tool: configuration check and HMM commands (DESIGN §10).
+// teleassist — the offline tool: configuration check, HMM commands and CAN capture decoding
+// (DESIGN §10).
 // Exit codes: 0 success, 2 bad input (arguments, configuration, model or sequence files),
 // 1 any other failure.
 
@@ -7,6 +8,7 @@
 #include <functional>
 #include <iostream>
 
+#include "can_commands.hpp"
 #include "hmm_commands.hpp"
 #include "teleassist/config/check_config.hpp"
 #include "teleassist/config/error.hpp"
@@ -14,7 +16,8 @@
 int main(int argc, char** argv) {
   CLI::App app{
       "teleassist: offline tool of the teleassist haptic teleoperation controller.\n"
-      "Checks configurations and trains, scores and runs the task-recognition HMMs."};
+      "Checks configurations, trains, scores and runs the task-recognition HMMs and decodes\n"
+      "CAN captures."};
   app.require_subcommand(1);
   app.fallthrough(false);
 
@@ -27,6 +30,7 @@ int main(int argc, char** argv) {
     run = [&] { return teleassist::config::check_config_main(config_file, std::cout, std::cerr); };
   });
   teleassist::app::add_hmm_commands(app, run);
+  teleassist::app::add_can_commands(app, run);
 
   try {
     app.parse(argc, argv);
