@@ -41,6 +41,9 @@ teleassist_module_tests(classifier DEPS teleassist::classifier_service teleassis
 teleassist_module_tests(drivers DEPS teleassist::drivers)
 teleassist_module_tests(rt_core DEPS teleassist::rt_core)
 teleassist_module_tests(hil_mocks DEPS teleassist::hil_mocks)
+# The two-process HIL tests run the real teleassist-hil binary.
+target_compile_definitions(test_hil_mocks PRIVATE TELEASSIST_HIL="$<TARGET_FILE:teleassist-hil>")
+add_dependencies(test_hil_mocks teleassist-hil)
 
 add_subdirectory(fuzz)
 

@@ -1,0 +1,259 @@
+// The real teleassist-hil binary as a second process: it hosts the simulated nodes on `shm:`
+// buses, this process runs the drivers (Jr3Sensor, Cia402Drive, SyncProducer) on the same
+// buses at 1 kHz for a few thousand cycles; a fault scheduled in the child (--inject) is
+// detected here; the child's candump logs decode with `teleassist can decode` (every line, no
+// MALFORMED in a clean run) and are accepted by can-utils' log2asc; bad arguments exit 2.
+// Nothing here asserts on absolute timing: the start-up and fault windows are seconds wide.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "hil_controller.hpp"
+#include "teleassist/drivers/shm_can_port.hpp"
+
+namespace teleassist::hil_mocks {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> v;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) v.push_back(l);
+  return v;
+}
+
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (std::size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) {
+    s.replace(p, from.size(), to);
+  }
+  return s;
+}
+
+struct Result {
+  int exit_code;
+  std::string out;
+  std::string err;
+};
+
+class HilProcess : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = fs::temp_directory_path() / ("teleassist_hil_" + name);
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // The shipped 1-DOF configuration on buses of this test only, with start-up and fault
+    // windows wide enough for a loaded machine (timing is not what is tested here).
+    prefix_ = "ta-hil-" + std::to_string(::getpid()) + "-" + name.substr(0, 8);
+    std::string text = slurp(fs::path(TELEASSIST_SOURCE_DIR) / "config/sliding_object_1dof.yaml");
+    text = replace_all(text, "shm:teleassist-can0", "shm:" + prefix_ + "-0");
+    text = replace_all(text, "shm:teleassist-can1", "shm:" + prefix_ + "-1");
+    text = replace_all(text, "heartbeat_timeout_s: 0.25", "heartbeat_timeout_s: 2.0");
+    text = replace_all(text, "stale_cycles: 5", "stale_cycles: 500");
+    text = replace_all(text, "ack_timeout_s: 0.1", "ack_timeout_s: 2.0");
+    text = replace_all(text, "sdo_timeout_s: 0.1", "sdo_timeout_s: 2.0");
+    config_ = dir_ / "hil.yaml";
+    std::ofstream(config_) << text;
+  }
+  void TearDown() override {
+    if (child_ > 0) {
+      ::kill(child_, SIGKILL);
+      ::waitpid(child_, nullptr, 0);
+    }
+    drivers::ShmCanPort::remove(prefix_ + "-0");
+    drivers::ShmCanPort::remove(prefix_ + "-1");
+    fs::remove_all(dir_);
+  }
+
+  // Starts teleassist-hil with `args` (stdout/stderr to files in dir_).
+  void spawn(const std::vector<std::string>& args) {
+    std::vector<std::string> argv{TELEASSIST_HIL, "--config", config_.string()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const std::string out = (dir_ / "hil.out").string();
+    const std::string err = (dir_ / "hil.err").string();
+    child_ = ::fork();
+    ASSERT_GE(child_, 0);
+    if (child_ == 0) {
+      if (std::freopen(out.c_str(), "w", stdout) == nullptr) ::_exit(126);
+      if (std::freopen(err.c_str(), "w", stderr) == nullptr) ::_exit(126);
+      std::vector<char*> cargv;
+      for (auto& a : argv) cargv.push_back(a.data());
+      cargv.push_back(nullptr);
+      ::execv(cargv[0], cargv.data());
+      ::_exit(127);
+    }
+  }
+  int wait_child() {
+    int status = 0;
+    ::waitpid(child_, &status, 0);
+    child_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  Result run(const std::string& command) const {
+    const fs::path out = dir_ / "cmd.out";
+    const fs::path err = dir_ / "cmd.err";
+    const std::string cmd = command + " >" + out.string() + " 2>" + err.string() + " </dev/null";
+    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  }
+
+  fs::path dir_;
+  fs::path config_;
+  std::string prefix_;
+  pid_t child_ = -1;
+};
+
+// Real-time 1 kHz cycles of the controller until `done` or `max_cycles`; returns the cycles run
+// or -1.
+int run_cycles(test::HilController& ctl, const std::function<bool()>& done, int max_cycles) {
+  timespec next{};
+  ::clock_gettime(CLOCK_MONOTONIC, &next);
+  for (int i = 1; i <= max_cycles; ++i) {
+    const std::int64_t now = drivers::monotonic_now_ns();
+    ctl.cycle(now, [&] { ctl.drive_step([](std::size_t) { return 0.01; }); });
+    if (done()) return i;
+    next.tv_nsec += 1'000'000;
+    if (next.tv_nsec >= 1'000'000'000) {
+      next.tv_nsec -= 1'000'000'000;
+      ++next.tv_sec;
+    }
+    ::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+  }
+  return -1;
+}
+
+TEST_F(HilProcess, DriversTalkToTheHilProcessAndSeeItsInjectedFault) {
+  const auto cfg = config::load_configuration(config_);
+  spawn({"--duration", "60", "--seed", "3", "--inject", "drive-fault:master@3", "--candump",
+         (dir_ / "cap").string(), "--verbose"});
+  test::HilController ctl(cfg, drivers::monotonic_can_clock());
+  ASSERT_GT(run_cycles(
+                ctl, [&] { return ctl.all_running(); }, 20000),
+            0)
+      << "JR3 " << drivers::to_string(ctl.jr3[0]->state()) << ", drive "
+      << drivers::to_string(ctl.drives[0]->status().phase)
+      << "; child stderr: " << slurp(dir_ / "hil.err");
+  const auto pairs0 = ctl.jr3[0]->status().counters.pairs;
+  const auto tpdo0 = ctl.drives[1]->status().counters.tpdo1;
+  // Cyclic exchange until the fault scheduled at t = 3 s in the child arrives (a few thousand
+  // cycles), then a little more.
+  auto& d = *ctl.drives[0];
+  const int n = run_cycles(
+      ctl, [&] { return d.status().fault && d.status().emcy; }, 30000);
+  ASSERT_GT(n, 0) << "the injected drive fault was not seen";
+  EXPECT_EQ(d.status().last_emcy.error_code, 0x2310);
+  EXPECT_FALSE(d.status().live);
+  ASSERT_GT(run_cycles(
+                ctl, [] { return false; }, 500),
+            -2);
+  EXPECT_GT(ctl.jr3[0]->status().counters.pairs - pairs0, 1000U);
+  EXPECT_GT(ctl.drives[1]->status().counters.tpdo1 - tpdo0, 1000U);
+  EXPECT_FALSE(ctl.drives[1]->status().fault) << "the slave's drive was not faulted";
+  EXPECT_EQ(ctl.drives[0]->status().counters.malformed, 0U);
+
+  ::kill(child_, SIGTERM);
+  EXPECT_EQ(wait_child(), 0) << slurp(dir_ / "hil.err");
+  EXPECT_NE(slurp(dir_ / "hil.out").find("t=1s master rx="), std::string::npos);
+  // This process is still attached: the child left the segments in place.
+  EXPECT_TRUE(fs::exists("/dev/shm/" + prefix_ + "-0"));
+
+  // The capture: every line decoded, the fault's EMCY in it, nothing malformed.
+  const fs::path log = dir_ / "cap" / "master.log";
+  const auto log_lines = lines_of(slurp(log));
+  ASSERT_GT(log_lines.size(), 3000U);
+  const Result r = run(std::string(TELEASSIST_CLI) + " can decode --config " + config_.string() +
+                       " --log " + log.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto decoded = lines_of(r.out);
+  EXPECT_EQ(decoded.size(), log_lines.size());
+  EXPECT_EQ(r.out.find("MALFORMED"), std::string::npos);
+  EXPECT_EQ(r.out.find("UNKNOWN"), std::string::npos);
+  EXPECT_NE(r.out.find("EMCY node 1: 0x2310"), std::string::npos);
+  EXPECT_NE(r.out.find("JR3 node 16 FORCES"), std::string::npos);
+  EXPECT_NE(r.out.find("JR3 node 16 ACK ready full scales"), std::string::npos);
+  EXPECT_NE(r.out.find("TPDO1 node 1: statusword="), std::string::npos);
+  // Full scales learned from the ACKs: forces in newtons, not raw counts.
+  EXPECT_NE(r.out.find(" N fy="), std::string::npos);
+
+  const Result asc = run("log2asc -I " + log.string() + " master");
+  EXPECT_EQ(asc.exit_code, 0) << asc.err;
+  EXPECT_GT(lines_of(asc.out).size(), log_lines.size() / 2);
+}
+
+TEST_F(HilProcess, AloneItRunsForItsDurationAndRemovesItsSegments) {
+  spawn({"--duration", "0.5"});
+  EXPECT_EQ(wait_child(), 0) << slurp(dir_ / "hil.err");
+  EXPECT_FALSE(fs::exists("/dev/shm/" + prefix_ + "-0"));
+  EXPECT_FALSE(fs::exists("/dev/shm/" + prefix_ + "-1"));
+  EXPECT_EQ(slurp(dir_ / "hil.out"), "") << "quiet when not on a terminal";
+}
+
+TEST_F(HilProcess, KeepShmLeavesTheSegments) {
+  spawn({"--duration", "0.2", "--keep-shm"});
+  EXPECT_EQ(wait_child(), 0) << slurp(dir_ / "hil.err");
+  EXPECT_TRUE(fs::exists("/dev/shm/" + prefix_ + "-0"));
+}
+
+TEST_F(HilProcess, SigintEndsTheRunCleanly) {
+  spawn({"--verbose"});
+  test::HilController ctl(config::load_configuration(config_), drivers::monotonic_can_clock());
+  ASSERT_GT(
+      run_cycles(
+          ctl, [&] { return ctl.drives[0]->status().phase == drivers::DrivePhase::operational; },
+          20000),
+      0);
+  ::kill(child_, SIGINT);
+  EXPECT_EQ(wait_child(), 0);
+  EXPECT_NE(slurp(dir_ / "hil.out").find("teleassist-hil: "), std::string::npos);
+}
+
+TEST_F(HilProcess, BadArgumentsExitTwoNamingTheProblem) {
+  const std::string hil = TELEASSIST_HIL;
+  struct Case {
+    std::string args;
+    std::string message;
+  };
+  std::ofstream(dir_ / "file") << "x";
+  const std::vector<Case> cases{
+      {"--config " + (dir_ / "missing.yaml").string(), "missing.yaml"},
+      {"", "--config is required"},
+      {"--config " + config_.string() + " --duration -1", "--duration: expected seconds ≥ 0"},
+      {"--config " + config_.string() + " --duration abc", "--duration"},
+      {"--config " + config_.string() + " --candump " + (dir_ / "file").string(),
+       "--candump: expected a writable directory"},
+      {"--config " + config_.string() + " --candump /proc/teleassist", "--candump"},
+      {"--config " + config_.string() + " --inject melt@1", "--inject: expected a fault kind"},
+      {"--config " + config_.string() + " --inject bus-off:nope@1", "--inject: expected a bus of"},
+      {"--config " + config_.string() + " --push-amplitude -3", "push_amplitude_n"},
+  };
+  for (const auto& c : cases) {
+    const Result r = run(hil + " " + c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << "\n" << r.err;
+  }
+  const Result help = run(hil + " --help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("--candump"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace teleassist::hil_mocks
