@@ -219,6 +219,14 @@ TEST_F(CanDecodeCli, MissingLogOrConfigExitsTwo) {
   EXPECT_EQ(r.exit_code, 2) << "a directory is not a log";
 }
 
+TEST_F(CanDecodeCli, HelpDescribesTheOptions) {
+  const Result r = run("--help");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("--jr3"), std::string::npos);
+  EXPECT_NE(r.out.find("--config"), std::string::npos);
+  EXPECT_NE(r.out.find("--log"), std::string::npos);
+}
+
 TEST_F(CanDecodeCli, AnEmptyLogDecodesToNothing) {
   const auto log = write("empty.log", "");
   const Result r = run("--log " + log.string());
