@@ -149,6 +149,7 @@ int run(const Args& a) {
   std::vector<teleassist::drivers::CandumpWriter> writers;
   // Wall-clock stamps, like candump's, so captures line up with other logs of the run.
   const std::int64_t offset = teleassist::drivers::realtime_offset_ns();
+  writers.reserve(files.size());
   for (auto& f : files) writers.emplace_back(*f, offset);
 
   std::atomic<bool> done{false};

@@ -206,10 +206,10 @@ bool HilNodeHost::inject_error_frame(std::size_t bus, const drivers::CanFrame& f
 }
 
 drivers::CanIo HilNodeHost::inject_frame(std::size_t bus, const drivers::CanFrame& frame) noexcept {
-  drivers::CanPort* p = buses_[bus]->port.get();
-  if (auto* v = dynamic_cast<drivers::VirtualCanPort*>(p)) return v->bus().inject_frame(frame);
+  drivers::CanPort& p = *buses_[bus]->port;
+  if (auto* v = dynamic_cast<drivers::VirtualCanPort*>(&p)) return v->bus().inject_frame(frame);
   // Any other port: the host's own endpoint sends it, every other endpoint receives it.
-  return p->send(frame);
+  return p.send(frame);
 }
 
 std::size_t HilNodeHost::flush_candump(std::size_t bus, drivers::CandumpWriter& writer) {

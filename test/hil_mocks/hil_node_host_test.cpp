@@ -25,7 +25,6 @@ namespace teleassist::hil_mocks {
 namespace {
 
 using drivers::CanBusState;
-using drivers::Jr3SensorState;
 
 constexpr std::int64_t kCycleNs = 1'000'000;
 

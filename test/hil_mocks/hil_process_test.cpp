@@ -95,6 +95,7 @@ class HilProcess : public ::testing::Test {
       if (std::freopen(out.c_str(), "w", stdout) == nullptr) ::_exit(126);
       if (std::freopen(err.c_str(), "w", stderr) == nullptr) ::_exit(126);
       std::vector<char*> cargv;
+      cargv.reserve(argv.size() + 1);
       for (auto& a : argv) cargv.push_back(a.data());
       cargv.push_back(nullptr);
       ::execv(cargv[0], cargv.data());
