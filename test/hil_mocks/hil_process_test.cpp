@@ -178,6 +178,7 @@ TEST_F(HilProcess, DriversTalkToTheHilProcessAndSeeItsInjectedFault) {
   EXPECT_TRUE(fs::exists("/dev/shm/" + prefix_ + "-0"));
 
   // The capture: every line decoded, the fault's EMCY in it, nothing malformed.
+  EXPECT_GT(lines_of(slurp(dir_ / "cap" / "slave.log")).size(), 3000U) << "every bus recorded";
   const fs::path log = dir_ / "cap" / "master.log";
   const auto log_lines = lines_of(slurp(log));
   ASSERT_GT(log_lines.size(), 3000U);
