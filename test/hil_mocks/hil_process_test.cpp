@@ -70,6 +70,10 @@ class HilProcess : public ::testing::Test {
     text = replace_all(text, "stale_cycles: 5", "stale_cycles: 500");
     text = replace_all(text, "ack_timeout_s: 0.1", "ack_timeout_s: 2.0");
     text = replace_all(text, "sdo_timeout_s: 0.1", "sdo_timeout_s: 2.0");
+    // Paths in the file are relative to it: point them back at the shipped files.
+    const std::string config_dir = (fs::path(TELEASSIST_SOURCE_DIR) / "config").string() + "/";
+    text = replace_all(text, "profile: dds/", "profile: " + config_dir + "dds/");
+    text = replace_all(text, "models: models/", "models: " + config_dir + "models/");
     config_ = dir_ / "hil.yaml";
     std::ofstream(config_) << text;
   }
