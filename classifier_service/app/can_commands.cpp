@@ -120,7 +120,20 @@ int run_decode(const DecodeArgs& a) {
         if (d.bus == b.name) map->drive[static_cast<std::size_t>(d.node_id)] = true;
       }
       for (const auto& j : cfg.can.jr3) {
-        if (j.bus == b.name) map->jr3[static_cast<std::size_t>(j.node_id)] = true;
+        if (j.bus != b.name) continue;
+        map->jr3[static_cast<std::size_t>(j.node_id)] = true;
+        // Full scales from the config until (unless) the capture holds the GET_FS_* answers.
+        const auto as_fs = [](const std::vector<int>& v) {
+          return std::array<std::uint16_t, 3>{static_cast<std::uint16_t>(v[0]),
+                                              static_cast<std::uint16_t>(v[1]),
+                                              static_cast<std::uint16_t>(v[2])};
+        };
+        if (j.full_scale_forces_n.size() == 3) {
+          map->jr3_context.set_force_full_scales(j.node_id, as_fs(j.full_scale_forces_n));
+        }
+        if (j.full_scale_moments_nm.size() == 3) {
+          map->jr3_context.set_moment_full_scales(j.node_id, as_fs(j.full_scale_moments_nm));
+        }
       }
       buses[b.name] = map;
       const auto uri = drivers::parse_can_uri(b.uri, b.name);

@@ -145,6 +145,10 @@ void load_can(MapReader& m, Configuration& c, const LoadContext&) {
     j.get("ack_timeout_s", jr3.ack_timeout_s, Range::open_closed(0.0, 10.0));
     j.get("settle_s", jr3.settle_s, Range::closed(0.0, 60.0));
     j.get("stale_cycles", jr3.stale_cycles, kStaleCycles);
+    j.get("full_scale_forces_n", jr3.full_scale_forces_n, Length::exactly(3),
+          Range::closed(1, 65535));
+    j.get("full_scale_moments_nm", jr3.full_scale_moments_nm, Length::exactly(3),
+          Range::closed(1, 65535));
     if (node_ok) {
       // DESIGN §5: the JR3 IDs (opcode + node) overlap the CANopen function codes.
       for (const auto& drive : can.drives) {
@@ -218,6 +222,14 @@ void write_can(const Configuration& c, YamlWriter& w) {
       w.value("ack_timeout_s", number(j.ack_timeout_s), "s, (0, 10]");
       w.value("settle_s", number(j.settle_s), "s, [0, 60]");
       w.value("stale_cycles", integer(j.stale_cycles), "[1, 1000]");
+      const auto full_scales = [&w](std::string_view key, const std::vector<int>& fs,
+                                    std::string_view unit) {
+        if (fs.empty()) return;
+        w.value(key, flow(fs, [](int v) { return fmt::format("{}", v); }),
+                fmt::format("{}, 3 values in [1, 65535]", unit));
+      };
+      full_scales("full_scale_forces_n", j.full_scale_forces_n, "N");
+      full_scales("full_scale_moments_nm", j.full_scale_moments_nm, "N·m");
       w.end_item();
     }
     w.end();

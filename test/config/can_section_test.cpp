@@ -51,7 +51,8 @@ TEST(CanSection, LoadsEveryKeyAndRoundTrips) {
                            "  jr3:\n"
                            "    - {device: master, bus: b, node_id: 5, cutoff_hz: 50.0, "
                            "sample_period_s: 0.002, ack_timeout_s: 0.2, settle_s: 1.0, "
-                           "stale_cycles: 3}\n";
+                           "stale_cycles: 3, full_scale_forces_n: [200, 200, 400], "
+                           "full_scale_moments_nm: [20, 20, 20]}\n";
   const Configuration c = load_configuration_from_string(text, "can.yaml");
   ASSERT_EQ(c.can.buses.size(), 2u);
   EXPECT_EQ(c.can.buses[1].bitrate_bps, 500000);
@@ -64,6 +65,8 @@ TEST(CanSection, LoadsEveryKeyAndRoundTrips) {
   ASSERT_EQ(c.can.jr3.size(), 1u);
   EXPECT_EQ(c.can.jr3[0].node_id, 5);
   EXPECT_EQ(c.can.jr3[0].sample_period_s, 0.002);
+  EXPECT_EQ(c.can.jr3[0].full_scale_forces_n, (std::vector<int>{200, 200, 400}));
+  EXPECT_EQ(c.can.jr3[0].full_scale_moments_nm, (std::vector<int>{20, 20, 20}));
   const Configuration again = load_configuration_from_string(to_yaml(c), "again.yaml");
   EXPECT_EQ(again.can, c.can);
 }
@@ -204,6 +207,12 @@ TEST(CanSection, Jr3Errors) {
   EXPECT_THAT(errors_of(buses + "  jr3:\n    - {device: master, bus: a}\n"),
               ElementsAre(HasSubstr("can.jr3[0].node_id: expected an integer in [1, 127], got "
                                     "nothing (required key is missing)")));
+  EXPECT_THAT(errors_of(buses + "  jr3:\n" + jr3(", full_scale_forces_n: [200, 200]")),
+              ElementsAre(HasSubstr("can.jr3[0].full_scale_forces_n: expected a list of 3")));
+  EXPECT_THAT(errors_of(buses + "  jr3:\n" + jr3(", full_scale_moments_nm: [20, 0, 70000]")),
+              ElementsAre(HasSubstr("can.jr3[0].full_scale_moments_nm[1]: expected an integer in "
+                                    "[1, 65535]"),
+                          HasSubstr("can.jr3[0].full_scale_moments_nm[2]")));
   EXPECT_THAT(errors_of(buses + "  jr3:\n    - [1, 2]\n"),
               ElementsAre(HasSubstr("can.jr3[0]: expected a map")));
 }

@@ -234,5 +234,38 @@ TEST_F(CanDecodeCli, AnEmptyLogDecodesToNothing) {
   EXPECT_EQ(r.out, "");
 }
 
+TEST_F(CanDecodeCli, FullScalesFromTheConfigurationScaleForcesBeforeAnyAck) {
+  // The shipped 1-DOF file with full scales for the master JR3 (the capture has no GET_FS_*).
+  std::string text = slurp(fs::path(TELEASSIST_SOURCE_DIR) / "config/sliding_object_1dof.yaml");
+  const std::string anchor = "      node_id: 16";
+  const auto at = text.find(anchor);
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at + anchor.size(),
+              "\n      full_scale_forces_n: [200, 200, 400]\n"
+              "      full_scale_moments_nm: [20, 20, 20]");
+  const auto dir = fs::path(TELEASSIST_SOURCE_DIR) / "config";
+  for (const std::string rel : {"dds/", "models/"}) {
+    std::string::size_type p = 0;
+    while ((p = text.find(": " + rel, p)) != std::string::npos) {
+      text.insert(p + 2, dir.string() + "/");
+      p += 2 + dir.string().size();
+    }
+  }
+  const auto cfg = write("fs.yaml", text);
+  const auto log = write("fs.log",
+                         "(1.000000) master 610#4000C0FF00200500\n"
+                         "(1.000001) master 690#A0000000000A0500\n");
+  const Result r = run("--config " + cfg.string() + " --log " + log.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto l = lines_of(r.out);
+  ASSERT_EQ(l.size(), 2U);
+  EXPECT_NE(l[0].find("FORCES fx=0.781 N fy=-0.781 N fz=200.000 N counter=5"), std::string::npos)
+      << l[0];
+  // 160·20/163840 = 0.0195 N·m, 2560·20/163840 = 0.3125 N·m.
+  EXPECT_NE(l[1].find("MOMENTS mx=0.0195 Nm my=0.0000 Nm mz=0.3125 Nm counter=5"),
+            std::string::npos)
+      << l[1];
+}
+
 }  // namespace
 }  // namespace teleassist::drivers

@@ -39,6 +39,11 @@ struct Jr3Parameters {
   double ack_timeout_s = 0.1;      // per command during start-up
   double settle_s = 0.5;           // wait after start before zeroing
   int stale_cycles = 5;            // no fresh force/moment pair for this many cycles = stale
+  // The sensor's full scales as its firmware reports them (uint16: N for fx fy fz, N·m for mx my
+  // mz), for decoding captures that do not contain the GET_FS_* answers; empty = unknown (the
+  // driver always queries them at start-up). Each empty or 3 values in [1, 65535].
+  std::vector<int> full_scale_forces_n = {};
+  std::vector<int> full_scale_moments_nm = {};
   friend bool operator==(const Jr3Parameters&, const Jr3Parameters&) = default;
 };
 
