@@ -11,3 +11,9 @@ add_library(teleassist_counting_allocator OBJECT alloc_hook/counting_allocator.c
 add_library(teleassist::counting_allocator ALIAS teleassist_counting_allocator)
 target_include_directories(teleassist_counting_allocator PRIVATE include)
 target_link_libraries(teleassist_counting_allocator PRIVATE teleassist_warnings)
+
+# Eigen's heap guard (Eigen::internal::set_is_malloc_allowed) for the allocation-free proofs of the
+# RT path (test/rt_core/control_cycle_allocation_test.cpp). Its check is an eigen_assert, so it
+# fires in builds without NDEBUG (debug/asan presets); the malloc counter covers every build.
+# PRIVATE: the test files that use the guard define the macro themselves.
+target_compile_definitions(teleassist_rt_core PRIVATE EIGEN_RUNTIME_NO_MALLOC)

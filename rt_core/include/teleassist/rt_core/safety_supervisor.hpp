@@ -25,10 +25,10 @@
 namespace teleassist::rt_core {
 
 // Fixed capacities of SafetyInputs (two 10-joint arms plus grippers, one JR3 per device plus
-// spares, a few buses per device).
+// spares, up to 8 buses per device: config/hard_drive.yaml uses 14).
 inline constexpr std::size_t kMaxSafetyJr3Sensors = 4;
 inline constexpr std::size_t kMaxSafetyDrives = 24;
-inline constexpr std::size_t kMaxSafetyBuses = 8;
+inline constexpr std::size_t kMaxSafetyBuses = 16;
 inline constexpr std::size_t kSafetyDevices = 2;  // index = config::DeviceRole (master, slave)
 
 // One bit per stop trigger. The first cause of a stop is the lowest set bit among the causes
