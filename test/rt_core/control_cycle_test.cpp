@@ -21,7 +21,7 @@ using test_support::TrivialPlant;
 using test_support::vec;
 
 config::Configuration hard_drive() {
-  return test_support::load_config("hard_drive.yaml");
+  return test_support::hard_drive_config();
 }
 
 TEST(ControlCycle, StartsAtTheMeasuredPoseWithoutAJump) {
@@ -60,6 +60,276 @@ TEST(ControlCycle, ConstantHumanForceMovesBothDevicesAtForceOverDamping) {
   EXPECT_LT((vec(o.telemetry.master_velocity_m_per_s) - expected).norm(), 0.02 * expected.norm());
   EXPECT_LT((vec(o.telemetry.slave_velocity_m_per_s) - expected).norm(), 0.02 * expected.norm());
   EXPECT_EQ(o.safety_state, SafetyState::running);
+}
+
+// Holds the object with label (first, second) until the blend is over.
+void hold_label(TrivialPlant& plant, ControlCycle& cycle, Task first, Task second, int cycles) {
+  plant.in.operator_input.grasp = true;
+  plant.in.label = {first, second, LabelStatus::fresh};
+  plant.run(cycle, cycles);
+}
+
+TEST(ControlCycle, LabelSelectsEachAssistanceAfterTheBlend) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.run(cycle, 10);
+  const struct {
+    Task task;
+    AssistanceLaw law;
+  } cases[] = {{Task::transportation, AssistanceLaw::transportation},
+               {Task::positioning, AssistanceLaw::positioning},
+               {Task::carrying, AssistanceLaw::carrying},
+               {Task::idle, AssistanceLaw::none}};
+  for (const auto& k : cases) {
+    hold_label(plant, cycle, k.task, Task::idle, 1);
+    EXPECT_EQ(plant.out.assistance, k.law);
+    EXPECT_LT(plant.out.blend_weight, 0.5);  // the first cycle of the blend
+    plant.run(cycle, 25);                    // blend_time_s = 20 ms
+    EXPECT_EQ(plant.out.assistance, k.law);
+    EXPECT_DOUBLE_EQ(plant.out.blend_weight, 1.0);
+    EXPECT_EQ(plant.out.raw_task, k.task);
+    EXPECT_EQ(plant.out.corrected_task, k.task);
+  }
+}
+
+// Under CT the human force in z is scaled to 10 % and the damping is 70 + 30 Ns/m
+// (AGR §2.2): the steady vertical velocity through the whole cycle is 0.1 f / 100.
+TEST(ControlCycle, TransportationScalesTheVerticalForceThroughTheWholeCycle) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  hold_label(plant, cycle, Task::transportation, Task::positioning, 30);
+  plant.human_force = {4.0, 0.0, 10.0};
+  plant.run(cycle, 1500);
+  const Eigen::Vector3d v = vec(plant.out.telemetry.master_velocity_m_per_s);
+  EXPECT_NEAR(v.z(), 0.1 * 10.0 / 100.0, 0.02 * 0.01);
+  EXPECT_NEAR(v.x(), 4.0 / 100.0, 0.02 * 0.04);
+  EXPECT_NEAR(vec(plant.out.assistance_force_n).z(), -9.0, 1e-6);
+}
+
+// The largest change of the joint-target acceleration (third difference of the targets) across
+// a none → CT switch under a constant force: with the 20 ms blend it is a fraction of the
+// unblended switch (blend over one period).
+double max_target_jerk_over_switch(config::Configuration c) {
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.human_force = {3.0, 2.0, 10.0};
+  plant.in.operator_input.grasp = true;
+  plant.in.label = {Task::idle, Task::idle, LabelStatus::fresh};
+  plant.run(cycle, 600);
+  std::array<JointVector, 3> history;
+  for (auto& h : history) {
+    (void)plant.cycle(cycle);
+    h = plant.q(kMasterDevice);
+  }
+  plant.in.label = {Task::transportation, Task::positioning, LabelStatus::fresh};
+  double peak = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    (void)plant.cycle(cycle);
+    const JointVector q = plant.q(kMasterDevice);
+    const JointVector jerk = q - 3.0 * history[2] + 3.0 * history[1] - history[0];
+    peak = std::max(peak, jerk.cwiseAbs().maxCoeff());
+    history = {history[1], history[2], q};
+  }
+  EXPECT_EQ(plant.out.assistance, AssistanceLaw::transportation);
+  return peak;
+}
+
+TEST(ControlCycle, AssistanceSwitchHasNoStepAtTheJointTargets) {
+  auto c = hard_drive();
+  const double blended = max_target_jerk_over_switch(c);
+  c.control.assistance.blend_time_s = c.scenario.sample_period_s();
+  const double unblended = max_target_jerk_over_switch(c);
+  EXPECT_GT(unblended, 0.0);
+  EXPECT_LT(blended, 0.25 * unblended) << "blended " << blended << " unblended " << unblended;
+}
+
+TEST(ControlCycle, StaleAndInvalidLabelsFallBackToNoneWithoutAStop) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  for (LabelStatus status : {LabelStatus::stale, LabelStatus::invalid}) {
+    hold_label(plant, cycle, Task::transportation, Task::positioning, 30);
+    ASSERT_EQ(plant.out.assistance, AssistanceLaw::transportation);
+    plant.in.label.status = status;
+    plant.run(cycle, 30);
+    EXPECT_EQ(plant.out.assistance, AssistanceLaw::none);
+    EXPECT_DOUBLE_EQ(plant.out.blend_weight, 1.0);
+    EXPECT_EQ(plant.out.safety_state, SafetyState::running);
+    EXPECT_EQ(plant.out.drive_command, DriveCommand::enable);
+    EXPECT_EQ(plant.out.telemetry.label_status, status);
+  }
+  plant.in.label.status = LabelStatus::fresh;
+  plant.run(cycle, 30);
+  EXPECT_EQ(plant.out.assistance, AssistanceLaw::transportation);
+}
+
+// AGR §2.4–2.5: under CT, f_a = −0.9 f_hz gives f_i = 0.9 f_hz. 21 N → 18.9 N ≥ 17.8 N (CT's DT):
+// DC, correction to T(2) = CP; under CP (DT 19.8 N) DC drops, so CP stays until T(1) changes.
+TEST(ControlCycle, DisagreementInTransportationCorrectsToTheRunnerUp) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  hold_label(plant, cycle, Task::transportation, Task::positioning, 30);
+  plant.human_force = {0.0, 0.0, 21.0};
+  (void)plant.cycle(cycle);  // f_a of the last cycle was 0: no interactive force yet
+  EXPECT_FALSE(plant.out.disagreement);
+  (void)plant.cycle(cycle);
+  EXPECT_TRUE(plant.out.disagreement);
+  EXPECT_NEAR(vec(plant.out.interactive_force_n).z(), 18.9, 1e-6);
+  EXPECT_EQ(plant.out.raw_task, Task::transportation);
+  EXPECT_EQ(plant.out.corrected_task, Task::positioning);
+  EXPECT_EQ(plant.out.assistance, AssistanceLaw::positioning);
+  plant.run(cycle, 300);  // well past the 100 ms timer
+  EXPECT_FALSE(plant.out.disagreement);
+  EXPECT_EQ(plant.out.corrected_task, Task::positioning);
+  // The classifier follows (T(1) changes): back to NORMAL, output T(1).
+  plant.in.label = {Task::positioning, Task::transportation, LabelStatus::fresh};
+  (void)plant.cycle(cycle);
+  EXPECT_EQ(cycle.correction().mode(), CorrectionStateMachine::Mode::normal);
+  EXPECT_EQ(plant.out.corrected_task, Task::positioning);
+}
+
+// 25 N: f_i = 22.5 N also exceeds CP's 19.8 N, so DC stays 1 and the timer (100 ms) ends the
+// correction as wrongly triggered: back to T(1) = CT.
+TEST(ControlCycle, PersistentDisagreementEndsTheCorrectionAtTheTimer) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  hold_label(plant, cycle, Task::transportation, Task::positioning, 30);
+  plant.human_force = {0.0, 0.0, 25.0};
+  int corrected = 0;
+  bool back = false;
+  for (int k = 0; k < 200 && !back; ++k) {
+    (void)plant.cycle(cycle);
+    if (plant.out.corrected_task == Task::positioning) ++corrected;
+    back = corrected > 0 && plant.out.corrected_task == Task::transportation;
+  }
+  EXPECT_TRUE(back);
+  EXPECT_EQ(corrected, 100);  // adaptation_timer_s = 0.1 at 1 kHz
+  EXPECT_EQ(plant.out.assistance, AssistanceLaw::transportation);
+}
+
+TEST(ControlCycle, GraspRegistersTheFieldAtTheSlavePosition) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.human_force = {6.0, 0.0, 0.0};
+  plant.run(cycle, 300);
+  EXPECT_FALSE(plant.out.field_registered);
+  const Eigen::Vector3d slave = vec(plant.out.devices[kSlaveDevice].desired_position_m);
+  plant.in.operator_input.grasp = true;
+  plant.in.label = {Task::carrying, Task::transportation, LabelStatus::fresh};
+  (void)plant.cycle(cycle);
+  EXPECT_TRUE(plant.out.field_registered);
+  const Eigen::Vector2d centre = cycle.blender().laws().field().centre_m();
+  EXPECT_LT((centre - slave.head<2>()).norm(), 1e-3);  // one cycle of motion at 0.09 m/s
+  // Release and grasp again elsewhere: the first grasp's field stays (THMS).
+  plant.in.operator_input.grasp = false;
+  plant.run(cycle, 200);
+  plant.in.operator_input.grasp = true;
+  (void)plant.cycle(cycle);
+  EXPECT_EQ(cycle.blender().laws().field().centre_m(), centre);
+  // Without a grasp the task is idle whatever the label says (idle_from_grasp).
+  plant.in.operator_input.grasp = false;
+  plant.run(cycle, 30);
+  EXPECT_EQ(plant.out.raw_task, Task::idle);
+  EXPECT_EQ(plant.out.assistance, AssistanceLaw::none);
+}
+
+// Thresholds: none in hard_drive.yaml, so the extraction starts inactive (samples, no events);
+// an update activates it; a later update moves the levels and so the symbols.
+TEST(ControlCycle, ThresholdUpdateChangesTheSymbols) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.human_force = {0.0, 5.0, 0.0};
+  plant.run(cycle, 50);
+  EXPECT_FALSE(plant.out.features_active);
+  EXPECT_EQ(plant.out.event_count, 0U);
+  EXPECT_EQ(plant.out.signal_count, 4);
+  EXPECT_NEAR(plant.out.signal_sample[0], 5.0, 1e-9);  // |f_h|
+
+  ThresholdUpdateInput& u = plant.in.thresholds;
+  u.pending = true;
+  u.signals = 4;
+  u.thresholds = 3;
+  for (std::size_t s = 0; s < 4; ++s) u.values[s] = {};
+  u.values[0] = {10.0, 20.0, 30.0};  // |f_h| = 5 → level 0
+  u.values[1] = {1.0, 2.0, 3.0};
+  u.values[2] = {0.1, 0.2, 0.3};
+  u.values[3] = {0.1, 0.2, 0.3};
+  (void)plant.cycle(cycle);
+  EXPECT_TRUE(plant.out.thresholds_applied);
+  ASSERT_EQ(plant.out.event_count, 1U);  // the initial CFN
+  const classifier::Symbol before = plant.out.events[0].symbol;
+  EXPECT_EQ(classifier::cfn_level(before, 0, 4), 0);
+  u.pending = false;
+  plant.run(cycle, 5);
+  EXPECT_EQ(plant.out.event_count, 0U);
+
+  u.pending = true;
+  u.values[0] = {1.0, 2.0, 3.0};  // now |f_h| = 5 is in the top subrange
+  (void)plant.cycle(cycle);
+  ASSERT_EQ(plant.out.event_count, 1U);
+  EXPECT_EQ(classifier::cfn_level(plant.out.events[0].symbol, 0, 4), 3);
+  EXPECT_NE(plant.out.events[0].symbol, before);
+  EXPECT_EQ(plant.out.telemetry.symbol_count, 1U);
+  EXPECT_EQ(plant.out.telemetry.symbols[0], plant.out.events[0].symbol);
+
+  u.values[1] = {3.0, 2.0, 1.0};  // not increasing: rejected, nothing changes
+  (void)plant.cycle(cycle);
+  EXPECT_TRUE(plant.out.thresholds_rejected);
+  EXPECT_EQ(cycle.rejected_threshold_updates(), 1U);
+  u.values[1] = {1.0, 2.0, 3.0};
+  u.thresholds = 2;  // wrong count
+  (void)plant.cycle(cycle);
+  EXPECT_TRUE(plant.out.thresholds_rejected);
+  EXPECT_EQ(cycle.features().quantizer(0).thresholds()[0], 1.0);
+}
+
+TEST(ControlCycle, ExplicitThresholdsOfTheWrongShapeAreRejectedAtConstruction) {
+  const auto c = hard_drive();
+  FeatureThresholds t;
+  t.thresholds = {{1.0, 2.0, 3.0}, {1.0, 2.0, 3.0}, {1.0, 2.0, 3.0}};
+  try {
+    ControlCycle cycle(c, t);
+    FAIL() << "accepted 3 signals for D = 4";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "control cycle: feature thresholds has 3 signals, expected 4");
+  }
+  t.thresholds.push_back({1.0, 2.0});
+  EXPECT_THROW(ControlCycle(c, t), std::invalid_argument);
+  t.thresholds.back() = {1.0, 2.0, 3.0};
+  ControlCycle active(c, t);
+  TrivialPlant plant(c);
+  (void)plant.cycle(active);
+  EXPECT_TRUE(plant.out.features_active);
+  EXPECT_EQ(plant.out.event_count, 1U);
+}
+
+// OIR's 1-DOF object: M = 3 kg, D = 0 (pure mass), one prismatic axis along x. A constant force
+// accelerates it at f/M; the force components off the axis are not the device's (projected away).
+TEST(ControlCycle, OneDofConfigurationRunsAsThePureMass) {
+  const auto c = test_support::load_config("sliding_object_1dof.yaml");
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  EXPECT_EQ(cycle.dof(kMasterDevice), 1);
+  plant.run(cycle, 5);
+  plant.human_force = {3.0, 2.0, -4.0};
+  plant.run(cycle, 100);
+  const CycleOutputs& o = plant.out;
+  EXPECT_EQ(o.safety_state, SafetyState::running);
+  EXPECT_NEAR(o.telemetry.master_velocity_m_per_s[0], 3.0 / 3.0 * 0.1, 0.02 * 0.1);
+  EXPECT_NEAR(o.telemetry.slave_velocity_m_per_s[0], 3.0 / 3.0 * 0.1, 0.02 * 0.1);
+  EXPECT_NEAR(o.signal_sample[0], 3.0, 1e-9);  // |f_h| along the axis only
+  EXPECT_EQ(o.devices[kMasterDevice].joints, 1);
+  EXPECT_NEAR(o.devices[kMasterDevice].joint_targets[0], plant.position(kMasterDevice).x(), 1e-4);
+  // Positioning selects static friction compensation in this file.
+  plant.human_force.setZero();
+  hold_label(plant, cycle, Task::positioning, Task::transportation, 30);
+  EXPECT_EQ(plant.out.assistance, AssistanceLaw::static_friction);
 }
 
 }  // namespace

@@ -21,6 +21,19 @@ inline config::Configuration load_config(const std::string& name) {
   return config::load_configuration(std::string(TELEASSIST_SOURCE_DIR) + "/config/" + name);
 }
 
+// config/hard_drive.yaml with a workspace box that contains the home pose. The shipped file (and
+// the safety defaults it repeats) has a box of ±0.5 m around the base origin, but the Panda's
+// flange at home is at (0.307, 0, 0.59): the supervisor would stop at start-up with `workspace`
+// (reported, not fixed here: the shipped file must equal the defaults, a config-module decision).
+inline config::Configuration hard_drive_config() {
+  config::Configuration c = load_config("hard_drive.yaml");
+  for (config::WorkspaceParameters* w : {&c.safety.master_workspace, &c.safety.slave_workspace}) {
+    w->center_m = {0.4, 0.0, 0.5};
+    w->half_extent_m = {0.4, 0.5, 0.45};
+  }
+  return c;
+}
+
 class TrivialPlant {
  public:
   explicit TrivialPlant(const config::Configuration& c)

@@ -129,8 +129,8 @@ class ControlCycle {
   AssistanceBlender blender_;
   AgreementCriterion agreement_;
   CorrectionStateMachine correction_;
+  bool features_active_ = false;  // before extractor_: make_extractor() sets it
   classifier::FeatureExtractor extractor_;
-  bool features_active_ = false;
   SafetySupervisor supervisor_;
 
   // Per-cycle workspace.
