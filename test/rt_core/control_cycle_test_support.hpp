@@ -64,8 +64,9 @@ class TrivialPlant {
         DriveInput& drive = dev.drives[static_cast<std::size_t>(j)];
         drive.position = q_[d][j];
         drive.velocity = qd_[d][j];
-        drive.fresh = true;
+        drive.fresh = !drives_silent[d];
       }
+      if (d == 0 && nan_master_joint) dev.drives[3].position = std::nan("");
       (void)forward_kinematics(chains_[d], q_[d], data_[d]);
       const Eigen::Matrix3d r = data_[d].sensor.linear();
       const Eigen::Vector3d external = d == 0 ? human_force : environment_force_on_tool;
@@ -117,6 +118,8 @@ class TrivialPlant {
   Eigen::Vector3d human_force = Eigen::Vector3d::Zero();                // on the master's tool
   Eigen::Vector3d environment_force_on_tool = Eigen::Vector3d::Zero();  // on the slave's tool
   std::array<bool, 2> jr3_silent{false, false};
+  std::array<bool, 2> drives_silent{false, false};  // no TPDO from any drive of the device
+  bool nan_master_joint = false;                    // master joint 4 reads NaN
 
  private:
   std::int64_t period_ns_;

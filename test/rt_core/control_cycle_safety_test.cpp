@@ -1,0 +1,179 @@
+// Every safety supervisor trigger routed through ControlCycle::step() [DESIGN §4]: latched safe
+// stop with the velocity ramp and hold, quick stop, recovery only through request_recovery()
+// after the cause is gone, and no jump at the joint targets on recovery (docs/cycle.md).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "control_cycle_test_support.hpp"
+#include "teleassist/rt_core/control_cycle.hpp"
+
+namespace teleassist::rt_core {
+namespace {
+
+using test_support::TrivialPlant;
+using test_support::vec;
+
+struct Trigger {
+  std::string name;
+  SafetyCause cause;
+  bool one_shot;  // the cause is gone by itself after the injection cycle
+  void (*set)(TrivialPlant&, bool on);
+};
+
+const Trigger kTriggers[] = {
+    {"non_finite", SafetyCause::non_finite, true,
+     [](TrivialPlant& p, bool on) { p.nan_master_joint = on; }},
+    {"stale_sensor", SafetyCause::stale_sensor, false,
+     [](TrivialPlant& p, bool on) { p.jr3_silent[kSlaveDevice] = on; }},
+    {"stale_drive", SafetyCause::stale_drive, false,
+     [](TrivialPlant& p, bool on) { p.drives_silent[kMasterDevice] = on; }},
+    {"drive_fault", SafetyCause::drive_fault, false,
+     [](TrivialPlant& p, bool on) { p.in.devices[kSlaveDevice].drives[2].fault = on; }},
+    {"drive_emcy", SafetyCause::drive_emcy, false,
+     [](TrivialPlant& p, bool on) { p.in.devices[kMasterDevice].drives[5].emcy_active = on; }},
+    {"heartbeat_loss", SafetyCause::heartbeat_loss, false,
+     [](TrivialPlant& p, bool on) { p.in.devices[kSlaveDevice].drives[0].heartbeat_lost = on; }},
+    {"bus_off", SafetyCause::bus_off, false,
+     [](TrivialPlant& p, bool on) { p.in.bus_off[5] = on; }},
+    {"estop", SafetyCause::estop, false,
+     [](TrivialPlant& p, bool on) { p.in.operator_input.estop_active = on; }},
+    {"deadman", SafetyCause::deadman, false,
+     [](TrivialPlant& p, bool on) { p.in.operator_input.deadman_held = !on; }},
+    {"overruns", SafetyCause::overruns, true,
+     [](TrivialPlant& p, bool on) { p.in.overrun_limit_reached = on; }},
+};
+
+class ControlCycleSafety : public ::testing::TestWithParam<Trigger> {};
+
+TEST_P(ControlCycleSafety, StopsRampsHoldsAndRecoversWithoutAJump) {
+  const Trigger& t = GetParam();
+  const auto c = test_support::hard_drive_config();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.human_force = {6.0, 0.0, 0.0};
+  plant.run(cycle, 800);
+  ASSERT_EQ(plant.out.safety_state, SafetyState::running);
+  const double moving = vec(plant.out.devices[kMasterDevice].desired_velocity_m_per_s).norm();
+  ASSERT_GT(moving, 0.08);
+
+  // Inject; the stale-data causes need their cycle count first.
+  t.set(plant, true);
+  int cycles = 0;
+  while (plant.out.safety_state == SafetyState::running && cycles < 30) {
+    (void)plant.cycle(cycle);
+    ++cycles;
+    if (t.one_shot) t.set(plant, false);
+  }
+  ASSERT_NE(plant.out.safety_state, SafetyState::running) << t.name;
+  EXPECT_EQ(plant.out.first_cause, t.cause) << t.name;
+  EXPECT_TRUE(plant.out.hold);
+
+  // Stopping: the forces are ignored (a large push now changes nothing), the commanded velocity
+  // ramps down in the latch direction and the drives stay enabled.
+  plant.human_force = {0.0, 80.0, 0.0};
+  double previous = moving;
+  int ramp = 0;
+  while (plant.out.safety_state == SafetyState::stopping && ramp < 100) {
+    const Eigen::Vector3d v = vec(plant.out.devices[kMasterDevice].desired_velocity_m_per_s);
+    EXPECT_LE(v.norm(), previous + 1e-12);
+    EXPECT_LT(std::abs(v.y()), 1e-12);
+    EXPECT_EQ(plant.out.drive_command, DriveCommand::enable);
+    previous = v.norm();
+    (void)plant.cycle(cycle);
+    ++ramp;
+  }
+  ASSERT_EQ(plant.out.safety_state, SafetyState::stopped) << t.name;
+  // 5 m/s² from ≤ 0.09 m/s: at most 18 cycles at 1 kHz (0 when there was nothing to ramp from).
+  EXPECT_LE(ramp, 19);
+
+  // Stopped: held targets, quick stop (fault reset only after a recovery request).
+  const CycleOutputs held = plant.out;
+  plant.run(cycle, 50);
+  EXPECT_EQ(plant.out.drive_command, DriveCommand::quick_stop);
+  for (std::size_t d = 0; d < kCycleDevices; ++d) {
+    for (std::size_t j = 0; j < 7; ++j) {
+      EXPECT_EQ(plant.out.devices[d].joint_targets[j], held.devices[d].joint_targets[j]);
+    }
+  }
+
+  // Recovery while the cause is present: not accepted.
+  if (!t.one_shot) {
+    cycle.request_recovery();
+    plant.run(cycle, 3);
+    EXPECT_NE(plant.out.recovery, RecoveryResult::accepted) << t.name;
+    EXPECT_EQ(plant.out.safety_state, SafetyState::stopped) << t.name;
+    plant.run(cycle, 600);  // a pending fault reset times out (0.5 s)
+    EXPECT_EQ(plant.out.safety_state, SafetyState::stopped) << t.name;
+    t.set(plant, false);
+  }
+  plant.human_force.setZero();
+  plant.run(cycle, 5);
+  EXPECT_EQ(plant.out.safety_state, SafetyState::stopped) << "no recovery without a request";
+
+  // Cause gone + request: accepted, targets = measured joints (no jump), running again.
+  cycle.request_recovery();
+  const JointVector q_master = plant.q(kMasterDevice);
+  const JointVector q_slave = plant.q(kSlaveDevice);
+  (void)plant.cycle(cycle);
+  ASSERT_EQ(plant.out.recovery, RecoveryResult::accepted) << t.name;
+  EXPECT_TRUE(plant.out.resynchronised);
+  EXPECT_EQ(plant.out.safety_state, SafetyState::running);
+  EXPECT_EQ(plant.out.drive_command, DriveCommand::enable);
+  for (std::size_t j = 0; j < 7; ++j) {
+    EXPECT_EQ(plant.out.devices[kMasterDevice].joint_targets[j],
+              q_master[static_cast<Eigen::Index>(j)]);
+    EXPECT_EQ(plant.out.devices[kSlaveDevice].joint_targets[j],
+              q_slave[static_cast<Eigen::Index>(j)]);
+  }
+  EXPECT_EQ(plant.out.assistance, config::AssistanceLaw::none);
+  // And it moves on from there smoothly under a new force.
+  plant.human_force = {0.0, 4.0, 0.0};
+  double largest_step = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    const JointVector before = plant.q(kMasterDevice);
+    (void)plant.cycle(cycle);
+    largest_step = std::max(largest_step, (plant.q(kMasterDevice) - before).cwiseAbs().maxCoeff());
+  }
+  EXPECT_EQ(plant.out.safety_state, SafetyState::running);
+  EXPECT_LT(largest_step, 1e-3);  // ≤ 0.06 m/s of Cartesian motion per ms
+  EXPECT_GT(vec(plant.out.telemetry.master_velocity_m_per_s).y(), 0.03);
+}
+
+INSTANTIATE_TEST_SUITE_P(Triggers, ControlCycleSafety, ::testing::ValuesIn(kTriggers),
+                         [](const ::testing::TestParamInfo<Trigger>& p) { return p.param.name; });
+
+// Non-finite IK output is caught by check_joint_targets: stop at once, targets not sent.
+TEST(ControlCycleSafetyDirect, NonFiniteForceStopsWithoutSendingNewTargets) {
+  const auto c = test_support::hard_drive_config();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.run(cycle, 10);
+  plant.human_force = {std::nan(""), 0.0, 0.0};
+  (void)plant.cycle(cycle);
+  EXPECT_NE(plant.out.safety_state, SafetyState::running);
+  EXPECT_EQ(plant.out.first_cause, SafetyCause::non_finite);
+  EXPECT_TRUE(std::isfinite(plant.out.telemetry.human_force_n[0]));  // the last good f_h is kept
+}
+
+TEST(ControlCycleSafetyDirect, OneDofEstopStopsAndRecovers) {
+  const auto c = test_support::load_config("sliding_object_1dof.yaml");
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.human_force = {2.0, 0.0, 0.0};
+  plant.run(cycle, 100);
+  plant.in.operator_input.estop_active = true;
+  plant.run(cycle, 200);
+  EXPECT_EQ(plant.out.safety_state, SafetyState::stopped);
+  EXPECT_EQ(plant.out.first_cause, SafetyCause::estop);
+  plant.in.operator_input.estop_active = false;
+  cycle.request_recovery();
+  const double q = plant.q(kMasterDevice)[0];
+  (void)plant.cycle(cycle);
+  EXPECT_EQ(plant.out.recovery, RecoveryResult::accepted);
+  EXPECT_EQ(plant.out.devices[kMasterDevice].joint_targets[0], q);
+}
+
+}  // namespace
+}  // namespace teleassist::rt_core
