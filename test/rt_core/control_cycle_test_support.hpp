@@ -6,6 +6,7 @@
 // script labels, grasp and faults. Allocation-free after construction.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
@@ -66,7 +67,10 @@ class TrivialPlant {
         drive.velocity = qd_[d][j];
         drive.fresh = !drives_silent[d];
       }
-      if (d == 0 && nan_master_joint) dev.drives[3].position = std::nan("");
+      if (d == 0 && nan_master_joint) {
+        dev.drives[static_cast<std::size_t>(std::min(3, chains_[0].dof() - 1))].position =
+            std::nan("");
+      }
       (void)forward_kinematics(chains_[d], q_[d], data_[d]);
       const Eigen::Matrix3d r = data_[d].sensor.linear();
       const Eigen::Vector3d external = d == 0 ? human_force : environment_force_on_tool;
@@ -107,6 +111,19 @@ class TrivialPlant {
     for (int k = 0; k < cycles; ++k) (void)cycle(c);
   }
 
+  // An operator pursuing a reference: 40 N/m towards a 5 cm circle in the horizontal plane with
+  // a 3 cm vertical wave around start_reference (the plant's master position along its axis for
+  // a 1-DOF device), capped at 15 N.
+  [[nodiscard]] Eigen::Vector3d operator_force(double t) const noexcept {
+    const Eigen::Vector3d reference =
+        start_reference + Eigen::Vector3d(0.05 * std::sin(1.3 * t),
+                                          0.05 * (1.0 - std::cos(1.3 * t)),
+                                          0.03 * std::sin(0.7 * t));
+    Eigen::Vector3d f = 40.0 * (reference - position(0));
+    if (f.norm() > 15.0) f *= 15.0 / f.norm();
+    return f;
+  }
+
   [[nodiscard]] const JointVector& q(std::size_t d) const noexcept { return q_[d]; }
   // Tool origin of the plant's device d (FK of the last filled state).
   [[nodiscard]] Eigen::Vector3d position(std::size_t d) const noexcept {
@@ -118,6 +135,7 @@ class TrivialPlant {
   Eigen::Vector3d human_force = Eigen::Vector3d::Zero();                // on the master's tool
   Eigen::Vector3d environment_force_on_tool = Eigen::Vector3d::Zero();  // on the slave's tool
   std::array<bool, 2> jr3_silent{false, false};
+  Eigen::Vector3d start_reference = Eigen::Vector3d::Zero();  // for operator_force()
   std::array<bool, 2> drives_silent{false, false};  // no TPDO from any drive of the device
   bool nan_master_joint = false;                    // master joint 4 reads NaN
 
