@@ -12,3 +12,9 @@ target_link_libraries(bench_rt_runtime PRIVATE teleassist::rt_core teleassist::c
 # CAN userspace buses: shm throughput and one-way latency between two processes (fork).
 add_executable(bench_can_bus bench_can_bus.cpp)
 target_link_libraries(bench_can_bus PRIVATE teleassist::drivers teleassist_warnings)
+# ControlCycle::step() compute time, two 7-DOF Pandas and the 1-DOF device (reported, not asserted).
+add_executable(bench_cycle bench_cycle.cpp)
+target_include_directories(bench_cycle PRIVATE ${PROJECT_SOURCE_DIR}/test/rt_core)
+target_compile_definitions(bench_cycle PRIVATE TELEASSIST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_cycle PRIVATE teleassist::rt_core teleassist::counting_allocator
+  fmt::fmt teleassist_warnings)
