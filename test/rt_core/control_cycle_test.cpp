@@ -62,6 +62,39 @@ TEST(ControlCycle, ConstantHumanForceMovesBothDevicesAtForceOverDamping) {
   EXPECT_EQ(o.safety_state, SafetyState::running);
 }
 
+// f_e is the force the slave applies to the environment, minus what the slave's JR3 reads: an
+// environment pushing the tool back with 4 N against a 10 N operator leaves (10 − 4)/D.
+TEST(ControlCycle, EnvironmentForceOpposesTheHuman) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.human_force = {10.0, 0.0, 0.0};
+  plant.environment_force_on_tool = {-4.0, 0.0, 0.0};
+  plant.run(cycle, 1500);
+  EXPECT_NEAR(plant.out.telemetry.environment_force_n[0], 4.0, 1e-6);
+  EXPECT_NEAR(plant.out.telemetry.master_velocity_m_per_s[0], 6.0 / 70.0, 0.02 * 6.0 / 70.0);
+  EXPECT_NEAR(plant.out.signal_sample[1], 4.0, 1e-6);  // |f_e|
+}
+
+TEST(ControlCycle, ResetRefusesNonFiniteJointsAndAlignsOtherwise) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.fill();
+  CycleInputs bad = plant.in;
+  bad.devices[kSlaveDevice].drives[6].position = std::nan("");
+  EXPECT_FALSE(cycle.reset(bad));
+  EXPECT_FALSE(cycle.initialised());
+  EXPECT_TRUE(cycle.reset(plant.in));
+  EXPECT_TRUE(cycle.initialised());
+  EXPECT_LT((cycle.admittance().master().position() - plant.position(kMasterDevice)).norm(), 1e-12);
+  // Non-finite joints at start: no targets are released until they are finite.
+  ControlCycle fresh(c);
+  fresh.step(bad, plant.out);
+  EXPECT_FALSE(plant.out.targets_valid);
+  EXPECT_EQ(plant.out.drive_command, DriveCommand::quick_stop);
+}
+
 // Holds the object with label (first, second) until the blend is over.
 void hold_label(TrivialPlant& plant, ControlCycle& cycle, Task first, Task second, int cycles) {
   plant.in.operator_input.grasp = true;
