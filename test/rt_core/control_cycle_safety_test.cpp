@@ -157,6 +157,20 @@ TEST(ControlCycleSafetyDirect, NonFiniteForceStopsWithoutSendingNewTargets) {
   EXPECT_TRUE(std::isfinite(plant.out.telemetry.human_force_n[0]));  // the last good f_h is kept
 }
 
+// hard_drive.yaml has 14 buses (one per joint, JR3s on the last joint's bus); the supervisor
+// used to take only 8, so a bus-off on buses 8..13 went unseen.
+TEST(ControlCycleSafetyDirect, EveryConfiguredBusIsSupervised) {
+  const auto c = test_support::hard_drive_config();
+  ASSERT_EQ(c.can.buses.size(), 14U);
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.run(cycle, 10);
+  plant.in.bus_off[13] = true;
+  (void)plant.cycle(cycle);
+  EXPECT_EQ(plant.out.first_cause, SafetyCause::bus_off);
+  EXPECT_EQ(cycle.supervisor().stop_record().first_cause_index, 13U);
+}
+
 TEST(ControlCycleSafetyDirect, OneDofEstopStopsAndRecovers) {
   const auto c = test_support::load_config("sliding_object_1dof.yaml");
   ControlCycle cycle(c);
