@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <string>
 
 #include "control_cycle_test_support.hpp"
 #include "teleassist/rt_core/control_cycle.hpp"
@@ -16,7 +15,7 @@ using test_support::TrivialPlant;
 using test_support::vec;
 
 struct Trigger {
-  std::string name;
+  const char* name;
   SafetyCause cause;
   bool one_shot;  // the cause is gone by itself after the injection cycle
   void (*set)(TrivialPlant&, bool on);

@@ -144,7 +144,7 @@ TEST(ControlCycle, TransportationScalesTheVerticalForceThroughTheWholeCycle) {
 // The largest change of the joint-target acceleration (third difference of the targets) across
 // a none → CT switch under a constant force: with the 20 ms blend it is a fraction of the
 // unblended switch (blend over one period).
-double max_target_jerk_over_switch(config::Configuration c) {
+double max_target_jerk_over_switch(const config::Configuration& c) {
   ControlCycle cycle(c);
   TrivialPlant plant(c);
   plant.human_force = {3.0, 2.0, 10.0};
