@@ -24,3 +24,9 @@ if(iceoryx_binding_c_FOUND)
 else()
   message(STATUS "bench_ipc: iceoryx_binding_c not found, benchmark builds without iceoryx")
 endif()
+# ControlCycle::step() compute time, two 7-DOF Pandas and the 1-DOF device (reported, not asserted).
+add_executable(bench_cycle bench_cycle.cpp)
+target_include_directories(bench_cycle PRIVATE ${PROJECT_SOURCE_DIR}/test/rt_core)
+target_compile_definitions(bench_cycle PRIVATE TELEASSIST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_cycle PRIVATE teleassist::rt_core teleassist::counting_allocator
+  fmt::fmt teleassist_warnings)
