@@ -9,9 +9,15 @@ target_link_libraries(teleassist_feature_extraction PUBLIC teleassist::config
 target_compile_features(teleassist_feature_extraction PUBLIC cxx_std_20)
 
 teleassist_module(classifier_service DEPS teleassist::config teleassist::feature_extraction
-  Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt EXCLUDE feature_extraction.cpp)
+  teleassist::ipc Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt EXCLUDE feature_extraction.cpp)
 
 add_executable(teleassist app/teleassist_main.cpp app/hmm_commands.cpp)
 target_link_libraries(teleassist PRIVATE teleassist::classifier_service teleassist::config
   teleassist_warnings CLI11::CLI11 fmt::fmt)
 install(TARGETS teleassist RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The classifier process [DESIGN §7]: event stream in, TaskLabel / ThresholdUpdate out over DDS.
+add_executable(teleassist-classifier app/teleassist_classifier_main.cpp)
+target_link_libraries(teleassist-classifier PRIVATE teleassist::classifier_service
+  teleassist::config teleassist::ipc teleassist::ipc_dds teleassist_warnings CLI11::CLI11 fmt::fmt)
+install(TARGETS teleassist-classifier RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
