@@ -39,7 +39,12 @@ function(teleassist_module_tests module)
 endfunction()
 
 teleassist_module_tests(config DEPS teleassist::config yaml-cpp)
-teleassist_module_tests(classifier DEPS teleassist::classifier_service teleassist_ghmm)
+teleassist_module_tests(classifier DEPS teleassist::classifier_service teleassist_ghmm
+  teleassist::ipc_dds)
+# service_process_test runs the real classifier process.
+target_compile_definitions(test_classifier PRIVATE
+  TELEASSIST_CLASSIFIER_CLI="$<TARGET_FILE:teleassist-classifier>")
+add_dependencies(test_classifier teleassist-classifier)
 teleassist_module_tests(drivers DEPS teleassist::drivers)
 teleassist_module_tests(rt_core DEPS teleassist::rt_core)
 teleassist_module_tests(hil_mocks DEPS teleassist::hil_mocks)
