@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <optional>
@@ -225,6 +226,7 @@ TEST(ServiceProcess, LabelsOverDdsFollowClassifierAndWriterRestarts) {
 
   EXPECT_EQ(second.stop(SIGTERM), 0) << second.log();
   const std::string stats = slurp(setup.dir / "stats2.json");
+  std::cout << "second classifier's --stats-json:\n" << stats;
   EXPECT_THAT(stats, HasSubstr("\"events_received\": "));
   EXPECT_THAT(stats, HasSubstr("\"labels_published\": "));
   EXPECT_THAT(stats, HasSubstr("\"classify_us\": {\"p50\": "));
