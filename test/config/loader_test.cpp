@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 #include "config_test_support.hpp"
@@ -67,8 +68,13 @@ TEST(ConfigLoader, HardDriveHasTheSeedValues) {
   EXPECT_EQ(c.agreement.carrying.interactive_acceleration_m_per_s2, Eigen::Vector3d(1.2, 1.2, 1.2));
   EXPECT_EQ(c.agreement.carrying.lowpass_hz, 8.0);
   EXPECT_EQ(c.agreement.adaptation_timer_s, 0.1);
-  // The file spells out the defaults.
-  EXPECT_EQ(c.recognition, Configuration{}.recognition);
+  // The file spells out the defaults, plus the (provisional) model file next to it.
+  ASSERT_TRUE(c.recognition.classifier.models.has_value());
+  EXPECT_TRUE(std::filesystem::exists(*c.recognition.classifier.models));
+  EXPECT_EQ(c.recognition.classifier.models->filename(), "hard_drive.yaml");
+  RecognitionParameters recognition = c.recognition;
+  recognition.classifier.models.reset();
+  EXPECT_EQ(recognition, Configuration{}.recognition);
   EXPECT_EQ(c.agreement, Configuration{}.agreement);
 }
 
