@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/mman.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -223,6 +224,36 @@ TEST(ServiceProcess, LabelsOverDdsFollowClassifierAndWriterRestarts) {
            l.source_event_timestamp_ns > restart_ns && l.source_event_sequence >= 3;
   });
   ASSERT_TRUE(c.has_value()) << second.log();
+
+  // The RT process crashes: its PID stays in the segment, dead (fault injected by writing a
+  // reaped child's PID, as a crash without detach leaves it). The classifier waits; the next
+  // writer takes the segment over (new epoch) and the classifier follows.
+  writer.reset();
+  {
+    pid_t dead = -1;
+    char true_path[] = "/bin/true";
+    char* true_argv[] = {true_path, nullptr};
+    ASSERT_EQ(posix_spawn(&dead, true_path, nullptr, nullptr, true_argv, environ), 0);
+    ::waitpid(dead, nullptr, 0);
+    const int fd = ::shm_open(setup.stream.c_str(), O_RDWR, 0);
+    ASSERT_GE(fd, 0);
+    void* base =
+        ::mmap(nullptr, sizeof(ipc::SegmentHeader), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    ASSERT_NE(base, MAP_FAILED);
+    static_cast<ipc::SegmentHeader*>(base)->writer_pid.store(dead);
+    EXPECT_NE(static_cast<ipc::SegmentHeader*>(base)->reader_pid.load(), 0);  // still attached
+    ::munmap(base, sizeof(ipc::SegmentHeader));
+    ::close(fd);
+  }
+  std::this_thread::sleep_for(50ms);  // the classifier sees a dead writer meanwhile
+  const std::int64_t crash_ns = ipc::monotonic_now_ns();
+  writer.emplace(ipc::EventStreamWriter::create(options));
+  next_seq = 0;
+  const auto d = exchange(*writer, reader, next_seq, pushed, [&](const ipc::TaskLabel& l) {
+    return l.classifier_instance == b->classifier_instance &&
+           l.source_event_timestamp_ns > crash_ns && l.source_event_sequence >= 3;
+  });
+  ASSERT_TRUE(d.has_value()) << second.log();
 
   EXPECT_EQ(second.stop(SIGTERM), 0) << second.log();
   const std::string stats = slurp(setup.dir / "stats2.json");
