@@ -28,6 +28,7 @@
 #include <thread>
 #include <vector>
 
+#include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/ipc/dds.hpp"
 #include "teleassist/ipc/event_stream.hpp"
 
@@ -263,6 +264,60 @@ TEST(ServiceProcess, LabelsOverDdsFollowClassifierAndWriterRestarts) {
   EXPECT_THAT(stats, HasSubstr("\"classify_us\": {\"p50\": "));
   EXPECT_THAT(stats, ::testing::Not(HasSubstr("\"labels_published\": 0,")));
   EXPECT_THAT(stats, ::testing::Not(HasSubstr("\"writer_restarts\": 0,")));
+}
+
+TEST(ServiceProcess, ThresholdUpdatesReachTheRtSideOverDds) {
+  TestSetup setup;
+  std::string text = slurp(setup.config);
+  replace_once(text, "min_samples_per_task: 5000", "min_samples_per_task: 50");
+  replace_once(text, "update_period_s: 10.0", "update_period_s: 0.2");
+  std::ofstream(setup.config) << text;
+  ipc::EventStreamOptions options;
+  options.name = setup.stream;
+  auto writer = ipc::EventStreamWriter::create(options);
+  ipc::dds::Domain domain(static_cast<std::uint32_t>(setup.domain),
+                          kSource + "/config/dds/cyclonedds-loopback.xml");
+  ipc::dds::Participant participant(domain);
+  ipc::dds::Reader<ipc::ThresholdUpdate> reader(participant);
+  ClassifierProcess p(setup, setup.dir / "stats.json");
+  ASSERT_TRUE(p.started());
+
+  const auto models = read_model_file(kModels);
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  std::uint32_t rng = 3;
+  std::uint64_t seq = 0;
+  std::optional<ipc::ThresholdUpdate> update;
+  std::array<ipc::ThresholdUpdate, 4> got{};
+  while (!update && std::chrono::steady_clock::now() < deadline) {
+    for (int i = 0; i < 50; ++i, ++seq) {  // 50 samples of 1 ms every 5 ms
+      ipc::SignalSampleRecord s;
+      s.sequence = seq;
+      s.timestamp_ns = static_cast<std::int64_t>(seq) * 1'000'000;
+      s.signal_count = 4;
+      s.current_label = static_cast<std::uint8_t>(1 + seq % 3);
+      const double scale[4] = {20.0, 20.0, 0.4, 0.3};
+      for (std::size_t d = 0; d < 4; ++d) {
+        rng = rng * 1664525u + 1013904223u;
+        s.signal_values[d] = scale[d] * static_cast<double>(rng >> 8) / double(1u << 24);
+      }
+      writer.push_sample(s);
+    }
+    writer.heartbeat(ipc::monotonic_now_ns());
+    reader.wait_for_data(5ms);
+    if (reader.take(got) > 0) update = got[0];
+  }
+  ASSERT_TRUE(update.has_value()) << p.log();
+  EXPECT_EQ(update->signal_count, 4);
+  EXPECT_EQ(update->thresholds_per_signal, 3);
+  for (std::size_t d = 0; d < 4; ++d) {
+    for (std::size_t g = 1; g < 3; ++g) {
+      EXPECT_LT(update->thresholds[d][g - 1], update->thresholds[d][g]);  // still ordered
+    }
+  }
+  EXPECT_NE(update->thresholds[0][0], models.features->thresholds[0][0]);  // adapted
+  EXPECT_EQ(p.stop(SIGINT), 0) << p.log();
+  EXPECT_THAT(slurp(setup.dir / "stats.json"),
+              ::testing::Not(HasSubstr("\"threshold_updates\": 0,")));
 }
 
 TEST(ServiceProcess, SigtermWhileWaitingForTheWriterExitsCleanly) {
