@@ -140,8 +140,10 @@ safety:                           # safety supervisor, DESIGN §4; behaviour in 
   max_environment_force_n: 200.0  # |f_e| at the slave's JR3
   max_velocity_m_per_s: 1.0       # |ẋ| measured and commanded, per device
   workspace:                      # end-effector position, world frame of each chain
-    master: {shape: box, center_m: [0.0, 0.0, 0.0], half_extent_m: [0.5, 0.5, 0.5]}
-    slave: {shape: box, center_m: [0.0, 0.0, 0.0], half_extent_m: [0.5, 0.5, 0.5]}
+    # In front of the Panda's base: x 0–0.8 m, y ±0.5 m, z 0.05–0.95 m; the home pose
+    # (0.31, 0, 0.59) is inside (test/rt_core/shipped_workspace_test.cpp checks it).
+    master: {shape: box, center_m: [0.4, 0.0, 0.5], half_extent_m: [0.4, 0.5, 0.45]}
+    slave: {shape: box, center_m: [0.4, 0.0, 0.5], half_extent_m: [0.4, 0.5, 0.45]}
   stale_sensor_cycles: 10         # cycles in a row without a fresh JR3 force/moment pair
   stale_drive_cycles: 10          # cycles in a row without a TPDO from a drive
   stop_deceleration_m_per_s2: 5.0 # safe-stop ramp: 1 m/s comes to rest in 0.2 s

@@ -208,7 +208,8 @@ TEST(CanSection, Jr3Errors) {
               ElementsAre(HasSubstr("can.jr3[0].node_id: expected an integer in [1, 127], got "
                                     "nothing (required key is missing)")));
   EXPECT_THAT(errors_of(buses + "  jr3:\n" + jr3(", full_scale_forces_n: [200, 200]")),
-              ElementsAre(HasSubstr("can.jr3[0].full_scale_forces_n: expected a list of 3")));
+              ElementsAre(HasSubstr("can.jr3[0].full_scale_forces_n: expected a sequence of 3 "
+                                    "integers each in [1, 65535], got a sequence of 2 elements")));
   EXPECT_THAT(errors_of(buses + "  jr3:\n" + jr3(", full_scale_moments_nm: [20, 0, 70000]")),
               ElementsAre(HasSubstr("can.jr3[0].full_scale_moments_nm[1]: expected an integer in "
                                     "[1, 65535]"),

@@ -28,7 +28,13 @@ std::vector<std::string> errors_of(const std::string& sections) {
 
 TEST(ConfigSafety, ShippedFilesHaveTheDocumentedValues) {
   const Configuration c = load_configuration(shipped_config("hard_drive.yaml"));
-  EXPECT_EQ(c.safety, SafetyParameters{});
+  // The defaults except the workspace, which is placed in front of the Panda arms.
+  SafetyParameters expected;
+  for (WorkspaceParameters* w : {&expected.master_workspace, &expected.slave_workspace}) {
+    w->center_m = {0.4, 0.0, 0.5};
+    w->half_extent_m = {0.4, 0.5, 0.45};
+  }
+  EXPECT_EQ(c.safety, expected);
   EXPECT_EQ(c.runtime, RuntimeParameters{});
   const Configuration s = load_configuration(shipped_config("sliding_object_1dof.yaml"));
   EXPECT_EQ(s.safety.max_velocity_m_per_s, 0.5);
