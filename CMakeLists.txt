@@ -36,3 +36,6 @@ if(TELEASSIST_BUILD_TESTS)
   enable_testing()
   add_subdirectory(test)
 endif()
+
+# Install rules of every program, the configs, DDS profiles, models, docs and systemd units.
+include(cmake/TeleassistInstall.cmake)

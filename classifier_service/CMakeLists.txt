@@ -15,10 +15,8 @@ add_executable(teleassist app/teleassist_main.cpp app/hmm_commands.cpp app/can_c
 target_link_libraries(teleassist PRIVATE teleassist::classifier_service teleassist::config
   teleassist::drivers
   teleassist_warnings CLI11::CLI11 fmt::fmt)
-install(TARGETS teleassist RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The classifier process [DESIGN §7]: event stream in, TaskLabel / ThresholdUpdate out over DDS.
 add_executable(teleassist-classifier app/teleassist_classifier_main.cpp)
 target_link_libraries(teleassist-classifier PRIVATE teleassist::classifier_service
   teleassist::config teleassist::ipc teleassist::ipc_dds teleassist_warnings CLI11::CLI11 fmt::fmt)
-install(TARGETS teleassist-classifier RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -6,4 +6,3 @@ teleassist_module(hil_mocks DEPS teleassist::drivers teleassist::rt_core teleass
 add_executable(teleassist-hil app/teleassist_hil_main.cpp)
 target_link_libraries(teleassist-hil PRIVATE teleassist::hil_mocks teleassist::config
   teleassist_warnings CLI11::CLI11 fmt::fmt Threads::Threads)
-install(TARGETS teleassist-hil RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

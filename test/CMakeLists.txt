@@ -55,6 +55,11 @@ add_dependencies(test_hil_mocks teleassist-hil)
 
 add_subdirectory(fuzz)
 
+# cmake --install into a temporary prefix: files, unit limits, systemd-analyze verify (docs/deploy.md).
+add_test(NAME deploy.install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/install_test.sh
+         ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR} $<TARGET_EXISTS:teleassist-rt>)
+set_tests_properties(deploy.install PROPERTIES LABELS deploy)
+
 if(TELEASSIST_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
