@@ -1,11 +1,15 @@
 // RtLoop wake-up latency next to cyclictest (rt-tests) in the same run, at the same priority,
 // interval and duration (DESIGN §11: latency is reported as a ratio measured in one run, not
 // asserted). Usage:
-//   bench_rt_runtime [--seconds N] [--priority P] [--compute-us C] [--cpu K] [--json FILE]
+//   bench_rt_runtime [--rounds R] [--seconds N] [--priority P] [--compute-us C] [--cpu K]
+//                    [--json FILE]
+// With R > 1 the two alternate R times and the median of the per-round p99 ratios is printed,
+// so a burst of load on this shared machine does not land on one side only.
 // Runs the RtLoop first (a cycle that spins C µs), then `cyclictest -q -m -t 1 -p P -i 1000
 // -D N -h 5000 [-a K]`, and prints p50/p99/max of both and the p99 ratio runtime/cyclictest.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -26,6 +30,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 using namespace teleassist::rt_core;  // NOLINT(google-build-using-namespace): a small program
 
 struct Options {
+  int rounds = 1;  // alternate RtLoop and cyclictest this many times (noise hits both alike)
   double seconds = 10.0;
   int priority = 80;
   double compute_us = 0.0;
@@ -40,7 +45,10 @@ std::optional<Options> parse(int argc, char** argv) {
     if (arg == "--help" || arg == "-h") return std::nullopt;
     if (i + 1 >= argc) return std::nullopt;
     const std::string value = argv[++i];
-    if (arg == "--seconds") {
+    if (arg == "--rounds") {
+      o.rounds = std::stoi(value);
+      if (o.rounds < 1 || o.rounds > 100) return std::nullopt;
+    } else if (arg == "--seconds") {
       o.seconds = std::stod(value);
     } else if (arg == "--priority") {
       o.priority = std::stoi(value);
@@ -143,8 +151,8 @@ int main(int argc, char** argv) {
   const auto options = parse(argc, argv);
   if (!options) {
     std::fprintf(stderr,
-                 "usage: bench_rt_runtime [--seconds N] [--priority 1-99] [--compute-us C] "
-                 "[--cpu K] [--json FILE]\n");
+                 "usage: bench_rt_runtime [--rounds R] [--seconds N] [--priority 1-99] "
+                 "[--compute-us C] [--cpu K] [--json FILE]\n");
     return 2;
   }
   const Options& o = *options;
@@ -152,52 +160,57 @@ int main(int argc, char** argv) {
   runtime.priority = o.priority;
   if (o.cpu >= 0) runtime.cpu_affinity = {o.cpu};
   RtProcess process(runtime, RtPolicy::warn);
-  CycleStatistics statistics(1'000'000);
-  RtLoopOptions loop_options;
-  loop_options.period_ns = 1'000'000;
-  loop_options.duration_s = o.seconds;
-  loop_options.runtime = runtime;
-  loop_options.policy = RtPolicy::warn;
-  SpinCycle cycle{static_cast<std::int64_t>(o.compute_us * 1000.0)};
-  RtLoop loop(loop_options, statistics);
-  std::fprintf(stderr, "running: RtLoop %.1f s at 1 kHz, SCHED_FIFO %d, compute %.1f µs\n",
-               o.seconds, o.priority, o.compute_us);
-  const RtSetupReport report = loop.start(cycle, &process);
-  loop.wait();
-  std::printf("RT set-up:\n%s\n", report.describe().c_str());
-  const StatisticsSnapshot s = statistics.snapshot();
-  if (!o.json.empty()) write_statistics_json(s, o.json);
-
-  Latency ours;
-  ours.p50_us = static_cast<double>(s.wake_latency.percentile_ns(0.5)) / 1000.0;
-  ours.p99_us = static_cast<double>(s.wake_latency.percentile_ns(0.99)) / 1000.0;
-  ours.max_us = static_cast<double>(s.wake_latency.max_ns) / 1000.0;
-  ours.samples = s.cycles;
-
-  std::string error;
-  const auto reference = run_cyclictest(o, error);
-  std::printf("%-22s %10s %10s %10s %10s\n", "wake-up latency (µs)", "p50", "p99", "max",
+  std::vector<double> ratios;
+  std::printf("%-5s %-12s %10s %10s %10s %10s\n", "round", "wake-up (µs)", "p50", "p99", "max",
               "samples");
-  std::printf("%-22s %10.1f %10.1f %10.1f %10llu\n", "RtLoop", ours.p50_us, ours.p99_us,
-              ours.max_us, static_cast<unsigned long long>(ours.samples));
-  std::printf(
-      "RtLoop: overruns %llu, skipped periods %llu, compute p99 %.2f µs, allocations %s, "
-      "RT-thread page faults %s\n",
-      static_cast<unsigned long long>(s.overruns),
-      static_cast<unsigned long long>(s.skipped_periods),
-      static_cast<double>(s.compute.percentile_ns(0.99)) / 1000.0,
-      s.allocations_after_start ? std::to_string(*s.allocations_after_start).c_str() : "n/a",
-      s.rt_thread_page_faults_after_start
-          ? std::to_string(*s.rt_thread_page_faults_after_start).c_str()
-          : "n/a");
-  if (!reference) {
-    std::fprintf(stderr, "%s\n", error.c_str());
-    return 1;
+  for (int round = 1; round <= o.rounds; ++round) {
+    CycleStatistics statistics(1'000'000);
+    RtLoopOptions loop_options;
+    loop_options.period_ns = 1'000'000;
+    loop_options.duration_s = o.seconds;
+    loop_options.runtime = runtime;
+    loop_options.policy = RtPolicy::warn;
+    SpinCycle cycle{static_cast<std::int64_t>(o.compute_us * 1000.0)};
+    RtLoop loop(loop_options, statistics);
+    std::fprintf(stderr,
+                 "round %d/%d: RtLoop %.1f s at 1 kHz, SCHED_FIFO %d, compute %.1f µs, then "
+                 "cyclictest %.1f s\n",
+                 round, o.rounds, o.seconds, o.priority, o.compute_us, o.seconds);
+    const RtSetupReport report = loop.start(cycle, &process);
+    loop.wait();
+    if (round == 1) std::fprintf(stderr, "RT set-up:\n%s\n", report.describe().c_str());
+    const StatisticsSnapshot s = statistics.snapshot();
+    if (!o.json.empty() && round == o.rounds) write_statistics_json(s, o.json);
+
+    Latency ours;
+    ours.p50_us = static_cast<double>(s.wake_latency.percentile_ns(0.5)) / 1000.0;
+    ours.p99_us = static_cast<double>(s.wake_latency.percentile_ns(0.99)) / 1000.0;
+    ours.max_us = static_cast<double>(s.wake_latency.max_ns) / 1000.0;
+    ours.samples = s.cycles;
+
+    std::string error;
+    const auto reference = run_cyclictest(o, error);
+    std::printf(
+        "%-5d %-12s %10.1f %10.1f %10.1f %10llu   (overruns %llu, compute p99 %.2f µs, "
+        "allocations %s)\n",
+        round, "RtLoop", ours.p50_us, ours.p99_us, ours.max_us,
+        static_cast<unsigned long long>(ours.samples), static_cast<unsigned long long>(s.overruns),
+        static_cast<double>(s.compute.percentile_ns(0.99)) / 1000.0,
+        s.allocations_after_start ? std::to_string(*s.allocations_after_start).c_str() : "n/a");
+    if (!reference) {
+      std::fprintf(stderr, "%s\n", error.c_str());
+      return 1;
+    }
+    std::printf("%-5d %-12s %10.1f %10.1f %10.1f %10llu\n", round, "cyclictest", reference->p50_us,
+                reference->p99_us, reference->max_us,
+                static_cast<unsigned long long>(reference->samples));
+    if (reference->p99_us > 0.0) ratios.push_back(ours.p99_us / reference->p99_us);
+    std::fflush(stdout);
   }
-  std::printf("%-22s %10.1f %10.1f %10.1f %10llu\n", "cyclictest", reference->p50_us,
-              reference->p99_us, reference->max_us,
-              static_cast<unsigned long long>(reference->samples));
-  std::printf("p99 ratio RtLoop / cyclictest: %.2f (cyclictest bins are 1 µs, RtLoop ≤ 1.6 %%)\n",
-              reference->p99_us > 0.0 ? ours.p99_us / reference->p99_us : kNaN);
+  std::sort(ratios.begin(), ratios.end());
+  std::printf("p99 ratio RtLoop / cyclictest per round:");
+  for (double r : ratios) std::printf(" %.2f", r);
+  std::printf("\nmedian p99 ratio: %.2f (cyclictest bins are 1 µs, RtLoop ≤ 1.6 %%)\n",
+              ratios.empty() ? kNaN : ratios[ratios.size() / 2]);
   return 0;
 }
