@@ -26,6 +26,7 @@
 #include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/config/error.hpp"
 #include "teleassist/config/loader.hpp"
+#include "teleassist/config/program_main.hpp"
 #include "teleassist/ipc/dds.hpp"
 #include "teleassist/ipc/event_stream.hpp"
 #include "teleassist/ipc/from_config.hpp"
@@ -42,8 +43,8 @@ extern "C" void on_stop_signal(int /*signal*/) {
   g_stop.store(true, std::memory_order_relaxed);
 }
 
-struct BadInput : std::runtime_error {
-  using std::runtime_error::runtime_error;
+struct BadInput : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
 };
 
 // classify_us in 1 µs bins up to 100 ms (fixed memory however long the run), plus the exact max.
@@ -251,27 +252,6 @@ int main(int argc, char** argv) {
   app.add_option("--duration", opt.duration_s, "stop after S seconds (default: until a signal)")
       ->check(CLI::PositiveNumber);
   app.add_option("--stats-json", opt.stats_json, "write run statistics (JSON) here at exit");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
-  try {
-    return run(opt);
-  } catch (const teleassist::config::ConfigErrors& e) {
-    std::cerr << e.what() << '\n';
-    return 2;
-  } catch (const teleassist::config::ConfigError& e) {
-    std::cerr << e.what() << '\n';
-    return 2;
-  } catch (const BadInput& e) {
-    std::cerr << "teleassist-classifier: " << e.what() << '\n';
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "teleassist-classifier: " << e.what() << '\n';
-    return 1;
-  }
+  return teleassist::config::run_program("teleassist-classifier", app, argc, argv,
+                                         [&] { return run(opt); });
 }

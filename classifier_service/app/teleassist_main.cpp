@@ -12,6 +12,7 @@
 #include "hmm_commands.hpp"
 #include "teleassist/config/check_config.hpp"
 #include "teleassist/config/error.hpp"
+#include "teleassist/config/program_main.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -32,29 +33,6 @@ int main(int argc, char** argv) {
   teleassist::app::add_hmm_commands(app, run);
   teleassist::app::add_can_commands(app, run);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
-  try {
-    return run ? run() : 2;
-  } catch (const teleassist::config::ConfigErrors& e) {
-    std::cerr << e.what() << '\n';
-    return 2;
-  } catch (const teleassist::config::ConfigError& e) {
-    std::cerr << e.what() << '\n';
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "teleassist: " << e.what() << '\n';
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "teleassist: " << e.what() << '\n';
-    return 1;
-  }
+  return teleassist::config::run_program("teleassist", app, argc, argv,
+                                         [&] { return run ? run() : 2; });
 }

@@ -25,6 +25,7 @@
 
 #include "teleassist/config/error.hpp"
 #include "teleassist/config/loader.hpp"
+#include "teleassist/config/program_main.hpp"
 #include "teleassist/drivers/can_port_factory.hpp"
 #include "teleassist/drivers/candump.hpp"
 #include "teleassist/drivers/shm_can_port.hpp"
@@ -255,27 +256,5 @@ int main(int argc, char** argv) {
       ->default_val(0.2);
   app.add_flag("--verbose,-v", a.verbose, "status line every second even when not on a terminal");
   app.add_flag("--keep-shm", a.keep_shm, "leave the shm: segments in place at exit");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
-  try {
-    return run(a);
-  } catch (const teleassist::config::ConfigErrors& e) {
-    std::cerr << e.what() << '\n';
-    return 2;
-  } catch (const teleassist::config::ConfigError& e) {
-    std::cerr << e.what() << '\n';
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "teleassist-hil: " << e.what() << '\n';
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "teleassist-hil: " << e.what() << '\n';
-    return 1;
-  }
+  return teleassist::config::run_program("teleassist-hil", app, argc, argv, [&] { return run(a); });
 }
