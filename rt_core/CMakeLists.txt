@@ -17,3 +17,10 @@ target_link_libraries(teleassist_counting_allocator PRIVATE teleassist_warnings)
 # fires in builds without NDEBUG (debug/asan presets); the malloc counter covers every build.
 # PRIVATE: the test files that use the guard define the macro themselves.
 target_compile_definitions(teleassist_rt_core PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+
+# teleassist-rt: the real-time controller process (docs/cli.md, docs/cycle.md "Process wiring").
+add_executable(teleassist-rt app/teleassist_rt_main.cpp)
+target_link_libraries(teleassist-rt PRIVATE teleassist::rt_core teleassist::ipc
+  teleassist::ipc_dds teleassist::counting_allocator teleassist::config teleassist_warnings
+  CLI11::CLI11 fmt::fmt Threads::Threads)
+install(TARGETS teleassist-rt RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

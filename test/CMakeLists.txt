@@ -52,6 +52,9 @@ teleassist_module_tests(ipc DEPS teleassist::ipc teleassist::ipc_dds teleassist:
 # The two-process HIL tests run the real teleassist-hil binary.
 target_compile_definitions(test_hil_mocks PRIVATE TELEASSIST_HIL="$<TARGET_FILE:teleassist-hil>")
 add_dependencies(test_hil_mocks teleassist-hil)
+# rt_process_test.cpp runs the real teleassist-rt against teleassist-hil.
+target_compile_definitions(test_hil_mocks PRIVATE TELEASSIST_RT="$<TARGET_FILE:teleassist-rt>")
+add_dependencies(test_hil_mocks teleassist-rt)
 
 add_subdirectory(fuzz)
 

@@ -1,0 +1,205 @@
+// The real teleassist-rt against the real teleassist-hil on shm: buses of this test only: the
+// controller process configures and enables the simulated drives, runs its cycle for a few
+// seconds and writes its statistics (no allocation in the RT thread after start); bad arguments
+// exit 2. Bounds are loose: the machine is shared, timing is not what is tested here.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "teleassist/drivers/shm_can_port.hpp"
+
+namespace teleassist::hil_mocks {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (std::size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) {
+    s.replace(p, from.size(), to);
+  }
+  return s;
+}
+
+// The text after `"key": ` in the statistics JSON, up to the next ',' or newline.
+std::optional<std::string> json_value(const std::string& json, const std::string& key) {
+  const std::string needle = "\"" + key + "\": ";
+  const std::size_t p = json.find(needle);
+  if (p == std::string::npos) return std::nullopt;
+  const std::size_t b = p + needle.size();
+  const std::size_t e = json.find_first_of(",\n", b);
+  return json.substr(b, e - b);
+}
+
+struct Result {
+  int exit_code;
+  std::string out;
+  std::string err;
+};
+
+class RtProcess : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = fs::temp_directory_path() / ("teleassist_rt_" + name);
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    prefix_ = "ta-rt-" + std::to_string(::getpid()) + "-" + name.substr(0, 8);
+    std::string text = slurp(fs::path(TELEASSIST_SOURCE_DIR) / "config/sliding_object_1dof.yaml");
+    text = replace_all(text, "shm:teleassist-can0", "shm:" + prefix_ + "-0");
+    text = replace_all(text, "shm:teleassist-can1", "shm:" + prefix_ + "-1");
+    text = replace_all(text, "heartbeat_timeout_s: 0.25", "heartbeat_timeout_s: 2.0");
+    text = replace_all(text, "stale_cycles: 5", "stale_cycles: 500");
+    text = replace_all(text, "ack_timeout_s: 0.1", "ack_timeout_s: 2.0");
+    text = replace_all(text, "sdo_timeout_s: 0.1", "sdo_timeout_s: 2.0");
+    // No operator station in this test: the deadman must not be required to enable the drives.
+    text = replace_all(text, "require_deadman: true", "require_deadman: false");
+    stream_ = "/" + prefix_ + "-events";
+    text = replace_all(text, "name: /teleassist-events", "name: " + stream_);
+    const std::string config_dir = (fs::path(TELEASSIST_SOURCE_DIR) / "config").string() + "/";
+    text = replace_all(text, "profile: dds/", "profile: " + config_dir + "dds/");
+    text = replace_all(text, "models: models/", "models: " + config_dir + "models/");
+    config_ = dir_ / "rt.yaml";
+    std::ofstream(config_) << text;
+  }
+  void TearDown() override {
+    if (child_ > 0) {
+      ::kill(child_, SIGKILL);
+      ::waitpid(child_, nullptr, 0);
+    }
+    drivers::ShmCanPort::remove(prefix_ + "-0");
+    drivers::ShmCanPort::remove(prefix_ + "-1");
+    ::shm_unlink(stream_.c_str());
+    fs::remove_all(dir_);
+  }
+
+  void spawn_hil(const std::vector<std::string>& args) {
+    std::vector<std::string> argv{TELEASSIST_HIL, "--config", config_.string()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const std::string out = (dir_ / "hil.out").string();
+    const std::string err = (dir_ / "hil.err").string();
+    child_ = ::fork();
+    ASSERT_GE(child_, 0);
+    if (child_ == 0) {
+      if (std::freopen(out.c_str(), "w", stdout) == nullptr) ::_exit(126);
+      if (std::freopen(err.c_str(), "w", stderr) == nullptr) ::_exit(126);
+      std::vector<char*> cargv;
+      cargv.reserve(argv.size() + 1);
+      for (auto& a : argv) cargv.push_back(a.data());
+      cargv.push_back(nullptr);
+      ::execv(cargv[0], cargv.data());
+      ::_exit(127);
+    }
+  }
+  int wait_child() {
+    int status = 0;
+    ::waitpid(child_, &status, 0);
+    child_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  Result run(const std::string& args) const {
+    const fs::path out = dir_ / "cmd.out";
+    const fs::path err = dir_ / "cmd.err";
+    const std::string cmd = std::string(TELEASSIST_RT) + " " + args + " >" + out.string() + " 2>" +
+                            err.string() + " </dev/null";
+    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  }
+
+  fs::path dir_;
+  fs::path config_;
+  std::string prefix_;
+  std::string stream_;
+  pid_t child_ = -1;
+};
+
+TEST_F(RtProcess, RunsAgainstTheHilProcessEnablesTheDrivesAndWritesStatistics) {
+  spawn_hil({"--duration", "12"});
+  const fs::path stats = dir_ / "stats.json";
+  const Result r = run("--config " + config_.string() + " --rt-policy warn --duration 3 " +
+                       "--stats-json " + stats.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(stats)) << r.err;
+  const std::string json = slurp(stats);
+
+  const auto cycles = json_value(json, "cycles");
+  ASSERT_TRUE(cycles) << json;
+  // 3 s at 1 kHz; loose: missed periods on a loaded machine are skipped, not caught up.
+  EXPECT_GT(std::stoull(*cycles), 1000U) << json;
+  EXPECT_LE(std::stoull(*cycles), 3100U) << json;
+  EXPECT_TRUE(json_value(json, "overruns")) << json;
+  EXPECT_EQ(json_value(json, "allocations_after_start"), "0") << json;
+  EXPECT_EQ(json_value(json, "drives"), "2") << json;
+  EXPECT_EQ(json_value(json, "drives_enabled"), "2") << r.err << json;
+  EXPECT_EQ(json_value(json, "cycle_started"), "true") << json;
+  for (const char* key : {"labels_received", "labels_rejected", "events_sent", "events_dropped",
+                          "faults", "telemetry_records"}) {
+    EXPECT_TRUE(json_value(json, key)) << key << '\n' << json;
+  }
+  // The recorder drained one telemetry record per cycle the control cycle ran.
+  EXPECT_GT(std::stoull(*json_value(json, "telemetry_records")), 0U) << json;
+  EXPECT_EQ(json_value(json, "telemetry_dropped"), "0") << json;
+
+  ::kill(child_, SIGTERM);
+  EXPECT_EQ(wait_child(), 0);
+}
+
+TEST_F(RtProcess, SigtermStopsTheControllerWithExitZero) {
+  spawn_hil({"--duration", "12"});
+  const fs::path stats = dir_ / "stats.json";
+  // The shell's `timeout` delivers SIGTERM after 2 s; teleassist-rt then safe-stops and exits 0.
+  const std::string cmd = "timeout -s TERM 2 " + std::string(TELEASSIST_RT) + " --config " +
+                          config_.string() + " --rt-policy warn --stats-json " + stats.string() +
+                          " >" + (dir_ / "rt.out").string() + " 2>" + (dir_ / "rt.err").string();
+  const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << slurp(dir_ / "rt.err");
+  const auto cycles = json_value(slurp(stats), "cycles");
+  ASSERT_TRUE(cycles);
+  EXPECT_GT(std::stoull(*cycles), 100U);
+}
+
+TEST_F(RtProcess, BadArgumentsExitTwoNamingTheProblem) {
+  const Result missing = run("--config " + (dir_ / "missing.yaml").string() + " --duration 1");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("missing.yaml"), std::string::npos) << missing.err;
+
+  const Result policy = run("--config " + config_.string() + " --rt-policy sometimes");
+  EXPECT_EQ(policy.exit_code, 2);
+  EXPECT_NE(policy.err.find("--rt-policy"), std::string::npos) << policy.err;
+
+  const Result duration = run("--config " + config_.string() + " --duration -1");
+  EXPECT_EQ(duration.exit_code, 2);
+  EXPECT_NE(duration.err.find("--duration"), std::string::npos) << duration.err;
+
+  const Result no_config = run("--duration 1");
+  EXPECT_EQ(no_config.exit_code, 2);
+  EXPECT_NE(no_config.err.find("--config"), std::string::npos) << no_config.err;
+
+  const std::string bad_yaml =
+      replace_all(slurp(config_), "sample_rate_hz: 1000", "sample_rate_hz: -5");
+  std::ofstream(dir_ / "bad.yaml") << bad_yaml;
+  const Result bad = run("--config " + (dir_ / "bad.yaml").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("sample_rate_hz"), std::string::npos) << bad.err;
+}
+
+}  // namespace
+}  // namespace teleassist::hil_mocks
