@@ -188,6 +188,7 @@ struct RtApp {
       publish(now);
       if (out.safety_state != rt::SafetyState::running) {
         stopped_cycles.fetch_add(1, std::memory_order_relaxed);
+        first_cause.store(static_cast<std::uint32_t>(out.first_cause), std::memory_order_relaxed);
       }
     }
     for (auto& d : drives) {
@@ -396,6 +397,7 @@ struct RtApp {
   std::atomic<std::uint64_t> telemetry_dropped{0};
   std::atomic<std::uint64_t> faults_seen{0};  // cycles with a safety cause present
   std::atomic<std::uint64_t> stopped_cycles{0};
+  std::atomic<std::uint32_t> first_cause{0};  // SafetyCause of the latest latched stop
 };
 
 struct Args {
@@ -496,12 +498,14 @@ int run(const Args& a) {
     std::string extra = fmt::format(
         ",\n  \"labels_received\": {},\n  \"labels_rejected\": {},\n  \"events_sent\": {},\n"
         "  \"events_dropped\": {},\n  \"faults\": {},\n  \"safe_stop_cycles\": {},\n"
-        "  \"drives\": {},\n  \"drives_enabled\": {},\n  \"cycle_started\": {},\n"
+        "  \"safe_stop_cause\": \"{}\",\n  \"drives\": {},\n  \"drives_enabled\": {},\n  "
+        "\"cycle_started\": {},\n"
         "  \"telemetry_records\": {},\n  \"telemetry_dropped\": {}\n",
         labels.received(), app->labels_rejected.load(), app->events_sent.load(),
         app->events_dropped.load(), app->faults_seen.load(), app->stopped_cycles.load(),
-        app->drives.size(), app->drives_enabled(), app->started ? "true" : "false",
-        telemetry_records, app->telemetry_dropped.load());
+        rt::to_string(static_cast<rt::SafetyCause>(app->first_cause.load())), app->drives.size(),
+        app->drives_enabled(), app->started ? "true" : "false", telemetry_records,
+        app->telemetry_dropped.load());
     // Append before the closing brace (the runtime's keys stay first and unchanged).
     auto body_end = json.find_last_not_of(" \n", close - 1);
     json = json.substr(0, body_end + 1) + extra + "}\n";

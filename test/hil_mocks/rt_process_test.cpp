@@ -165,9 +165,10 @@ TEST_F(RtProcess, SigtermStopsTheControllerWithExitZero) {
   spawn_hil({"--duration", "12"});
   const fs::path stats = dir_ / "stats.json";
   // The shell's `timeout` delivers SIGTERM after 2 s; teleassist-rt then safe-stops and exits 0.
-  const std::string cmd = "timeout -s TERM 2 " + std::string(TELEASSIST_RT) + " --config " +
-                          config_.string() + " --rt-policy warn --stats-json " + stats.string() +
-                          " >" + (dir_ / "rt.out").string() + " 2>" + (dir_ / "rt.err").string();
+  const std::string cmd = "timeout --preserve-status -s TERM 2 " + std::string(TELEASSIST_RT) +
+                          " --config " + config_.string() + " --rt-policy warn --stats-json " +
+                          stats.string() + " >" + (dir_ / "rt.out").string() + " 2>" +
+                          (dir_ / "rt.err").string();
   const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0) << slurp(dir_ / "rt.err");
