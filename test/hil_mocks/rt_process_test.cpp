@@ -202,5 +202,20 @@ TEST_F(RtProcess, BadArgumentsExitTwoNamingTheProblem) {
   EXPECT_NE(bad.err.find("sample_rate_hz"), std::string::npos) << bad.err;
 }
 
+TEST_F(RtProcess, EnforceRefusesAFailedRtSetupStepWithExitOneNamingIt) {
+  // CPU 4095 exists on no test machine: the cpu_affinity step fails whatever the privileges.
+  std::string text = slurp(config_);
+  const std::size_t runtime = text.find("\nruntime:");
+  ASSERT_NE(runtime, std::string::npos);
+  const std::size_t affinity = text.find("  cpu_affinity: []", runtime);
+  ASSERT_NE(affinity, std::string::npos);
+  text.replace(affinity, std::string("  cpu_affinity: []").size(), "  cpu_affinity: [4095]");
+  std::ofstream(dir_ / "pinned.yaml") << text;
+  const Result enforce =
+      run("--config " + (dir_ / "pinned.yaml").string() + " --rt-policy enforce --duration 1");
+  EXPECT_EQ(enforce.exit_code, 1) << enforce.err;
+  EXPECT_NE(enforce.err.find("cpu_affinity"), std::string::npos) << enforce.err;
+}
+
 }  // namespace
 }  // namespace teleassist::hil_mocks
