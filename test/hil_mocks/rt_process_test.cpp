@@ -70,6 +70,9 @@ class RtProcess : public ::testing::Test {
     text = replace_all(text, "sdo_timeout_s: 0.1", "sdo_timeout_s: 2.0");
     // No operator station in this test: the deadman must not be required to enable the drives.
     text = replace_all(text, "require_deadman: true", "require_deadman: false");
+    text = replace_all(text, "stale_sensor_cycles: 10", "stale_sensor_cycles: 500");
+    text = replace_all(text, "stale_drive_cycles: 10", "stale_drive_cycles: 500");
+    text = replace_all(text, "max_consecutive_overruns: 10", "max_consecutive_overruns: 1000");
     stream_ = "/" + prefix_ + "-events";
     text = replace_all(text, "name: /teleassist-events", "name: " + stream_);
     const std::string config_dir = (fs::path(TELEASSIST_SOURCE_DIR) / "config").string() + "/";
@@ -131,7 +134,9 @@ class RtProcess : public ::testing::Test {
 };
 
 TEST_F(RtProcess, RunsAgainstTheHilProcessEnablesTheDrivesAndWritesStatistics) {
-  spawn_hil({"--duration", "12"});
+  // No operator push: nothing may move, so any safe stop would be a wiring fault (a stale
+  // sensor or drive, a bus-off, a non-finite value).
+  spawn_hil({"--duration", "12", "--push-amplitude", "0"});
   const fs::path stats = dir_ / "stats.json";
   const Result r = run("--config " + config_.string() + " --rt-policy warn --duration 3 " +
                        "--stats-json " + stats.string());
@@ -149,6 +154,9 @@ TEST_F(RtProcess, RunsAgainstTheHilProcessEnablesTheDrivesAndWritesStatistics) {
   EXPECT_EQ(json_value(json, "drives"), "2") << json;
   EXPECT_EQ(json_value(json, "drives_enabled"), "2") << r.err << json;
   EXPECT_EQ(json_value(json, "cycle_started"), "true") << json;
+  EXPECT_EQ(json_value(json, "faults"), "0") << json;
+  EXPECT_EQ(json_value(json, "safe_stop_cycles"), "0") << json;
+  EXPECT_EQ(json_value(json, "safe_stop_cause"), "\"none\"") << json;
   for (const char* key : {"labels_received", "labels_rejected", "events_sent", "events_dropped",
                           "faults", "telemetry_records"}) {
     EXPECT_TRUE(json_value(json, key)) << key << '\n' << json;
