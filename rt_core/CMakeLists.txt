@@ -23,4 +23,3 @@ add_executable(teleassist-rt app/teleassist_rt_main.cpp)
 target_link_libraries(teleassist-rt PRIVATE teleassist::rt_core teleassist::ipc
   teleassist::ipc_dds teleassist::counting_allocator teleassist::config teleassist_warnings
   CLI11::CLI11 fmt::fmt Threads::Threads)
-install(TARGETS teleassist-rt RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -28,6 +28,7 @@
 #include "teleassist/config/error.hpp"
 #include "teleassist/config/loader.hpp"
 #include "teleassist/config/parameters.hpp"
+#include "teleassist/config/program_main.hpp"
 #include "teleassist/drivers/can_node.hpp"
 #include "teleassist/drivers/can_port_factory.hpp"
 #include "teleassist/drivers/cia402_drive.hpp"
@@ -539,27 +540,5 @@ int main(int argc, char** argv) {
   cli.add_option("--duration", a.duration_s, "seconds to run; 0 = until SIGINT/SIGTERM")
       ->default_val(0.0);
   cli.add_option("--stats-json", a.stats_json, "write the cycle statistics to FILE at exit");
-  try {
-    cli.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return cli.exit(e);
-  } catch (const CLI::ParseError& e) {
-    cli.exit(e);
-    return 2;
-  }
-  try {
-    return run(a);
-  } catch (const cfg::ConfigErrors& e) {
-    std::cerr << e.what() << '\n';
-    return 2;
-  } catch (const cfg::ConfigError& e) {
-    std::cerr << e.what() << '\n';
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "teleassist-rt: " << e.what() << '\n';
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "teleassist-rt: " << e.what() << '\n';
-    return 1;
-  }
+  return cfg::run_program("teleassist-rt", cli, argc, argv, [&] { return run(a); });
 }
