@@ -169,6 +169,11 @@ int run(const Options& opt) {
       service->writer_restarted();
       std::cerr << fmt::format("teleassist-classifier: attached to {} (epoch {})\n", stream.name,
                                epoch);
+      // The RT side extracts no features before its first thresholds (transient-local topic).
+      if (auto update = service->threshold_update(ipc::monotonic_now_ns())) {
+        threshold_writer.write(*update);
+        ++updates_published;
+      }
     }
     bool busy = false;
     ipc::FeatureEventRecord event;

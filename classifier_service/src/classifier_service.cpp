@@ -113,10 +113,16 @@ ClassifierService::ClassifierService(std::span<const TaskClassifierModel> classi
   for (std::size_t i = 0; i < adaptation_tasks_.size(); ++i) {
     adaptation_index_[static_cast<std::size_t>(adaptation_tasks_[i])] = static_cast<int>(i);
   }
+  const auto& th = options.initial_thresholds;
+  if (!th.empty() && th.size() <= ipc::kMaxSignals &&
+      std::all_of(th.begin(), th.end(), [&](const std::vector<double>& t) {
+        return t.size() == th[0].size() && t.size() <= ipc::kMaxThresholdsPerSignal;
+      })) {
+    initial_thresholds_ = th;
+  }
   if (!options.adaptation_enabled) {
     return;
   }
-  const auto& th = options.initial_thresholds;
   if (th.empty() || th.size() > ipc::kMaxSignals) {
     throw std::invalid_argument(
         fmt::format("threshold adaptation needs 1..{} signals of thresholds, got {}",
@@ -226,14 +232,21 @@ std::optional<ipc::ThresholdUpdate> ClassifierService::on_sample(
   if (!changed) {
     return std::nullopt;
   }
+  return threshold_update(now_ns);
+}
+
+std::optional<ipc::ThresholdUpdate> ClassifierService::threshold_update(std::int64_t now_ns) {
+  const std::vector<std::vector<double>> in_force = thresholds();
+  if (in_force.empty() || in_force[0].empty()) {
+    return std::nullopt;
+  }
   ipc::ThresholdUpdate u;
   u.sequence = threshold_sequence_++;
   u.publish_timestamp_ns = now_ns;
-  u.signal_count = static_cast<std::uint8_t>(adaptation_.size());
-  u.thresholds_per_signal = static_cast<std::uint8_t>(adaptation_[0].thresholds().size());
-  for (std::size_t d = 0; d < adaptation_.size(); ++d) {
-    const auto& th = adaptation_[d].thresholds();
-    std::copy(th.begin(), th.end(), u.thresholds[d].begin());
+  u.signal_count = static_cast<std::uint8_t>(in_force.size());
+  u.thresholds_per_signal = static_cast<std::uint8_t>(in_force[0].size());
+  for (std::size_t d = 0; d < in_force.size(); ++d) {
+    std::copy(in_force[d].begin(), in_force[d].end(), u.thresholds[d].begin());
   }
   ++stats_.threshold_updates;
   return u;
@@ -246,6 +259,9 @@ void ClassifierService::writer_restarted() noexcept {
 }
 
 std::vector<std::vector<double>> ClassifierService::thresholds() const {
+  if (adaptation_.empty()) {
+    return initial_thresholds_;
+  }
   std::vector<std::vector<double>> out;
   for (const auto& a : adaptation_) {
     out.push_back(a.thresholds());

@@ -322,6 +322,31 @@ TEST(ServiceClassifierService, OptionsFromTheShippedConfigurationAndModelFile) {
   EXPECT_FALSE(service_options(r, models, 9).adaptation_enabled);
 }
 
+TEST(ServiceClassifierService, TheInitialThresholdsArePublishableWithAndWithoutAdaptation) {
+  // The RT side extracts no features before its first ThresholdUpdate, so the service must be
+  // able to publish the model's thresholds before any adaptation has happened.
+  config::RecognitionParameters r;
+  const ModelSet models = hard_drive_models();
+  for (const bool adaptation : {true, false}) {
+    r.adaptation.enabled = adaptation;
+    ClassifierService service(models.classifiers, service_options(r, models, 9));
+    const auto u = service.threshold_update(123);
+    ASSERT_TRUE(u.has_value()) << "adaptation " << adaptation;
+    EXPECT_EQ(u->publish_timestamp_ns, 123);
+    const auto& expected = models.features->thresholds;
+    ASSERT_EQ(u->signal_count, expected.size());
+    ASSERT_EQ(u->thresholds_per_signal, expected[0].size());
+    for (std::size_t d = 0; d < expected.size(); ++d) {
+      for (std::size_t k = 0; k < expected[d].size(); ++k) {
+        EXPECT_EQ(u->thresholds[d][k], expected[d][k]);
+      }
+    }
+    EXPECT_EQ(service.threshold_update(124)->sequence, u->sequence + 1);
+  }
+  ClassifierService without(models.classifiers, pooled_options());
+  EXPECT_FALSE(without.threshold_update(0).has_value());
+}
+
 TEST(ServiceClassifierService, AlphabetCheckNamesBothSizes) {
   config::FeatureParameters f;  // 4 signals, G = 4: M = 256
   EXPECT_EQ(check_alphabet(f, hard_drive_models()), "");

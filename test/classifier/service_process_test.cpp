@@ -286,7 +286,10 @@ TEST(ServiceProcess, ThresholdUpdatesReachTheRtSideOverDds) {
   const auto deadline = std::chrono::steady_clock::now() + 30s;
   std::uint32_t rng = 3;
   std::uint64_t seq = 0;
-  std::optional<ipc::ThresholdUpdate> update;
+  // Sequence 0 is published when the classifier attaches to the writer: the model's thresholds.
+  // (keep-last 1: a reader discovered late may see only a later update.)
+  std::optional<ipc::ThresholdUpdate> initial;
+  std::optional<ipc::ThresholdUpdate> update;  // the first adapted one
   std::array<ipc::ThresholdUpdate, 4> got{};
   while (!update && std::chrono::steady_clock::now() < deadline) {
     for (int i = 0; i < 50; ++i, ++seq) {  // 50 samples of 1 ms every 5 ms
@@ -304,7 +307,21 @@ TEST(ServiceProcess, ThresholdUpdatesReachTheRtSideOverDds) {
     }
     writer.heartbeat(ipc::monotonic_now_ns());
     reader.wait_for_data(5ms);
-    if (reader.take(got) > 0) update = got[0];
+    const std::size_t n = reader.take(got);
+    for (std::size_t k = 0; k < n && !update; ++k) {
+      if (got[k].sequence == 0) {
+        initial = got[k];
+      } else {
+        update = got[k];
+      }
+    }
+  }
+  if (initial) {
+    for (std::size_t d = 0; d < 4; ++d) {  // the model's thresholds, before any adaptation
+      for (std::size_t g = 0; g < 3; ++g) {
+        EXPECT_EQ(initial->thresholds[d][g], models.features->thresholds[d][g]);
+      }
+    }
   }
   ASSERT_TRUE(update.has_value()) << p.log();
   EXPECT_EQ(update->signal_count, 4);

@@ -89,8 +89,14 @@ class ClassifierService {
 
   [[nodiscard]] const ClassifierServiceStats& stats() const noexcept { return stats_; }
   [[nodiscard]] std::uint64_t classifier_instance() const noexcept { return instance_; }
-  // The thresholds in force (D × (G−1)); empty without adaptation.
+  // The thresholds in force (D × (G−1)): the adapted ones, else the initial ones; empty when the
+  // options had none.
   [[nodiscard]] std::vector<std::vector<double>> thresholds() const;
+  // The thresholds in force as a ThresholdUpdate, or nullopt when there are none. Published once
+  // at start-up and whenever an RT writer attaches: the RT side's feature extraction is inactive
+  // until its first update, and without symbols there are no labels to sort adaptation samples
+  // by (docs/classifier_service.md).
+  [[nodiscard]] std::optional<ipc::ThresholdUpdate> threshold_update(std::int64_t now_ns);
   // Tasks the adaptation sorts samples into (the modelled tasks of all classifiers).
   [[nodiscard]] std::span<const Task> adaptation_tasks() const noexcept {
     return adaptation_tasks_;
@@ -105,7 +111,8 @@ class ClassifierService {
   ClassifierServiceStats stats_;
   std::vector<Task> adaptation_tasks_;
   std::array<int, kTaskCount> adaptation_index_{};  // Task → index into adaptation_tasks_, or −1
-  std::vector<ThresholdAdaptation> adaptation_;     // one per signal
+  std::vector<std::vector<double>> initial_thresholds_;  // from the options, D × (G−1)
+  std::vector<ThresholdAdaptation> adaptation_;          // one per signal
   std::int64_t update_period_ns_;
   std::optional<std::int64_t> last_update_attempt_ns_;
   std::uint64_t threshold_sequence_ = 0;
