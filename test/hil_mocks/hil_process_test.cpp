@@ -19,112 +19,20 @@
 #include <vector>
 
 #include "hil_controller.hpp"
+#include "hil_process_fixture.hpp"
 #include "teleassist/drivers/shm_can_port.hpp"
 
 namespace teleassist::hil_mocks {
 namespace {
 
+using test::lines_of;
+using test::Result;
+using test::slurp;
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> v;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) v.push_back(l);
-  return v;
-}
-
-std::string replace_all(std::string s, const std::string& from, const std::string& to) {
-  for (std::size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) {
-    s.replace(p, from.size(), to);
-  }
-  return s;
-}
-
-struct Result {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
-
-class HilProcess : public ::testing::Test {
+class HilProcess : public test::HilProcessFixture {
  protected:
-  void SetUp() override {
-    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::temp_directory_path() / ("teleassist_hil_" + name);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    // The shipped 1-DOF configuration on buses of this test only, with start-up and fault
-    // windows wide enough for a loaded machine (timing is not what is tested here).
-    prefix_ = "ta-hil-" + std::to_string(::getpid()) + "-" + name.substr(0, 8);
-    std::string text = slurp(fs::path(TELEASSIST_SOURCE_DIR) / "config/sliding_object_1dof.yaml");
-    text = replace_all(text, "shm:teleassist-can0", "shm:" + prefix_ + "-0");
-    text = replace_all(text, "shm:teleassist-can1", "shm:" + prefix_ + "-1");
-    text = replace_all(text, "heartbeat_timeout_s: 0.25", "heartbeat_timeout_s: 2.0");
-    text = replace_all(text, "stale_cycles: 5", "stale_cycles: 500");
-    text = replace_all(text, "ack_timeout_s: 0.1", "ack_timeout_s: 2.0");
-    text = replace_all(text, "sdo_timeout_s: 0.1", "sdo_timeout_s: 2.0");
-    // Paths in the file are relative to it: point them back at the shipped files.
-    const std::string config_dir = (fs::path(TELEASSIST_SOURCE_DIR) / "config").string() + "/";
-    text = replace_all(text, "profile: dds/", "profile: " + config_dir + "dds/");
-    text = replace_all(text, "models: models/", "models: " + config_dir + "models/");
-    config_ = dir_ / "hil.yaml";
-    std::ofstream(config_) << text;
-  }
-  void TearDown() override {
-    if (child_ > 0) {
-      ::kill(child_, SIGKILL);
-      ::waitpid(child_, nullptr, 0);
-    }
-    drivers::ShmCanPort::remove(prefix_ + "-0");
-    drivers::ShmCanPort::remove(prefix_ + "-1");
-    fs::remove_all(dir_);
-  }
-
-  // Starts teleassist-hil with `args` (stdout/stderr to files in dir_).
-  void spawn(const std::vector<std::string>& args) {
-    std::vector<std::string> argv{TELEASSIST_HIL, "--config", config_.string()};
-    argv.insert(argv.end(), args.begin(), args.end());
-    const std::string out = (dir_ / "hil.out").string();
-    const std::string err = (dir_ / "hil.err").string();
-    child_ = ::fork();
-    ASSERT_GE(child_, 0);
-    if (child_ == 0) {
-      if (std::freopen(out.c_str(), "w", stdout) == nullptr) ::_exit(126);
-      if (std::freopen(err.c_str(), "w", stderr) == nullptr) ::_exit(126);
-      std::vector<char*> cargv;
-      cargv.reserve(argv.size() + 1);
-      for (auto& a : argv) cargv.push_back(a.data());
-      cargv.push_back(nullptr);
-      ::execv(cargv[0], cargv.data());
-      ::_exit(127);
-    }
-  }
-  int wait_child() {
-    int status = 0;
-    ::waitpid(child_, &status, 0);
-    child_ = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-
-  Result run(const std::string& command) const {
-    const fs::path out = dir_ / "cmd.out";
-    const fs::path err = dir_ / "cmd.err";
-    const std::string cmd = command + " >" + out.string() + " 2>" + err.string() + " </dev/null";
-    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
-
-  fs::path dir_;
-  fs::path config_;
-  std::string prefix_;
-  pid_t child_ = -1;
+  void SetUp() override { prepare("hil", "hil.yaml"); }
 };
 
 // Real-time 1 kHz cycles of the controller until `done` or `max_cycles`; returns the cycles run
@@ -148,8 +56,8 @@ int run_cycles(test::HilController& ctl, const std::function<bool()>& done, int 
 
 TEST_F(HilProcess, DriversTalkToTheHilProcessAndSeeItsInjectedFault) {
   const auto cfg = config::load_configuration(config_);
-  spawn({"--duration", "60", "--seed", "3", "--inject", "drive-fault:master@3", "--candump",
-         (dir_ / "cap").string(), "--verbose"});
+  spawn_hil({"--duration", "60", "--seed", "3", "--inject", "drive-fault:master@3", "--candump",
+             (dir_ / "cap").string(), "--verbose"});
   test::HilController ctl(cfg, drivers::monotonic_can_clock());
   ASSERT_GT(run_cycles(
                 ctl, [&] { return ctl.all_running(); }, 20000),
@@ -206,7 +114,7 @@ TEST_F(HilProcess, DriversTalkToTheHilProcessAndSeeItsInjectedFault) {
 }
 
 TEST_F(HilProcess, AloneItRunsForItsDurationAndRemovesItsSegments) {
-  spawn({"--duration", "0.5"});
+  spawn_hil({"--duration", "0.5"});
   EXPECT_EQ(wait_child(), 0) << slurp(dir_ / "hil.err");
   EXPECT_FALSE(fs::exists("/dev/shm/" + prefix_ + "-0"));
   EXPECT_FALSE(fs::exists("/dev/shm/" + prefix_ + "-1"));
@@ -214,13 +122,13 @@ TEST_F(HilProcess, AloneItRunsForItsDurationAndRemovesItsSegments) {
 }
 
 TEST_F(HilProcess, KeepShmLeavesTheSegments) {
-  spawn({"--duration", "0.2", "--keep-shm"});
+  spawn_hil({"--duration", "0.2", "--keep-shm"});
   EXPECT_EQ(wait_child(), 0) << slurp(dir_ / "hil.err");
   EXPECT_TRUE(fs::exists("/dev/shm/" + prefix_ + "-0"));
 }
 
 TEST_F(HilProcess, SigintEndsTheRunCleanly) {
-  spawn({"--verbose"});
+  spawn_hil({"--verbose"});
   test::HilController ctl(config::load_configuration(config_), drivers::monotonic_can_clock());
   ASSERT_GT(
       run_cycles(

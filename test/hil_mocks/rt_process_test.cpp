@@ -16,26 +16,16 @@
 #include <string>
 #include <vector>
 
+#include "hil_process_fixture.hpp"
 #include "teleassist/drivers/shm_can_port.hpp"
 
 namespace teleassist::hil_mocks {
 namespace {
 
+using test::replace_all;
+using test::Result;
+using test::slurp;
 namespace fs = std::filesystem;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string replace_all(std::string s, const std::string& from, const std::string& to) {
-  for (std::size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) {
-    s.replace(p, from.size(), to);
-  }
-  return s;
-}
 
 // The text after `"key": ` in the statistics JSON, up to the next ',' or newline.
 std::optional<std::string> json_value(const std::string& json, const std::string& key) {
@@ -47,90 +37,29 @@ std::optional<std::string> json_value(const std::string& json, const std::string
   return json.substr(b, e - b);
 }
 
-struct Result {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
-
-class RtProcess : public ::testing::Test {
+class RtProcess : public test::HilProcessFixture {
  protected:
   void SetUp() override {
-    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::temp_directory_path() / ("teleassist_rt_" + name);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    prefix_ = "ta-rt-" + std::to_string(::getpid()) + "-" + name.substr(0, 8);
-    std::string text = slurp(fs::path(TELEASSIST_SOURCE_DIR) / "config/sliding_object_1dof.yaml");
-    text = replace_all(text, "shm:teleassist-can0", "shm:" + prefix_ + "-0");
-    text = replace_all(text, "shm:teleassist-can1", "shm:" + prefix_ + "-1");
-    text = replace_all(text, "heartbeat_timeout_s: 0.25", "heartbeat_timeout_s: 2.0");
-    text = replace_all(text, "stale_cycles: 5", "stale_cycles: 500");
-    text = replace_all(text, "ack_timeout_s: 0.1", "ack_timeout_s: 2.0");
-    text = replace_all(text, "sdo_timeout_s: 0.1", "sdo_timeout_s: 2.0");
-    // No operator station in this test: the deadman must not be required to enable the drives.
-    text = replace_all(text, "require_deadman: true", "require_deadman: false");
-    text = replace_all(text, "stale_sensor_cycles: 10", "stale_sensor_cycles: 500");
-    text = replace_all(text, "stale_drive_cycles: 10", "stale_drive_cycles: 500");
-    text = replace_all(text, "max_consecutive_overruns: 10", "max_consecutive_overruns: 1000");
-    stream_ = "/" + prefix_ + "-events";
-    text = replace_all(text, "name: /teleassist-events", "name: " + stream_);
-    const std::string config_dir = (fs::path(TELEASSIST_SOURCE_DIR) / "config").string() + "/";
-    text = replace_all(text, "profile: dds/", "profile: " + config_dir + "dds/");
-    text = replace_all(text, "models: models/", "models: " + config_dir + "models/");
-    config_ = dir_ / "rt.yaml";
-    std::ofstream(config_) << text;
+    stream_ = "/ta-rt-" + std::to_string(::getpid()) + "-events";
+    prepare("rt", "rt.yaml",
+            {// No operator station in this test: the deadman must not be required to enable the
+             // drives.
+             {"require_deadman: true", "require_deadman: false"},
+             {"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
+             {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
+             {"max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"},
+             {"name: /teleassist-events", "name: " + stream_}});
   }
   void TearDown() override {
-    if (child_ > 0) {
-      ::kill(child_, SIGKILL);
-      ::waitpid(child_, nullptr, 0);
-    }
-    drivers::ShmCanPort::remove(prefix_ + "-0");
-    drivers::ShmCanPort::remove(prefix_ + "-1");
+    test::HilProcessFixture::TearDown();
     ::shm_unlink(stream_.c_str());
-    fs::remove_all(dir_);
+  }
+  // Runs teleassist-rt with `args`.
+  [[nodiscard]] Result run_rt(const std::string& args) const {
+    return run(std::string(TELEASSIST_RT) + " " + args);
   }
 
-  void spawn_hil(const std::vector<std::string>& args) {
-    std::vector<std::string> argv{TELEASSIST_HIL, "--config", config_.string()};
-    argv.insert(argv.end(), args.begin(), args.end());
-    const std::string out = (dir_ / "hil.out").string();
-    const std::string err = (dir_ / "hil.err").string();
-    child_ = ::fork();
-    ASSERT_GE(child_, 0);
-    if (child_ == 0) {
-      if (std::freopen(out.c_str(), "w", stdout) == nullptr) ::_exit(126);
-      if (std::freopen(err.c_str(), "w", stderr) == nullptr) ::_exit(126);
-      std::vector<char*> cargv;
-      cargv.reserve(argv.size() + 1);
-      for (auto& a : argv) cargv.push_back(a.data());
-      cargv.push_back(nullptr);
-      ::execv(cargv[0], cargv.data());
-      ::_exit(127);
-    }
-  }
-  int wait_child() {
-    int status = 0;
-    ::waitpid(child_, &status, 0);
-    child_ = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-
-  Result run(const std::string& args) const {
-    const fs::path out = dir_ / "cmd.out";
-    const fs::path err = dir_ / "cmd.err";
-    const std::string cmd = std::string(TELEASSIST_RT) + " " + args + " >" + out.string() + " 2>" +
-                            err.string() + " </dev/null";
-    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
-
-  fs::path dir_;
-  fs::path config_;
-  std::string prefix_;
   std::string stream_;
-  pid_t child_ = -1;
 };
 
 TEST_F(RtProcess, RunsAgainstTheHilProcessEnablesTheDrivesAndWritesStatistics) {
@@ -138,8 +67,8 @@ TEST_F(RtProcess, RunsAgainstTheHilProcessEnablesTheDrivesAndWritesStatistics) {
   // sensor or drive, a bus-off, a non-finite value).
   spawn_hil({"--duration", "12", "--push-amplitude", "0"});
   const fs::path stats = dir_ / "stats.json";
-  const Result r = run("--config " + config_.string() + " --rt-policy warn --duration 3 " +
-                       "--stats-json " + stats.string());
+  const Result r = run_rt("--config " + config_.string() + " --rt-policy warn --duration 3 " +
+                          "--stats-json " + stats.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(fs::exists(stats)) << r.err;
   const std::string json = slurp(stats);
@@ -186,26 +115,26 @@ TEST_F(RtProcess, SigtermStopsTheControllerWithExitZero) {
 }
 
 TEST_F(RtProcess, BadArgumentsExitTwoNamingTheProblem) {
-  const Result missing = run("--config " + (dir_ / "missing.yaml").string() + " --duration 1");
+  const Result missing = run_rt("--config " + (dir_ / "missing.yaml").string() + " --duration 1");
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.err.find("missing.yaml"), std::string::npos) << missing.err;
 
-  const Result policy = run("--config " + config_.string() + " --rt-policy sometimes");
+  const Result policy = run_rt("--config " + config_.string() + " --rt-policy sometimes");
   EXPECT_EQ(policy.exit_code, 2);
   EXPECT_NE(policy.err.find("--rt-policy"), std::string::npos) << policy.err;
 
-  const Result duration = run("--config " + config_.string() + " --duration -1");
+  const Result duration = run_rt("--config " + config_.string() + " --duration -1");
   EXPECT_EQ(duration.exit_code, 2);
   EXPECT_NE(duration.err.find("--duration"), std::string::npos) << duration.err;
 
-  const Result no_config = run("--duration 1");
+  const Result no_config = run_rt("--duration 1");
   EXPECT_EQ(no_config.exit_code, 2);
   EXPECT_NE(no_config.err.find("--config"), std::string::npos) << no_config.err;
 
   const std::string bad_yaml =
       replace_all(slurp(config_), "sample_rate_hz: 1000", "sample_rate_hz: -5");
   std::ofstream(dir_ / "bad.yaml") << bad_yaml;
-  const Result bad = run("--config " + (dir_ / "bad.yaml").string());
+  const Result bad = run_rt("--config " + (dir_ / "bad.yaml").string());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("sample_rate_hz"), std::string::npos) << bad.err;
 }
@@ -220,7 +149,7 @@ TEST_F(RtProcess, EnforceRefusesAFailedRtSetupStepWithExitOneNamingIt) {
   text.replace(affinity, std::string("  cpu_affinity: []").size(), "  cpu_affinity: [4095]");
   std::ofstream(dir_ / "pinned.yaml") << text;
   const Result enforce =
-      run("--config " + (dir_ / "pinned.yaml").string() + " --rt-policy enforce --duration 1");
+      run_rt("--config " + (dir_ / "pinned.yaml").string() + " --rt-policy enforce --duration 1");
   EXPECT_EQ(enforce.exit_code, 1) << enforce.err;
   EXPECT_NE(enforce.err.find("cpu_affinity"), std::string::npos) << enforce.err;
 }
