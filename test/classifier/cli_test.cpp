@@ -14,6 +14,7 @@
 
 #include "teleassist/classifier_service/hmm.hpp"
 #include "teleassist/classifier_service/model_file.hpp"
+#include "text_files.hpp"
 
 namespace teleassist::classifier {
 namespace {
@@ -29,12 +30,7 @@ struct Result {
   std::string err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> v;

@@ -31,6 +31,7 @@
 #include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/ipc/dds.hpp"
 #include "teleassist/ipc/event_stream.hpp"
+#include "text_files.hpp"
 
 extern char** environ;
 
@@ -41,12 +42,7 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using namespace std::chrono_literals;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 void replace_once(std::string& text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);

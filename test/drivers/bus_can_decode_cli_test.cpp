@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "text_files.hpp"
+
 namespace teleassist::drivers {
 namespace {
 
@@ -24,19 +26,9 @@ struct Result {
   std::string err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> v;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) v.push_back(l);
-  return v;
-}
+using test::lines_of;
 
 class CanDecodeCli : public ::testing::Test {
  protected:
