@@ -153,6 +153,7 @@ struct Binding<OperatorInput> {
     s.deadman_pressed = m.deadman_pressed;
     s.gripper_closed = m.gripper_closed;
     s.estop_pressed = m.estop_pressed;
+    s.ground_truth_task = m.ground_truth_task;
     s.recovery_requests = m.recovery_requests;
   }
   static void from_dds(const Sample& s, OperatorInput& m) {
@@ -161,6 +162,7 @@ struct Binding<OperatorInput> {
     m.deadman_pressed = s.deadman_pressed;
     m.gripper_closed = s.gripper_closed;
     m.estop_pressed = s.estop_pressed;
+    m.ground_truth_task = s.ground_truth_task;
     m.recovery_requests = s.recovery_requests;
   }
 };

@@ -289,6 +289,7 @@ struct RtApp {
       in.operator_input.deadman_held = op.deadman_pressed != 0;
       in.operator_input.estop_active = op.estop_pressed != 0;
       in.operator_input.grasp = op.gripper_closed != 0;
+      in.operator_input.ground_truth_task = op.ground_truth_task;
       if (op.recovery_requests != recovery_seen) {
         recovery_seen = op.recovery_requests;
         cycle.request_recovery();

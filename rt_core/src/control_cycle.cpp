@@ -513,6 +513,12 @@ void ControlCycle::write_outputs(const CycleInputs& in, CycleOutputs& out) noexc
   t.master_velocity_m_per_s = to_array(devices_[kMasterDevice].velocity);
   t.slave_position_m = to_array(devices_[kSlaveDevice].position);
   t.slave_velocity_m_per_s = to_array(devices_[kSlaveDevice].velocity);
+  t.interactive_force_n = out.interactive_force_n;
+  t.interactive_acceleration_m_per_s2 = out.interactive_acceleration_m_per_s2;
+  t.grasp = grasp_;
+  t.ground_truth_task = in.operator_input.ground_truth_task;
+  t.signal_count = out.signal_count;
+  t.signals = out.signal_sample;
   t.symbol_count = out.event_count;
   for (std::size_t e = 0; e < kMaxCycleSignals; ++e) {
     t.symbols[e] = e < out.event_count ? out.events[e].symbol : 0;

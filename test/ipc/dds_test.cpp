@@ -161,6 +161,7 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   in.deadman_pressed = 1;
   in.estop_pressed = 1;
   in.gripper_closed = 1;
+  in.ground_truth_task = static_cast<std::uint8_t>(TaskId::carrying);
   in.recovery_requests = 12;
   input_out.write(in);
 
@@ -178,6 +179,7 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   EXPECT_EQ(in_got.deadman_pressed, 1);
   EXPECT_EQ(in_got.estop_pressed, 1);
   EXPECT_EQ(in_got.gripper_closed, 1);
+  EXPECT_EQ(in_got.ground_truth_task, 3);
   EXPECT_EQ(in_got.recovery_requests, 12U);
 
   Reader<RtStatus> status_in(b);

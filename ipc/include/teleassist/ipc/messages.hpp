@@ -85,7 +85,10 @@ struct OperatorInput {
   std::uint8_t deadman_pressed = 0;  // 1 = pressed (motion allowed)
   std::uint8_t gripper_closed = 0;   // 1 = close
   std::uint8_t estop_pressed = 0;    // 1 = emergency stop
-  std::uint8_t reserved[5] = {};
+  // The operator's "joystick" ground truth [AGR §3.2]: the TaskId the operator says they are
+  // doing, kNoLabel when no one says. Only recorded, never used for control.
+  std::uint8_t ground_truth_task = kNoLabel;
+  std::uint8_t reserved[4] = {};
   // Monotonic count of recovery requests: a mailbox keeps only the latest value, so a request is
   // an increment (never lost between two reads) rather than a level.
   std::uint64_t recovery_requests = 0;

@@ -58,6 +58,9 @@ struct OperatorInput {
   bool deadman_held = false;
   bool estop_active = false;
   bool grasp = false;  // gripper closed and object held
+  // The operator's ground-truth task (ipc::OperatorInput::ground_truth_task, 255 = none):
+  // recorded in the telemetry only, never used for control.
+  std::uint8_t ground_truth_task = 0xFF;
 };
 
 // New feature thresholds (and optionally hysteresis) to apply before this cycle's sample
@@ -98,6 +101,12 @@ struct TelemetryRecord {
   Vec3 master_velocity_m_per_s{};
   Vec3 slave_position_m{};
   Vec3 slave_velocity_m_per_s{};
+  Vec3 interactive_force_n{};                // f_i (AGR eq. 1)
+  Vec3 interactive_acceleration_m_per_s2{};  // CA criterion input, low-passed
+  bool grasp = false;
+  std::uint8_t ground_truth_task = 0xFF;  // OperatorInput::ground_truth_task of this cycle
+  std::int32_t signal_count = 0;          // D
+  std::array<double, kMaxCycleSignals> signals{};
   std::uint32_t symbol_count = 0;  // feature events this cycle
   std::array<classifier::Symbol, kMaxCycleSignals> symbols{};
   SafetyState safety_state = SafetyState::running;
