@@ -1,7 +1,7 @@
 # Kinematics, gravity compensation, admittance control, assistance laws, agreement criterion and
 # correction, safety supervisor, the control cycle and the RT runtime (DESIGN §4).
 # Links only the RT-safe recognition part of classifier_service (feature extraction).
-teleassist_module(rt_core DEPS teleassist::config teleassist::drivers
+teleassist_module(rt_core DEPS teleassist::config teleassist::ipc teleassist::drivers
   teleassist::feature_extraction Eigen3::Eigen PRIVATE_DEPS fmt::fmt)
 
 # The counting allocator (allocation_hook.hpp) for programs that report allocations after start

@@ -57,7 +57,7 @@ double HistogramSnapshot::mean_ns() const noexcept {
   return count == 0 ? 0.0 : static_cast<double>(sum_ns) / static_cast<double>(count);
 }
 
-void CycleStatistics::LiveHistogram::add(std::uint64_t ns) noexcept {
+void LiveHistogram::add(std::uint64_t ns) noexcept {
   bump(counts[HistogramLayout::index(ns)]);
   const std::uint64_t n = count.load(std::memory_order_relaxed);
   if (n == 0 || ns < min_ns.load(std::memory_order_relaxed)) {
@@ -68,7 +68,7 @@ void CycleStatistics::LiveHistogram::add(std::uint64_t ns) noexcept {
   bump(sum_ns, ns);
 }
 
-void CycleStatistics::LiveHistogram::copy_to(HistogramSnapshot& out) const noexcept {
+void LiveHistogram::copy_to(HistogramSnapshot& out) const noexcept {
   for (std::size_t i = 0; i < counts.size(); ++i) {
     out.counts[i] = counts[i].load(std::memory_order_relaxed);
   }

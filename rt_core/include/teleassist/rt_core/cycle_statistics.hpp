@@ -99,6 +99,20 @@ struct CycleSample {
   std::uint64_t allocations_after_start = 0;
 };
 
+// A histogram with one writer thread (add: RT-safe, relaxed atomics) and any number of readers
+// (copy_to). Inside CycleStatistics a seqlock makes the copy consistent; used alone (e.g. the
+// event-to-label latency of teleassist-rt) a copy taken while the writer adds may be off by the
+// one sample being added, which is fine for a report.
+struct LiveHistogram {
+  std::array<std::atomic<std::uint64_t>, HistogramLayout::kBins> counts{};
+  std::atomic<std::uint64_t> count{0};
+  std::atomic<std::uint64_t> min_ns{0};
+  std::atomic<std::uint64_t> max_ns{0};
+  std::atomic<std::uint64_t> sum_ns{0};
+  void add(std::uint64_t ns) noexcept;
+  void copy_to(HistogramSnapshot& out) const noexcept;
+};
+
 class CycleStatistics {
  public:
   explicit CycleStatistics(std::int64_t period_ns) noexcept;
@@ -122,16 +136,6 @@ class CycleStatistics {
   [[nodiscard]] std::int64_t period_ns() const noexcept { return period_ns_; }
 
  private:
-  struct LiveHistogram {
-    std::array<std::atomic<std::uint64_t>, HistogramLayout::kBins> counts{};
-    std::atomic<std::uint64_t> count{0};
-    std::atomic<std::uint64_t> min_ns{0};
-    std::atomic<std::uint64_t> max_ns{0};
-    std::atomic<std::uint64_t> sum_ns{0};
-    void add(std::uint64_t ns) noexcept;
-    void copy_to(HistogramSnapshot& out) const noexcept;
-  };
-
   std::int64_t period_ns_;
   std::atomic<std::uint64_t> sequence_{0};  // odd while the writer updates
   std::atomic<std::uint64_t> cycles_{0};

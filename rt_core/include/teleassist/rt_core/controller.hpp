@@ -1,0 +1,157 @@
+#pragma once
+// Controller: the controller's side of every configured CAN bus plus the control cycle — what
+// teleassist-rt runs once per period on its RT thread and what the lock-step simulation runs in
+// one process (docs/cycle.md "Process wiring"). Per step(): receive on every bus → decode the
+// JR3 and CiA 402 nodes into CycleInputs → label (LabelGate), thresholds and operator input from
+// the RtInbox mailboxes → ControlCycle::step → drive commands and CSP targets → feature events
+// and signal samples to the EventSink → telemetry record into the telemetry ring → transmit.
+//
+// Until every drive follows targets and every JR3 delivers wrenches, step() holds: operational
+// drives are enabled at their measured position and the cycle is not run (docs/cycle.md).
+//
+// RT contract: step(), safe_stop_step() and the sink calls are noexcept and allocation-free
+// after construction; construction opens the ports and may throw. Counters are atomics written
+// only by the stepping thread, readable from any thread.
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "teleassist/config/parameters.hpp"
+#include "teleassist/drivers/can_clock.hpp"
+#include "teleassist/drivers/can_node.hpp"
+#include "teleassist/drivers/can_port.hpp"
+#include "teleassist/drivers/cia402_drive.hpp"
+#include "teleassist/drivers/jr3_sensor.hpp"
+#include "teleassist/ipc/label_gate.hpp"
+#include "teleassist/ipc/mailbox.hpp"
+#include "teleassist/ipc/messages.hpp"
+#include "teleassist/ipc/spsc_ring.hpp"
+#include "teleassist/rt_core/control_cycle.hpp"
+#include "teleassist/rt_core/cycle_io.hpp"
+#include "teleassist/rt_core/cycle_statistics.hpp"
+
+namespace teleassist::rt_core {
+
+// Where feature events and signal samples go: the shared-memory event stream in teleassist-rt,
+// the in-process classifier in the lock-step simulation. RT-safe implementations only.
+class EventSink {
+ public:
+  virtual bool push_event(const ipc::FeatureEventRecord& event) noexcept = 0;  // false: dropped
+  virtual bool push_sample(const ipc::SignalSampleRecord& sample) noexcept = 0;
+  virtual void heartbeat(std::int64_t /*now_ns*/) noexcept {}
+
+ protected:
+  EventSink() = default;
+  ~EventSink() = default;
+  EventSink(const EventSink&) = default;
+  EventSink& operator=(const EventSink&) = default;
+  EventSink(EventSink&&) = default;
+  EventSink& operator=(EventSink&&) = default;
+};
+
+struct ControllerCounters {
+  std::atomic<std::uint64_t> cycles{0};
+  std::atomic<std::uint64_t> labels_accepted{0};
+  std::atomic<std::uint64_t> labels_rejected{0};
+  std::atomic<std::uint64_t> events_sent{0};
+  std::atomic<std::uint64_t> events_dropped{0};
+  std::atomic<std::uint64_t> samples_dropped{0};
+  std::atomic<std::uint64_t> telemetry_dropped{0};
+  std::atomic<std::uint64_t> faults{0};                  // cycles with a safety cause present
+  std::atomic<std::uint64_t> stopped_cycles{0};          // cycles not in `running`
+  std::atomic<std::uint32_t> first_cause{0};             // SafetyCause of the latest latched stop
+  std::atomic<std::uint8_t> active_task{ipc::kNoLabel};  // TaskId of the valid label
+  std::atomic<std::uint8_t> active_assistance{0};        // AssistanceId
+  std::atomic<bool> safe_stop_latched{false};
+  std::atomic<bool> label_valid{false};
+};
+
+class Controller {
+ public:
+  // Non-RT. Opens every bus of config.can (open_can_port with `clock`) and attaches one
+  // Cia402Drive per can.drives entry, one Jr3Sensor per can.jr3 entry and a SYNC producer on
+  // every bus with drives. `events` may be nullptr (no recognition output). Throws
+  // std::invalid_argument for a configuration it cannot run and what open_can_port throws.
+  Controller(const config::Configuration& config, drivers::CanClock& clock, EventSink* events,
+             std::size_t telemetry_capacity = 8192);
+  ~Controller();
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+  Controller(Controller&&) = delete;
+  Controller& operator=(Controller&&) = delete;
+
+  // RT. One period at `now_ns` (the clock's time).
+  void step(std::int64_t now_ns, bool overrun_limit_reached) noexcept;
+  // After the loop: one period of the shutdown sequence — quick stop (disable = false), then
+  // disable (true) — with the targets held at the measured positions.
+  void safe_stop_step(std::int64_t now_ns, bool disable) noexcept;
+
+  // Written by the non-RT threads (DDS, operator station, in-process classifier), read by step().
+  [[nodiscard]] ipc::RtInbox& inbox() noexcept { return inbox_; }
+  // The recorder's side of the telemetry ring (one reader).
+  [[nodiscard]] ipc::SpscRing<TelemetryRecord>& telemetry() noexcept { return telemetry_; }
+  [[nodiscard]] const ControllerCounters& counters() const noexcept { return counters_; }
+  // Event-to-label latency: from the sample time of a feature event to the cycle that accepted
+  // the label answering it (TaskLabel::source_event_timestamp_ns, RT clock both).
+  [[nodiscard]] const LiveHistogram& event_to_label() const noexcept { return event_to_label_; }
+  [[nodiscard]] const ipc::LabelGate& label_gate() const noexcept { return gate_; }
+  [[nodiscard]] const CycleOutputs& last_outputs() const noexcept { return out_; }
+  [[nodiscard]] const CycleInputs& last_inputs() const noexcept { return in_; }
+
+  [[nodiscard]] bool started() const noexcept { return started_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::size_t drive_count() const noexcept { return drives_.size(); }
+  [[nodiscard]] int drives_enabled() const noexcept;
+  [[nodiscard]] std::size_t bus_count() const noexcept { return buses_.size(); }
+  [[nodiscard]] drivers::CanPort& port(std::size_t bus) const;
+
+ private:
+  struct Bus;
+  struct Drive {
+    std::unique_ptr<drivers::Cia402Drive> node;
+    std::size_t device = 0;
+    std::size_t joint = 0;
+    drivers::Cia402Request last_request = drivers::Cia402Request::disable;
+    std::atomic<bool> reached_operation{false};
+  };
+  struct Jr3 {
+    std::unique_ptr<drivers::Jr3Sensor> node;
+    std::size_t device = 0;
+    std::uint64_t last_pairs = 0;
+  };
+
+  void command(Drive& d, drivers::Cia402Request r) noexcept;
+  void fill_inputs(std::int64_t now, bool overrun_limit) noexcept;
+  void read_label(std::int64_t now) noexcept;
+  void read_thresholds() noexcept;
+  void read_operator() noexcept;
+  void publish(std::int64_t now) noexcept;
+
+  const config::Configuration& config_;
+  std::vector<std::unique_ptr<Bus>> buses_;
+  std::vector<std::unique_ptr<Drive>> drives_;
+  std::vector<Jr3> jr3_;
+  ControlCycle cycle_;
+  CycleInputs in_{};
+  CycleOutputs out_{};
+  std::atomic<bool> started_{false};
+  ipc::RtInbox inbox_;
+  ipc::LabelGate gate_;
+  bool last_rejected_ = false;
+  std::uint8_t current_label_ = ipc::kNoLabel;
+  std::uint64_t thresholds_seen_ = 0;
+  std::uint64_t operator_seen_ = 0;
+  std::uint64_t recovery_seen_ = 0;
+  bool operator_baseline_ = false;
+  EventSink* events_;
+  std::uint64_t event_sequence_ = 0;
+  std::uint64_t sample_sequence_ = 0;
+  ipc::SpscRing<TelemetryRecord> telemetry_;
+  ipc::SpscRingWriter<TelemetryRecord> telemetry_writer_;
+  LiveHistogram event_to_label_;
+  ControllerCounters counters_;
+};
+
+}  // namespace teleassist::rt_core
