@@ -47,7 +47,7 @@ target_compile_definitions(test_classifier PRIVATE
 add_dependencies(test_classifier teleassist-classifier)
 teleassist_module_tests(drivers DEPS teleassist::drivers)
 teleassist_module_tests(rt_core DEPS teleassist::rt_core)
-teleassist_module_tests(hil_mocks DEPS teleassist::hil_mocks)
+teleassist_module_tests(hil_mocks DEPS teleassist::hil_mocks teleassist::ipc_dds)
 teleassist_module_tests(ipc DEPS teleassist::ipc teleassist::ipc_dds teleassist::feature_extraction)
 # The two-process HIL tests run the real teleassist-hil binary.
 target_compile_definitions(test_hil_mocks PRIVATE TELEASSIST_HIL="$<TARGET_FILE:teleassist-hil>")
@@ -55,6 +55,10 @@ add_dependencies(test_hil_mocks teleassist-hil)
 # rt_process_test.cpp runs the real teleassist-rt against teleassist-hil.
 target_compile_definitions(test_hil_mocks PRIVATE TELEASSIST_RT="$<TARGET_FILE:teleassist-rt>")
 add_dependencies(test_hil_mocks teleassist-rt)
+# system_process_test.cpp runs all three processes.
+target_compile_definitions(test_hil_mocks PRIVATE
+  TELEASSIST_CLASSIFIER="$<TARGET_FILE:teleassist-classifier>")
+add_dependencies(test_hil_mocks teleassist-classifier)
 
 add_subdirectory(fuzz)
 

@@ -54,6 +54,7 @@ struct Args {
   std::vector<std::string> inject;
   double push_amplitude_n = 10.0;
   double push_frequency_hz = 0.2;
+  double push_delay_s = 0.0;
   bool verbose = false;
   bool keep_shm = false;
 };
@@ -132,6 +133,7 @@ int run(const Args& a) {
   options.profile.seed = a.seed;
   options.profile.push_amplitude_n = a.push_amplitude_n;
   options.profile.push_frequency_hz = a.push_frequency_hz;
+  options.profile.push_delay_s = a.push_delay_s;
   options.record_candump = record;
   options.budget_period_ns = kPeriodNs;
 
@@ -254,6 +256,10 @@ int main(int argc, char** argv) {
       ->default_val(10.0);
   app.add_option("--push-frequency", a.push_frequency_hz, "frequency of the push, Hz [0, 50]")
       ->default_val(0.2);
+  app.add_option("--push-delay", a.push_delay_s,
+                 "seconds without a push after the start, so the JR3s zero with the handle "
+                 "released [0, 3600]")
+      ->default_val(0.0);
   app.add_flag("--verbose,-v", a.verbose, "status line every second even when not on a terminal");
   app.add_flag("--keep-shm", a.keep_shm, "leave the shm: segments in place at exit");
   return teleassist::config::run_program("teleassist-hil", app, argc, argv, [&] { return run(a); });

@@ -42,7 +42,7 @@ ProfileWrench profile_wrench(const ForceProfile& profile, bool master, double to
   if (profile.tool_weight) {
     for (std::size_t k = 0; k < 3; ++k) w.force_n[k] = tool_mass_kg * gravity_m_per_s2[k];
   }
-  if (master) {
+  if (master && t_s >= profile.push_delay_s) {
     const auto& u = profile.push_direction;
     const double norm = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
     if (norm > 0.0) {
@@ -58,6 +58,10 @@ ProfileWrench profile_wrench(const ForceProfile& profile, bool master, double to
 HilNodeHost::HilNodeHost(const config::Configuration& config, drivers::CanClock& clock,
                          const HilNodeHostOptions& options)
     : profile_(options.profile), gravity_(config.devices.gravity_m_per_s2) {
+  if (!(profile_.push_delay_s >= 0.0 && profile_.push_delay_s <= 3600.0)) {
+    throw std::invalid_argument(fmt::format(
+        "force profile: push_delay_s expected [0, 3600], got {}", profile_.push_delay_s));
+  }
   if (!(profile_.push_amplitude_n >= 0.0 && profile_.push_amplitude_n <= 1000.0)) {
     throw std::invalid_argument(fmt::format(
         "force profile: push_amplitude_n expected [0, 1000], got {}", profile_.push_amplitude_n));

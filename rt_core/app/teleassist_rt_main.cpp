@@ -181,6 +181,17 @@ std::string latency_json(const rt::HistogramSnapshot& h) {
                      us(h.percentile_ns(0.50)), us(h.percentile_ns(0.99)), us(h.max_ns));
 }
 
+// {"stale": n, …} over every rejection reason of the label gate (read after the loop ended).
+std::string rejected_by_reason(const ipc::LabelGate& gate) {
+  std::string text = "{";
+  for (std::size_t v = 1; v < ipc::kLabelVerdictCount; ++v) {
+    const auto reason = static_cast<ipc::LabelVerdict>(v);
+    text += fmt::format("{}\"{}\": {}", v == 1 ? "" : ", ", ipc::to_string(reason),
+                        gate.rejected(reason));
+  }
+  return text + "}";
+}
+
 // RtStatus publisher (DESIGN §6): a non-RT thread, at ipc.dds.status_rate_hz, from the
 // controller's atomics and the statistics snapshot.
 class StatusPublisher {
@@ -271,8 +282,18 @@ int run(const Args& a) {
   ipc::dds::Participant participant(domain);
   auto& inbox = controller.inbox();
   // DDS threads write the mailboxes; the RT thread reads them (wait-free / seqlock, no locks).
+  // Event-to-label latency on arrival: from the event's sample time to the label answering it
+  // reaching this process (event ring → classifier → DDS), on the DDS thread. The cycle applies
+  // it at its next period (event_to_label_applied_us, measured by the Controller).
+  rt::LiveHistogram label_arrival;
   ipc::dds::Subscription<ipc::TaskLabel> labels(
-      participant, [&inbox](const ipc::TaskLabel& l) { inbox.label.write(l); });
+      participant, [&inbox, &label_arrival](const ipc::TaskLabel& l) {
+        inbox.label.write(l);
+        const std::int64_t age = drv::monotonic_now_ns() - l.source_event_timestamp_ns;
+        if (l.source_event_timestamp_ns > 0 && age >= 0) {
+          label_arrival.add(static_cast<std::uint64_t>(age));
+        }
+      });
   ipc::dds::Subscription<ipc::ThresholdUpdate> thresholds(
       participant, [&inbox](const ipc::ThresholdUpdate& u) { inbox.thresholds.write(u); });
   ipc::dds::Subscription<ipc::OperatorInput> operator_input(
@@ -318,23 +339,26 @@ int run(const Args& a) {
   const rt::StatisticsSnapshot snap = statistics.snapshot();
   const auto& k = controller.counters();
   rt::HistogramSnapshot e2l;
-  controller.event_to_label().copy_to(e2l);
+  label_arrival.copy_to(e2l);
+  rt::HistogramSnapshot e2l_applied;
+  controller.event_to_label().copy_to(e2l_applied);
   if (!a.stats_json.empty()) {
     std::string json = rt::statistics_json(snap);
     const auto close = json.rfind('}');
     std::string extra = fmt::format(
         ",\n  \"labels_received\": {},\n  \"labels_accepted\": {},\n  \"labels_rejected\": {},\n"
         "  \"events_sent\": {},\n  \"events_dropped\": {},\n  \"samples_dropped\": {},\n"
-        "  \"event_to_label_us\": {},\n  \"faults\": {},\n  \"safe_stop_cycles\": {},\n"
+        "  \"event_to_label_us\": {},\n  \"event_to_label_applied_us\": {},\n  \"faults\": {},\n  "
+        "\"safe_stop_cycles\": {},\n"
         "  \"safe_stop_cause\": \"{}\",\n  \"drives\": {},\n  \"drives_enabled\": {},\n"
         "  \"cycle_started\": {},\n  \"telemetry_records\": {},\n  \"telemetry_dropped\": {},\n"
-        "  \"status_published\": {}\n",
+        "  \"status_published\": {},\n  \"labels_rejected_by_reason\": {}\n",
         labels.received(), k.labels_accepted.load(), k.labels_rejected.load(), k.events_sent.load(),
-        k.events_dropped.load(), k.samples_dropped.load(), latency_json(e2l), k.faults.load(),
-        k.stopped_cycles.load(), rt::to_string(static_cast<rt::SafetyCause>(k.first_cause.load())),
-        controller.drive_count(), controller.drives_enabled(),
-        controller.started() ? "true" : "false", recorder.records(), k.telemetry_dropped.load(),
-        status_published);
+        k.events_dropped.load(), k.samples_dropped.load(), latency_json(e2l),
+        latency_json(e2l_applied), k.faults.load(), k.stopped_cycles.load(),
+        rt::to_string(static_cast<rt::SafetyCause>(k.first_cause.load())), controller.drive_count(),
+        controller.drives_enabled(), controller.started() ? "true" : "false", recorder.records(),
+        k.telemetry_dropped.load(), status_published, rejected_by_reason(controller.label_gate()));
     // Append before the closing brace (the runtime's keys stay first and unchanged).
     auto body_end = json.find_last_not_of(" \n", close - 1);
     json = json.substr(0, body_end + 1) + extra + "}\n";

@@ -170,6 +170,21 @@ bool ControlCycle::reset(const CycleInputs& in) noexcept {
   return true;
 }
 
+int ControlCycle::capture_sensor_bias(const CycleInputs& in) noexcept {
+  int captured = 0;
+  for (std::size_t d = 0; d < kCycleDevices; ++d) {
+    Device& dev = devices_[d];
+    const DeviceInput& input = in.devices[d];
+    if (!input.wrench_fresh) continue;
+    const Wrench raw = Eigen::Map<const Wrench>(input.wrench.data());
+    if (dev.gravity.set_bias_from_unloaded(raw, dev.data.sensor.linear())) {
+      dev.wrench_base.setZero();  // the captured reading is the zero
+      ++captured;
+    }
+  }
+  return captured;
+}
+
 void ControlCycle::measure(const CycleInputs& in) noexcept {
   for (std::size_t d = 0; d < kCycleDevices; ++d) {
     Device& dev = devices_[d];

@@ -125,7 +125,13 @@ void Controller::step(std::int64_t now, bool overrun_limit_reached) noexcept {
       ready = ready && s.live && d->node->joint_state().valid;
     }
     for (const auto& j : jr3_) ready = ready && j.node->wrench_valid();
-    if (ready && cycle_.reset(in_)) started_.store(true, std::memory_order_relaxed);
+    if (ready && cycle_.reset(in_)) {
+      // Once per process: the JR3s were just zeroed with the tool mounted (Jr3Sensor start-up);
+      // their reading now is the zero reference of the gravity compensation. A reset after a
+      // recovery keeps it (the operator may be holding the handle then).
+      if (!bias_captured_) bias_captured_ = cycle_.capture_sensor_bias(in_) >= 0;
+      started_.store(true, std::memory_order_relaxed);
+    }
   }
   if (started()) {
     cycle_.step(in_, out_);
@@ -241,6 +247,9 @@ void Controller::read_label(std::int64_t now) noexcept {
 }
 
 void Controller::read_thresholds() noexcept {
+  // An update read during the start-up hold waits for the first cycle: the classifier sends
+  // its thresholds once, when it attaches, and the cycle extracts no features without them.
+  if (in_.thresholds.pending && !started()) return;
   ipc::ThresholdUpdate u;
   in_.thresholds.pending = false;
   if (inbox_.thresholds.read(u, thresholds_seen_) != ipc::MailboxRead::fresh) return;

@@ -57,6 +57,11 @@ class HilProcessFixture : public ::testing::Test {
   }
 
   void TearDown() override {
+    for (const pid_t pid : children_) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+    children_.clear();
     if (child_ > 0) {
       ::kill(child_, SIGKILL);
       ::waitpid(child_, nullptr, 0);
@@ -85,6 +90,33 @@ class HilProcessFixture : public ::testing::Test {
       ::_exit(127);
     }
   }
+  // Starts `argv` (argv[0] = the program) as a further child with stdout/stderr in
+  // dir_/<tag>.out, <tag>.err; killed at TearDown unless reaped with wait_for().
+  pid_t spawn(const std::string& tag, std::vector<std::string> argv) {
+    const std::string out = (dir_ / (tag + ".out")).string();
+    const std::string err = (dir_ / (tag + ".err")).string();
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      if (std::freopen(out.c_str(), "w", stdout) == nullptr) ::_exit(126);
+      if (std::freopen(err.c_str(), "w", stderr) == nullptr) ::_exit(126);
+      std::vector<char*> cargv;
+      cargv.reserve(argv.size() + 1);
+      for (auto& a : argv) cargv.push_back(a.data());
+      cargv.push_back(nullptr);
+      ::execv(cargv[0], cargv.data());
+      ::_exit(127);
+    }
+    if (pid > 0) children_.push_back(pid);
+    return pid;
+  }
+  // Waits for a child started with spawn(); its exit code, or −signal when it was killed.
+  int wait_for(pid_t pid) {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    std::erase(children_, pid);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  }
+
   int wait_child() {
     int status = 0;
     ::waitpid(child_, &status, 0);
@@ -105,6 +137,7 @@ class HilProcessFixture : public ::testing::Test {
   fs::path config_;
   std::string prefix_;
   pid_t child_ = -1;
+  std::vector<pid_t> children_;
 };
 
 }  // namespace teleassist::test

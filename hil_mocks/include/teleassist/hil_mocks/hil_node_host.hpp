@@ -44,6 +44,8 @@ namespace teleassist::hil_mocks {
 struct ForceProfile {
   double push_amplitude_n = 10.0;  // A: peak operator push on the master sensor; [0, 1000]
   double push_frequency_hz = 0.2;  // f: a slow push back and forth; [0, 50]
+  // No push before this time (s since the start), so the JR3s zero with the handle released.
+  double push_delay_s = 0.0;  // [0, 3600]
   std::array<double, 3> push_direction{1.0, 0.0, 0.0};  // u (normalised; zero = no push)
   bool tool_weight = true;  // add m_tool · g from `devices.<device>.tool_load` and gravity
   std::uint64_t seed = 1;   // phase φ and the sensors' noise seeds

@@ -63,6 +63,12 @@ class ControlCycle {
   [[nodiscard]] const SerialChain& chain(std::size_t device) const noexcept {
     return devices_[device].chain;
   }
+  // RT-safe; after a successful reset(). Takes each device's sensor bias from its current
+  // reading, as the reading with the handle released at the zeroing pose: a JR3 zeroed
+  // (ZERO_OFFS) with the tool mounted reads −w_load(R0) there, and without this the tool load
+  // at R0 would appear as an external force (docs/control.md "Sensor zero"). Devices without a
+  // fresh, finite reading keep their bias; returns how many devices took one.
+  int capture_sensor_bias(const CycleInputs& in) noexcept;
   // Non-RT configuration of the sensor bias (e.g. from a reading taken unloaded at start-up).
   [[nodiscard]] GravityCompensation& gravity_compensation(std::size_t device) noexcept {
     return devices_[device].gravity;

@@ -137,6 +137,7 @@ class Controller {
   CycleInputs in_{};
   CycleOutputs out_{};
   std::atomic<bool> started_{false};
+  bool bias_captured_ = false;
   ipc::RtInbox inbox_;
   ipc::LabelGate gate_;
   bool last_rejected_ = false;

@@ -1,0 +1,312 @@
+// The three processes together (issue 5 "Integration tests"): teleassist-hil + teleassist-rt +
+// teleassist-classifier on shm: CAN buses, the shared-memory event stream and DDS on loopback,
+// all private to this test. Labels flow and the event-to-label latency is reported; a killed
+// classifier makes the labels go stale (assistance none) without disturbing the RT period and a
+// restarted one resumes them; a restarted RT process is followed by the classifier (new epoch);
+// a bogus publisher on the label topic is rejected label by label and changes nothing.
+// Bounds are loose: the machine is shared, timing is reported, not tested.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "hil_process_fixture.hpp"
+#include "teleassist/ipc/dds.hpp"
+#include "teleassist/ipc/event_stream.hpp"
+#include "teleassist/ipc/recording.hpp"
+
+namespace teleassist::hil_mocks {
+namespace {
+
+using namespace std::chrono_literals;
+using test::slurp;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::optional<std::string> json_value(const std::string& json, const std::string& key) {
+  const std::string needle = "\"" + key + "\": ";
+  const std::size_t p = json.find(needle);
+  if (p == std::string::npos) return std::nullopt;
+  const std::size_t b = p + needle.size();
+  const std::size_t e = json.find_first_of(",\n}", b);
+  return json.substr(b, e - b);
+}
+
+std::uint64_t json_count(const std::string& json, const std::string& key) {
+  const auto v = json_value(json, key);
+  EXPECT_TRUE(v) << key << " missing in " << json;
+  return v ? std::stoull(*v) : 0;
+}
+
+class SystemProcess : public test::HilProcessFixture {
+ protected:
+  void SetUp() override {
+    stream_ = "/ta-sys-" + std::to_string(::getpid()) + "-events";
+    domain_ = 1 + static_cast<int>(::getpid() % 200);
+    prepare("sys", "sys.yaml",
+            {// No operator station: the deadman must not be required to enable the drives.
+             {"require_deadman: true", "require_deadman: false"},
+             {"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
+             {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
+             {"max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"},
+             // The scripted force profile has no friction: damp the rendered object, so the
+             // push moves the axis back and forth around the start for the whole test.
+             {"damping_ns_per_m: 0.0", "damping_ns_per_m: 70.0"},
+             // Labels stay fresh between the events of a slow push.
+             {"timeout_s: 0.5", "timeout_s: 1.0"},
+             {"name: /teleassist-events", "name: " + stream_},
+             {"domain_id: 0", "domain_id: " + std::to_string(domain_)}});
+    models_ = (fs::path(TELEASSIST_SOURCE_DIR) / "config/models/sliding_object_1dof.yaml").string();
+  }
+  void TearDown() override {
+    test::HilProcessFixture::TearDown();
+    ::shm_unlink(stream_.c_str());
+  }
+
+  void start_hil(double duration_s) {
+    // The push starts after the JR3s have zeroed (the RT process zeroes them at its start).
+    spawn_hil({"--duration", std::to_string(duration_s), "--push-amplitude", "4",
+               "--push-frequency", "1", "--push-delay", "3"});
+  }
+  pid_t start_classifier(const std::string& tag, double duration_s) {
+    return spawn(tag, {TELEASSIST_CLASSIFIER, "--config", config_.string(), "--models", models_,
+                       "--duration", std::to_string(duration_s), "--stats-json",
+                       (dir_ / (tag + ".json")).string()});
+  }
+  pid_t start_rt(const std::string& tag, double duration_s) {
+    return spawn(tag,
+                 {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn", "--duration",
+                  std::to_string(duration_s), "--stats-json", (dir_ / (tag + ".json")).string(),
+                  "--record", (dir_ / (tag + ".csv")).string()});
+  }
+  std::string stats(const std::string& tag) const { return slurp(dir_ / (tag + ".json")); }
+  std::string log(const std::string& tag) const {
+    return slurp(dir_ / (tag + ".err")) + slurp(dir_ / (tag + ".out"));
+  }
+
+  // The RT process's status (rt/teleassist/status) seen from this test.
+  struct StatusWatch {
+    explicit StatusWatch(int domain)
+        : dds_domain(static_cast<std::uint32_t>(domain), ipc::dds::default_profile()),
+          participant(dds_domain),
+          reader(participant) {}
+    // The newest status within `wait`, if any arrived.
+    std::optional<ipc::RtStatus> poll(std::chrono::milliseconds wait) {
+      std::optional<ipc::RtStatus> latest;
+      if (!reader.wait_for_data(wait)) return latest;
+      ipc::RtStatus s[16];
+      for (std::size_t n = reader.take({s, 16}); n > 0; n = reader.take({s, 16})) latest = s[n - 1];
+      return latest;
+    }
+    // Polls until `pred(status)` holds or `timeout` passes; the time it took.
+    template <class Pred>
+    std::optional<Clock::duration> until(Pred pred, Clock::duration timeout) {
+      const auto start = Clock::now();
+      while (Clock::now() - start < timeout) {
+        const auto s = poll(50ms);
+        if (s && pred(*s)) return Clock::now() - start;
+      }
+      return std::nullopt;
+    }
+    ipc::dds::Domain dds_domain;
+    ipc::dds::Participant participant;
+    ipc::dds::Reader<ipc::RtStatus> reader;
+  };
+
+  std::string stream_;
+  int domain_ = 0;
+  std::string models_;
+};
+
+double seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+TEST_F(SystemProcess, LabelsFlowAndTheEventToLabelLatencyIsReported) {
+  start_hil(30);
+  const pid_t classifier = start_classifier("classifier", 25);
+  std::this_thread::sleep_for(300ms);
+  const pid_t rt = start_rt("rt", 8);
+  ASSERT_EQ(wait_for(rt), 0) << log("rt");
+  ::kill(classifier, SIGTERM);
+  EXPECT_EQ(wait_for(classifier), 0) << log("classifier");
+
+  const std::string json = stats("rt");
+  EXPECT_GT(json_count(json, "events_sent"), 5U) << json;
+  EXPECT_EQ(json_count(json, "events_dropped"), 0U) << json;
+  EXPECT_GT(json_count(json, "labels_accepted"), 5U) << json;
+  EXPECT_EQ(json_count(json, "labels_rejected"), 0U) << json;
+  EXPECT_GT(json_count(json, "status_published"), 10U) << json;
+  EXPECT_EQ(json_count(json, "telemetry_dropped"), 0U) << json;
+  EXPECT_EQ(json_value(json, "safe_stop_cause").value_or(""), "\"none\"") << json;
+  // event_to_label_us: {"count": n, "p50": …, "p99": …, "max": …}, each a positive latency.
+  const auto e2l = json.find("\"event_to_label_us\": {\"count\": ");
+  ASSERT_NE(e2l, std::string::npos) << json;
+  const std::string block = json.substr(e2l, json.find('}', e2l) - e2l + 1);
+  EXPECT_GT(json_count(block, "count"), 5U) << block;
+  for (const char* key : {"p50", "p99", "max"}) {
+    const auto v = json_value(block, key);
+    ASSERT_TRUE(v && *v != "null") << block;
+    EXPECT_GT(std::stod(*v), 0.0) << block;
+  }
+  std::printf("event_to_label_us: %s\n", block.c_str());
+
+  // The recording: every cycle after start, readable, with fresh labels in it.
+  const auto rows = ipc::read_recording(dir_ / "rt.csv");
+  EXPECT_EQ(rows.size(), json_count(json, "telemetry_records"));
+  std::size_t fresh = 0;
+  for (const auto& r : rows) fresh += r.label_status == ipc::RecordedLabelStatus::fresh ? 1 : 0;
+  EXPECT_GT(fresh, rows.size() / 4) << "labels fresh in " << fresh << " of " << rows.size();
+}
+
+TEST_F(SystemProcess, AKilledClassifierLeavesThePeriodAloneAndLabelsResumeAfterRestart) {
+  StatusWatch watch(domain_);
+  start_hil(60);
+  const pid_t first = start_classifier("classifier", 50);
+  std::this_thread::sleep_for(300ms);
+  const pid_t rt = start_rt("rt", 22);
+  ASSERT_TRUE(watch.until([](const ipc::RtStatus& s) { return s.label_valid == 1; }, 15s))
+      << log("rt") << log("classifier");
+
+  ::kill(first, SIGKILL);
+  EXPECT_EQ(wait_for(first), -SIGKILL);
+  // The label gate lets the last label expire after labels.timeout_s (1 s here): the RT side
+  // falls back to no label and assistance none. Measured from the kill, through the status
+  // topic (10 Hz), so the bound carries a generous margin.
+  const auto gone = watch.until(
+      [](const ipc::RtStatus& s) {
+        return s.label_valid == 0 && s.active_task == ipc::kNoLabel && s.active_assistance == 0;
+      },
+      5s);
+  ASSERT_TRUE(gone) << log("rt");
+  std::printf("label invalid %.3f s after the classifier was killed (timeout 1 s)\n",
+              seconds(*gone));
+  EXPECT_LT(seconds(*gone), 1.0 + 1.5);
+  // And it stays so while no classifier runs.
+  EXPECT_FALSE(watch.until([](const ipc::RtStatus& s) { return s.label_valid == 1; }, 2s));
+
+  const pid_t second = start_classifier("classifier2", 40);
+  const auto back = watch.until([](const ipc::RtStatus& s) { return s.label_valid == 1; }, 15s);
+  ASSERT_TRUE(back) << log("classifier2");
+  std::printf("labels resumed %.3f s after the classifier restart\n", seconds(*back));
+
+  ASSERT_EQ(wait_for(rt), 0) << log("rt");
+  ::kill(second, SIGTERM);
+  EXPECT_EQ(wait_for(second), 0) << log("classifier2");
+  const std::string json = stats("rt");
+  // The RT loop kept its period: no run of overruns reached the supervisor's limit and no
+  // stop of any kind happened.
+  EXPECT_LT(json_count(json, "max_consecutive_overruns"), 10U) << json;
+  EXPECT_EQ(json_count(json, "overrun_limit_events"), 0U) << json;
+  EXPECT_EQ(json_value(json, "safe_stop_cause").value_or(""), "\"none\"") << json;
+  EXPECT_EQ(json_count(json, "safe_stop_cycles"), 0U) << json;
+  // Labels from both classifier runs were accepted (the gate recognises the new instance).
+  EXPECT_GT(json_count(json, "labels_accepted"), 5U) << json;
+  EXPECT_GT(json_count(stats("classifier2"), "labels_published"), 0U) << stats("classifier2");
+}
+
+TEST_F(SystemProcess, TheClassifierFollowsARestartedRtProcess) {
+  start_hil(60);
+  const pid_t classifier = start_classifier("classifier", 50);
+  std::this_thread::sleep_for(300ms);
+  ASSERT_EQ(wait_for(start_rt("rt1", 6)), 0) << log("rt1");
+  ASSERT_EQ(wait_for(start_rt("rt2", 6)), 0) << log("rt2");
+  ::kill(classifier, SIGTERM);
+  ASSERT_EQ(wait_for(classifier), 0) << log("classifier");
+  EXPECT_GT(json_count(stats("rt1"), "labels_accepted"), 0U) << stats("rt1");
+  EXPECT_GT(json_count(stats("rt2"), "labels_accepted"), 0U) << stats("rt2");
+  // One restart per RT run: the second writer's new epoch reset the classifier's history.
+  EXPECT_GE(json_count(stats("classifier"), "writer_restarts"), 2U) << stats("classifier");
+}
+
+TEST_F(SystemProcess, ABogusLabelPublisherIsRejectedAndChangesNothing) {
+  start_hil(60);
+  const pid_t classifier = start_classifier("classifier", 50);
+  std::this_thread::sleep_for(300ms);
+  const pid_t rt = start_rt("rt", 12);
+
+  ipc::dds::Domain domain(static_cast<std::uint32_t>(domain_), ipc::dds::default_profile());
+  ipc::dds::Participant participant(domain);
+  ipc::dds::Reader<ipc::TaskLabel> genuine(participant);
+  ipc::dds::Writer<ipc::TaskLabel> bogus(participant);
+  // Learn the genuine classifier's instance and sequence from its own labels.
+  ipc::TaskLabel real;
+  const auto start = Clock::now();
+  bool have = false;
+  while (!have && Clock::now() - start < 15s) {
+    if (genuine.wait_for_data(100ms)) have = genuine.take({&real, 1}) == 1;
+  }
+  ASSERT_TRUE(have) << log("rt") << log("classifier");
+
+  const std::int64_t now = ipc::monotonic_now_ns();
+  std::vector<ipc::TaskLabel> attacks;
+  auto make = [&] {
+    ipc::TaskLabel l = real;
+    l.source_event_timestamp_ns = now;
+    return l;
+  };
+  {
+    auto l = make();  // a task id out of range
+    l.classifier_instance = 77;
+    l.sequence = 1;
+    l.ranking = {7, 1, 2, 3};
+    attacks.push_back(l);
+  }
+  {
+    auto l = make();  // NaN scores
+    l.classifier_instance = 78;
+    l.sequence = 1;
+    l.scores[1] = std::numeric_limits<double>::quiet_NaN();
+    attacks.push_back(l);
+  }
+  {
+    auto l = make();  // a ranking that is no permutation
+    l.classifier_instance = 79;
+    l.sequence = 1;
+    l.ranking = {1, 1, 2, 3};
+    attacks.push_back(l);
+  }
+  {
+    auto l = make();  // the genuine instance, replaying an old sequence number
+    l.sequence = real.sequence > 0 ? real.sequence - 1 : 0;
+    attacks.push_back(l);
+  }
+  // Each kind repeatedly, spaced so the RT cycle reads every one from its mailbox.
+  for (int round = 0; round < 20; ++round) {
+    for (const auto& l : attacks) {
+      bogus.write(l);
+      std::this_thread::sleep_for(15ms);
+    }
+  }
+  ASSERT_EQ(wait_for(rt), 0) << log("rt");
+  ::kill(classifier, SIGTERM);
+  EXPECT_EQ(wait_for(classifier), 0) << log("classifier");
+
+  const std::string json = stats("rt");
+  const auto by_reason = json.find("\"labels_rejected_by_reason\": {");
+  ASSERT_NE(by_reason, std::string::npos) << json;
+  const std::string reasons = json.substr(by_reason, json.find('}', by_reason) - by_reason + 1);
+  EXPECT_GT(json_count(reasons, "bad_task_id"), 0U) << reasons;
+  EXPECT_GT(json_count(reasons, "non_finite_score"), 0U) << reasons;
+  EXPECT_GT(json_count(reasons, "not_a_permutation"), 0U) << reasons;
+  EXPECT_GT(json_count(reasons, "not_newer"), 0U) << reasons;
+  // Nothing changed: the genuine labels kept being accepted and nothing stopped.
+  EXPECT_GT(json_count(json, "labels_accepted"), 5U) << json;
+  EXPECT_EQ(json_value(json, "safe_stop_cause").value_or(""), "\"none\"") << json;
+  // Every label the cycle used named a real task (no bogus id ever reached it).
+  for (const auto& r : ipc::read_recording(dir_ / "rt.csv")) {
+    ASSERT_TRUE(r.raw_label < ipc::kTaskCount || r.raw_label == ipc::kNoLabel);
+  }
+}
+
+}  // namespace
+}  // namespace teleassist::hil_mocks
