@@ -13,6 +13,7 @@
 #include "teleassist/config/check_config.hpp"
 #include "teleassist/config/error.hpp"
 #include "teleassist/config/program_main.hpp"
+#include "train_command.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   });
   teleassist::app::add_hmm_commands(app, run);
   teleassist::app::add_can_commands(app, run);
+  teleassist::app::add_train_command(app, run);
 
   return teleassist::config::run_program("teleassist", app, argc, argv,
                                          [&] { return run ? run() : 2; });

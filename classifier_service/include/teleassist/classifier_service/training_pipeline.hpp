@@ -1,0 +1,210 @@
+#pragma once
+// `teleassist train` (DESIGN §3.4, §3.5, §9, §10; docs/training.md): recordings of trials →
+// one model file with the feature parameters (THMS eq. 1–6), the agreement thresholds
+// (AGR §2.5) and the task HMMs (THMS §IV-B). Every step is deterministic for a given seed.
+//
+//  1. read every *.csv of a directory (ipc::read_recording), in sorted name order;
+//  2. hysteresis δ_d = factor × statistic of the deviation from the mean at steady state
+//     (THMS eq. 1–2, steady_state_windows below);
+//  3. thresholds by K-means per signal and task, mean over the tasks (THMS eq. 4–6);
+//  4. re-quantisation of every recording with the new thresholds and hysteresis by the
+//     FeatureExtractor of the RT cycle, one symbol sequence per task execution;
+//  5. Baum-Welch with restarts and state-count selection (select_models), pooled or one
+//     classifier per active assistance;
+//  6. agreement thresholds from correct- vs wrong-assistance segments (AGR §2.5).
+//
+// Not RT code: allocates and throws. Bad input throws std::invalid_argument (or
+// config::ConfigError from the recording reader) with a message naming the file and problem.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "teleassist/classifier_service/classifier.hpp"
+#include "teleassist/classifier_service/model_file.hpp"
+#include "teleassist/classifier_service/model_selection.hpp"
+#include "teleassist/config/parameters.hpp"
+#include "teleassist/ipc/recording.hpp"
+
+namespace teleassist::classifier {
+
+// The columns of one recording that training uses, compact (a 1 kHz trial of minutes has
+// 10^5 rows; the full RecordingRow is ~400 bytes).
+struct TrainingTrial {
+  std::string name;      // file name (no directory), for messages and the model file's comments
+  int signal_count = 0;  // D
+  // Per row. Ground truth is ipc::kNoLabel where unknown and in safe-stop rows (the supervisor
+  // holds the device, so the operator's phase says nothing about the signals).
+  std::vector<std::uint8_t> ground_truth;
+  std::vector<config::AssistanceLaw> assistance;
+  std::vector<double> master_speed_m_per_s;  // |ẋ_m|, from the master velocity columns
+  std::vector<double> signals;               // row-major, rows × D
+  std::vector<ipc::RecordedVec3> interactive_force_n;
+  std::vector<ipc::RecordedVec3> interactive_acceleration_m_per_s2;
+
+  [[nodiscard]] std::size_t rows() const noexcept { return ground_truth.size(); }
+  [[nodiscard]] std::span<const double> sample(std::size_t row) const noexcept {
+    return {signals.data() + row * static_cast<std::size_t>(signal_count),
+            static_cast<std::size_t>(signal_count)};
+  }
+};
+
+// Throws std::invalid_argument when the rows disagree on signal_count or have none
+// (the message names `name` and the first offending row).
+TrainingTrial make_training_trial(std::string name, std::span<const ipc::RecordingRow> rows);
+
+// Every regular file `*.csv` directly in `directory`, read in sorted name order. Throws
+// std::invalid_argument when the directory does not exist, is not a directory or has no *.csv
+// file, and config::ConfigError (file:line:column: column: expectation) for a bad recording.
+std::vector<TrainingTrial> read_training_directory(const std::filesystem::path& directory);
+
+struct TrainingOptions {
+  ClassifierMode mode = ClassifierMode::pooled;
+  std::uint64_t seed = 1;  // Baum-Welch restarts and the train/validation split
+  // Steady state (THMS eq. 1–2 leave it open): a run of rows within one ground-truth segment
+  // where |ẋ_m| < steady_speed_m_per_s for at least steady_min_duration_s.
+  double steady_speed_m_per_s = 0.01;
+  double steady_min_duration_s = 0.2;
+  // Agreement thresholds: rows this close to either end of a segment are ignored (task
+  // changes and assistance blends; DESIGN §3.6 excludes ±0.5 s around changes likewise).
+  double transition_exclusion_s = 0.5;
+  // Task-execution sequences shorter than this (in symbols) are skipped.
+  std::size_t min_sequence_length = 2;
+  // A classifier needs at least this many sequences of every modelled task (≥ 1).
+  std::size_t min_sequences_per_task = 2;
+};
+
+// A maximal run [begin, end) of rows of one trial with the same known ground truth (and, when
+// `split_at_assistance_changes`, the same active assistance law).
+struct TaskSegment {
+  std::size_t trial = 0;
+  std::size_t begin = 0;
+  std::size_t end = 0;
+  Task task = Task::idle;
+  config::AssistanceLaw assistance = config::AssistanceLaw::none;  // law at `begin`
+};
+std::vector<TaskSegment> task_segments(const TrainingTrial& trial, std::size_t trial_index,
+                                       bool split_at_assistance_changes);
+
+// Steady-state windows: within each ground-truth segment (assistance ignored), maximal runs
+// of rows with |ẋ_m| < speed_m_per_s that last at least min_rows rows.
+std::vector<TaskSegment> steady_state_windows(const TrainingTrial& trial, std::size_t trial_index,
+                                              double speed_m_per_s, std::size_t min_rows);
+
+struct HysteresisResult {
+  std::vector<double> hysteresis;  // δ_d per signal
+  std::size_t windows = 0;         // steady-state windows used
+  std::size_t samples = 0;         // rows in them
+};
+// THMS eq. 1–2: per signal, the deviations of the samples from their own window's mean, pooled
+// over all steady-state windows of all trials, then δ_d = factor × statistic (variance or
+// standard deviation, hysteresis_from_steady_state). Throws std::invalid_argument when there
+// is no steady-state window.
+HysteresisResult steady_state_hysteresis(std::span<const TrainingTrial> trials,
+                                         const config::HysteresisParameters& parameters,
+                                         double speed_m_per_s, std::size_t min_rows);
+
+// THMS eq. 4–6: for every signal d, K-means with G clusters on the samples of each task in
+// `tasks` (rows whose ground truth is that task), thresholds midway between the clusters, mean
+// over the tasks. Throws std::invalid_argument naming the signal and task when a task has no
+// data or fewer than G distinct values.
+std::vector<std::vector<double>> training_thresholds(std::span<const TrainingTrial> trials,
+                                                     std::span<const Task> tasks, int subranges,
+                                                     const config::KMeansParameters& kmeans);
+
+// One task execution as a symbol sequence.
+struct LabelledSequence {
+  Task task = Task::idle;
+  Assistance assistance = Assistance::any;  // classifier it trains (any in pooled mode)
+  std::size_t trial = 0;
+  std::size_t segment_begin = 0;  // first row of its segment
+  SymbolSequence symbols;
+};
+
+struct SequenceCut {
+  std::vector<LabelledSequence> sequences;
+  std::size_t segments = 0;       // segments of modelled tasks
+  std::size_t skipped_short = 0;  // of them, fewer than min_length symbols
+  std::size_t skipped_tasks = 0;  // segments of tasks that are not modelled (e.g. idle)
+};
+
+// The classifier assistance a recorded law trains [OIR §3]. Static friction compensation is
+// the positioning assistance of the 1-DOF scenario (as in the agreement criterion).
+[[nodiscard]] Assistance classifier_assistance(config::AssistanceLaw law) noexcept;
+
+// Step 4: every trial is quantised from its first row by one FeatureExtractor built from
+// `features` (the RT cycle's code); the events of a row belong to that row's segment. Pooled
+// (`per_assistance` false): segments = ground-truth segments, assistance `any`; otherwise the
+// segments are also split where the active assistance changes.
+SequenceCut cut_sequences(std::span<const TrainingTrial> trials, const FeatureModel& features,
+                          std::span<const Task> tasks, bool per_assistance, std::size_t min_length);
+
+// AGR §2.5: threshold that separates per-segment criterion peaks under the correct assistance
+// (DC must stay 0: value < DT) from those under a wrong one (DC must fire: value ≥ DT).
+struct SeparatingThreshold {
+  double threshold = 0.0;
+  double balanced_accuracy = 0.0;  // ½(share of correct < DT + share of wrong ≥ DT)
+};
+// Candidates are the midpoints between consecutive distinct values of both sets; the best
+// balanced accuracy wins, ties go to the widest gap, then the lowest. nullopt when either set
+// is empty or no candidate beats 0.5 (wrong peaks are not larger than correct ones).
+std::optional<SeparatingThreshold> separating_threshold(std::span<const double> correct,
+                                                        std::span<const double> wrong);
+
+struct AgreementCriterionReport {
+  std::string name;  // "transportation", "positioning", "carrying.x", …
+  std::size_t correct_segments = 0;
+  std::size_t wrong_segments = 0;
+  double configured = 0.0;
+  double chosen = 0.0;
+  std::optional<SeparatingThreshold> learnt;  // nullopt: `chosen` is the configured value
+};
+
+struct AgreementResult {
+  AgreementThresholdModel thresholds;  // every member set (learnt or configured)
+  std::vector<AgreementCriterionReport> criteria;
+};
+// Step 6 over segments of constant ground truth and assistance (idle and unknown excluded),
+// rows within transition_exclusion_rows of either end ignored, peak = max over the remaining
+// rows (and the criterion's configured axes for CT/CP) of |f_i| or |a_i|. A segment under law L
+// counts for L's criterion (static friction: the positioning criterion, as in the RT
+// criterion); it is correct when L is the law the configuration assigns to its task
+// (control.assistance.task_assistance), wrong otherwise. CA gets one threshold per axis.
+AgreementResult agreement_thresholds(std::span<const TrainingTrial> trials,
+                                     const config::Configuration& configuration,
+                                     std::size_t transition_exclusion_rows);
+
+struct ClassifierTrainingReport {
+  Assistance assistance = Assistance::any;
+  std::vector<std::size_t> sequences_per_task;  // in the order of TrainingReport::tasks
+  ModelSelectionReport selection;
+};
+
+struct TrainingReport {
+  std::size_t trials = 0;
+  std::size_t rows = 0;
+  std::vector<Task> tasks;  // modelled tasks
+  bool hysteresis_from_config = false;
+  bool thresholds_from_config = false;
+  HysteresisResult hysteresis;
+  SequenceCut cut;  // sequences are moved out into training; counts stay
+  std::vector<ClassifierTrainingReport> classifiers;
+  std::vector<std::string> skipped_assistances;  // per_assistance: why each was skipped
+  AgreementResult agreement;
+};
+
+// The whole pipeline (steps 2–6) on trials already read. Modelled tasks: transportation,
+// positioning, carrying (and idle when recognition.classifier.idle_from_grasp is false) that
+// occur in the ground truth. Explicit recognition.features.thresholds / hysteresis.values of
+// the configuration are used as given instead of being learnt. Throws std::invalid_argument
+// when there are no trials, no modelled task, too few sequences for the pooled classifier,
+// or (per_assistance) no assistance with enough data.
+ModelSet train_models(std::span<const TrainingTrial> trials,
+                      const config::Configuration& configuration, const TrainingOptions& options,
+                      TrainingReport* report = nullptr, const ProgressCallback& progress = {});
+
+}  // namespace teleassist::classifier
