@@ -320,6 +320,37 @@ TEST(TrainingPipeline, PooledGivesOneClassifierPerAssistanceOnePerAssistanceWith
             pooled.agreement_thresholds->transportation_interactive_force_n);
 }
 
+TEST(TrainingPipeline, IdleHmmOnlyWhenTheConfigurationAsksForIt) {
+  auto cfg = test_config();
+  TrainingReport report;
+  const auto without = train_models(mixed_trials(), cfg, test_options(), &report);
+  EXPECT_EQ(report.tasks,
+            (std::vector<Task>{Task::transportation, Task::positioning, Task::carrying}));
+  cfg.recognition.classifier.idle_from_grasp = false;
+  auto options = test_options();
+  options.min_sequence_length = 1;  // an idle execution often has only the level drop
+  const auto with = train_models(mixed_trials(), cfg, options, &report);
+  ASSERT_EQ(with.classifiers.size(), 1U);
+  ASSERT_EQ(with.classifiers[0].models.size(), 4U);
+  EXPECT_EQ(with.classifiers[0].models[0].task, Task::idle);
+  EXPECT_GT(report.cut.sequences.size(), 48U);
+  EXPECT_EQ(without.classifiers[0].models.size(), 3U);
+}
+
+TEST(TrainingPipeline, ModelFileCommentsSayHowAgreementThresholdsWereObtained) {
+  const auto set = train_models(mixed_trials(), test_config(), test_options());
+  const auto has = [&](const std::string& text) {
+    for (const auto& c : set.header_comments) {
+      if (c.find(text) != std::string::npos) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(has("agreement transportation: "));
+  EXPECT_TRUE(has("separates 8 correct from 8 wrong segments"));
+  EXPECT_TRUE(has("agreement positioning: kept the configured 19.8"));
+  EXPECT_TRUE(has("mode pooled, seed 1, 48 sequences"));
+}
+
 TEST(TrainingPipeline, PooledWithTooFewSequencesIsAnError) {
   const std::vector<TrainingTrial> one{trial("one.csv", true, AL::none, 1, 1)};
   try {
