@@ -34,8 +34,13 @@ drv::Cia402Request request_for(DriveCommand c) noexcept {
   return drv::Cia402Request::quick_stop;
 }
 
-// ipc::AssistanceId has no static-friction law: it is reported as none on the stream.
+// ipc::AssistanceId names the assistance by the task it serves; static friction compensation is
+// the positioning assistance of the 1-DOF scenario [OIR §3], so it is reported as positioning
+// (the per-assistance classifier trained under it is the positioning one, docs/training.md).
 std::uint8_t assistance_id(cfg::AssistanceLaw law) noexcept {
+  if (law == cfg::AssistanceLaw::static_friction) {
+    return static_cast<std::uint8_t>(ipc::AssistanceId::positioning);
+  }
   const auto v = static_cast<int>(law);
   return v < static_cast<int>(ipc::kAssistanceCount) ? static_cast<std::uint8_t>(v) : 0;
 }

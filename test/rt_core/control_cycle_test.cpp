@@ -45,6 +45,49 @@ TEST(ControlCycle, StartsAtTheMeasuredPoseWithoutAJump) {
   EXPECT_EQ(plant.out.safety_causes, 0U);
 }
 
+// docs/control.md "Sensor zero": JR3s zeroed with the tool mounted read w − w_load(R0); after
+// capture_sensor_bias at the zeroing pose the cycle sees the external force only.
+TEST(ControlCycle, CapturedSensorZeroRemovesTheToolLoadOfTheZeroingPose) {
+  const auto c = hard_drive();
+  std::array<std::array<double, 6>, kCycleDevices> zero{};  // what ZERO_OFFS subtracts
+  {
+    TrivialPlant at_home(c);
+    for (std::size_t d = 0; d < kCycleDevices; ++d) zero[d] = at_home.in.devices[d].wrench;
+  }
+  // The plant's readings as a zeroed sensor gives them.
+  auto fill_zeroed = [&](TrivialPlant& plant) {
+    plant.fill();
+    for (std::size_t d = 0; d < kCycleDevices; ++d) {
+      for (std::size_t k = 0; k < 6; ++k) plant.in.devices[d].wrench[k] -= zero[d][k];
+    }
+  };
+  const Eigen::Vector3d push(5.0, -2.0, 1.0);
+  const double weight = c.devices.master.tool_load.mass_kg * 9.81;
+  ASSERT_GT(weight, 0.1);
+  for (const bool capture : {false, true}) {
+    TrivialPlant plant(c);
+    ControlCycle cycle(c);
+    fill_zeroed(plant);
+    ASSERT_TRUE(cycle.reset(plant.in));
+    if (capture) {
+      EXPECT_EQ(cycle.capture_sensor_bias(plant.in), 2);
+    }
+    plant.human_force = push;
+    fill_zeroed(plant);
+    cycle.step(plant.in, plant.out);
+    const Eigen::Vector3d seen = vec(plant.out.telemetry.human_force_n);
+    if (capture) {
+      EXPECT_LT((seen - push).norm(), 1e-6) << seen.transpose();
+      // A device without a fresh reading keeps its bias.
+      plant.in.devices[kSlaveDevice].wrench_fresh = false;
+      EXPECT_EQ(cycle.capture_sensor_bias(plant.in), 1);
+    } else {
+      // Without the captured zero, the tool load at home appears as a force of its weight.
+      EXPECT_NEAR((seen - push).norm(), weight, 0.05 * weight) << seen.transpose();
+    }
+  }
+}
+
 // AGR §3.1 without assistance: M ẍ + D ẋ = f_h, so the steady state is ẋ = f_h / D_n on master and
 // slave, measured through the drives (J·q̇ of the followed targets).
 TEST(ControlCycle, ConstantHumanForceMovesBothDevicesAtForceOverDamping) {
