@@ -5,6 +5,7 @@
 #                               (the configs name both relative to their own file)
 #   lib/systemd/system/         teleassist-rt, teleassist-classifier, teleassist-hil units
 #   share/doc/teleassist/       README.md and docs/*.md
+#   share/teleassist/           plot_report.py (the report plots of `teleassist report|eval`)
 # Components: programs, config, systemd, docs (`cmake --install B --component config`).
 
 set(TELEASSIST_SYSTEMD_UNITDIR "lib/systemd/system" CACHE STRING
@@ -24,6 +25,9 @@ if(TARGET teleassist-rt)
 endif()
 install(TARGETS ${_teleassist_programs} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
         COMPONENT programs)
+# teleassist finds it at <prefix>/share/teleassist (hil_mocks/CMakeLists.txt, docs/evaluation.md).
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot_report.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/teleassist COMPONENT programs)
 
 set(_teleassist_confdir ${CMAKE_INSTALL_SYSCONFDIR}/teleassist)
 file(GLOB _teleassist_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/*.yaml)

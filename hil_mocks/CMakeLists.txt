@@ -1,6 +1,11 @@
-# Simulated CAN nodes (JR3, CiA 402 drives), plant, operator and the HIL runners (DESIGN §8).
+# Simulated CAN nodes (JR3, CiA 402 drives), plant, operator, the HIL runners (DESIGN §8) and the
+# evaluation report of recorded trials (DESIGN §3.6, docs/evaluation.md).
 teleassist_module(hil_mocks DEPS teleassist::drivers teleassist::rt_core teleassist::config
-  PRIVATE_DEPS fmt::fmt)
+  teleassist::ipc PRIVATE_DEPS fmt::fmt)
+# report.cpp finds scripts/plot_report.py next to the installed program, else in the source tree.
+target_compile_definitions(teleassist_hil_mocks PRIVATE
+  TELEASSIST_PLOT_SCRIPT_SOURCE="${PROJECT_SOURCE_DIR}/scripts/plot_report.py"
+  TELEASSIST_PLOT_SCRIPT_INSTALL_RELATIVE="${CMAKE_INSTALL_DATADIR}/teleassist/plot_report.py")
 
 # teleassist-hil: the simulated nodes of a configuration on its shm: buses at 1 kHz (docs/hil.md).
 add_executable(teleassist-hil app/teleassist_hil_main.cpp)
