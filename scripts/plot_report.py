@@ -48,7 +48,7 @@ def num(value):
     return float("nan") if value is None else float(value)
 
 
-def bar_groups(ax, labels, series, ylabel):
+def bar_groups(ax, labels, series, ylabel, legend_columns=2):
     """series: list of (name, means, stds); one bar per series in each label group."""
     width = 0.8 / max(1, len(series))
     for k, (name, means, stds) in enumerate(series):
@@ -60,7 +60,7 @@ def bar_groups(ax, labels, series, ylabel):
     ax.set_xticklabels(labels)
     ax.set_ylabel(ylabel)
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize="small", ncol=2)
+    ax.legend(fontsize="small", ncol=legend_columns, loc="upper center")
 
 
 def plot_rates(report, out):
@@ -76,8 +76,9 @@ def plot_rates(report, out):
     series.append(("AGR new", [paper["correction"][k]["mean"] for k, _ in RATES],
                    [paper["correction"][k]["std"] for k, _ in RATES]))
     fig, ax = plt.subplots(figsize=(9, 4.5))
-    bar_groups(ax, [label for _, label in RATES], series, "classification rate CR [%]")
-    ax.set_ylim(0, 110)
+    bar_groups(ax, [label for _, label in RATES], series, "classification rate CR [%]",
+               legend_columns=len(series))
+    ax.set_ylim(0, 125)
     ax.set_title(f"Classification rates, mean ± std over trials ({report['trials']} per group)")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "rates.png"), dpi=120)
@@ -97,8 +98,9 @@ def plot_intentions(report, out):
     series.append(("OIR", [oir["transportation"], oir["positioning"], float("nan"),
                            oir["overall"]], [0.0] * 4))
     fig, ax = plt.subplots(figsize=(7, 4))
-    bar_groups(ax, TASKS + ["overall"], series, "recognised intentions [%]")
-    ax.set_ylim(0, 110)
+    bar_groups(ax, TASKS + ["overall"], series, "recognised intentions [%]",
+               legend_columns=len(series))
+    ax.set_ylim(0, 125)
     ax.set_title("Per-intention recognition (majority after the first 0.5 s)")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "intentions.png"), dpi=120)
@@ -112,7 +114,6 @@ def plot_task_performance(report, out):
     fig, axes = plt.subplots(1, 3, figsize=(11, 3.8))
     for ax, (key, title) in zip(axes, [("tct_s", "TCT [s]"), ("mfh_n", "MFH [N]"),
                                        ("mfe_n", "MFE [N]")]):
-        labels = ["whole"] + TASKS
         series = []
         for g in groups:
             data = report[g]

@@ -501,7 +501,8 @@ void write_file(const fs::path& path, const std::string& text) {
 int run_process(const std::vector<std::string>& args, bool quiet) {
   std::vector<char*> argv;
   argv.reserve(args.size() + 1);
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));  // NOLINT
+  // posix_spawn takes char* const[] for C compatibility and does not write through it.
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -533,6 +534,8 @@ std::optional<fs::path> installed_script() {
 
 fs::path find_plot_script() {
   std::vector<std::string> looked;
+  // Nothing sets the environment concurrently: the report is written from one thread.
+  // NOLINTNEXTLINE(concurrency-mt-unsafe)
   if (const char* env = std::getenv("TELEASSIST_PLOT_SCRIPT"); env != nullptr && *env != '\0') {
     if (fs::is_regular_file(env)) return env;
     throw PlotError(
@@ -544,7 +547,7 @@ fs::path find_plot_script() {
     if (fs::is_regular_file(*p)) return *p;
     looked.push_back(p->string());
   }
-  const fs::path source = TELEASSIST_PLOT_SCRIPT_SOURCE;
+  fs::path source = TELEASSIST_PLOT_SCRIPT_SOURCE;
   if (fs::is_regular_file(source)) return source;
   looked.push_back(source.string());
   std::string where;
@@ -555,6 +558,7 @@ fs::path find_plot_script() {
 
 std::optional<std::string> find_python_with_matplotlib() {
   std::vector<std::string> candidates;
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): see find_plot_script()
   if (const char* env = std::getenv("TELEASSIST_PYTHON"); env != nullptr && *env != '\0') {
     candidates.emplace_back(env);
   } else {

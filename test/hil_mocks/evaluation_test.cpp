@@ -375,6 +375,17 @@ TEST_F(ReadTrials, MissingEmptyAndBadDirectoriesNameTheOption) {
               HasSubstr("--correction: expected at least one *.csv recording in"));
 }
 
+TEST_F(ReadTrials, RecordingWithoutSamplesIsRejectedByName) {
+  TrialBuilder none;  // the format line and the header, no row
+  none.write(dir_ / "header_only.csv");
+  try {
+    (void)read_trials(dir_, "--classical");
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("header_only.csv: expected at least one recorded sample"));
+  }
+}
+
 TEST_F(ReadTrials, MalformedRecordingNamesFileAndLine) {
   TrialBuilder b;
   b.phase(TaskId::carrying, 0.005);

@@ -52,7 +52,7 @@ class ReportCli : public ::testing::Test {
 
   // A directory of `n` recordings: transportation 3 s, carrying 3 s, raw wrong for 0.5 s·k.
   fs::path recordings(const std::string& name, int n) const {
-    const fs::path d = dir_ / name;
+    fs::path d = dir_ / name;
     fs::create_directories(d);
     for (int k = 0; k < n; ++k) {
       TrialBuilder b;

@@ -193,7 +193,7 @@ class ReportFilesTest : public ::testing::Test {
   }
   void TearDown() override {
     fs::remove_all(dir_);
-    unsetenv("TELEASSIST_PYTHON");
+    unsetenv("TELEASSIST_PYTHON");  // NOLINT(concurrency-mt-unsafe): one thread
   }
   fs::path dir_;
 };
@@ -237,6 +237,7 @@ TEST_F(ReportFilesTest, PlotScriptDrawsNonEmptyPngs) {
 TEST_F(ReportFilesTest, MissingPythonIsAPlotErrorAfterTheTextReports) {
   fs::create_directories(dir_);
   std::ofstream(dir_ / "rates.png") << "an old plot";
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): the tests run on one thread
   setenv("TELEASSIST_PYTHON", (dir_ / "no-such-python").c_str(), 1);
   try {
     (void)write_report(evaluate(full_input()), dir_);
@@ -268,6 +269,7 @@ TEST_F(ReportFilesTest, FailingScriptIsAPlotError) {
 
 TEST_F(ReportFilesTest, PlotScriptIsFoundInTheSourceTreeOrByEnvironment) {
   EXPECT_EQ(find_plot_script(), fs::path(TELEASSIST_SOURCE_DIR) / "scripts" / "plot_report.py");
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): the tests run on one thread
   setenv("TELEASSIST_PLOT_SCRIPT", "/nonexistent/plot.py", 1);
   try {
     (void)find_plot_script();
@@ -276,7 +278,7 @@ TEST_F(ReportFilesTest, PlotScriptIsFoundInTheSourceTreeOrByEnvironment) {
     EXPECT_THAT(e.what(), HasSubstr("TELEASSIST_PLOT_SCRIPT"));
     EXPECT_THAT(e.what(), HasSubstr("/nonexistent/plot.py"));
   }
-  unsetenv("TELEASSIST_PLOT_SCRIPT");
+  unsetenv("TELEASSIST_PLOT_SCRIPT");  // NOLINT(concurrency-mt-unsafe): one thread
 }
 
 }  // namespace
