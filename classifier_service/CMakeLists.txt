@@ -12,9 +12,9 @@ teleassist_module(classifier_service DEPS teleassist::config teleassist::feature
   teleassist::ipc Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt EXCLUDE feature_extraction.cpp)
 
 add_executable(teleassist app/teleassist_main.cpp app/hmm_commands.cpp app/can_commands.cpp
-  app/train_command.cpp)
+  app/train_command.cpp app/report_command.cpp)
 target_link_libraries(teleassist PRIVATE teleassist::classifier_service teleassist::config
-  teleassist::drivers
+  teleassist::drivers teleassist::hil_mocks
   teleassist_warnings CLI11::CLI11 fmt::fmt)
 
 # The classifier process [DESIGN §7]: event stream in, TaskLabel / ThresholdUpdate out over DDS.
