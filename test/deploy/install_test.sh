@@ -36,6 +36,8 @@ done
 for f in README.md deploy.md realtime.md safety.md hil.md can.md configuration.md; do
   [[ -f $prefix/share/doc/teleassist/$f ]] || fail "doc share/doc/teleassist/$f missing"
 done
+[[ -x $prefix/share/teleassist/plot_report.py ]] ||
+  fail "share/teleassist/plot_report.py (report plots) missing or not executable"
 
 # The shipped configs name their DDS profile and models relative to themselves: they must load
 # from the installed tree.
