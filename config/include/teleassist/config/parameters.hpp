@@ -19,6 +19,7 @@
 #include "teleassist/config/recognition_modes.hpp"
 #include "teleassist/config/runtime.hpp"
 #include "teleassist/config/safety.hpp"
+#include "teleassist/config/simulation.hpp"
 
 namespace teleassist::config {
 
@@ -202,6 +203,7 @@ struct Configuration {
   SafetyParameters safety;    // DESIGN §4: safety supervisor limits (section_safety.cpp)
   RuntimeParameters runtime;  // DESIGN §4: RT thread set-up (section_runtime.cpp)
   IpcParameters ipc;          // DESIGN §6: event stream, DDS, labels (section_ipc.cpp)
+  SimulationParameters simulation;  // DESIGN §8: HIL plant and operator (section_simulation.cpp)
   friend bool operator==(const Configuration&, const Configuration&) = default;
 };
 

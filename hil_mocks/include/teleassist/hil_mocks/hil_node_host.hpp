@@ -31,6 +31,8 @@
 #include "teleassist/drivers/can_node.hpp"
 #include "teleassist/drivers/can_port.hpp"
 #include "teleassist/drivers/candump.hpp"
+#include "teleassist/hil_mocks/plant.hpp"
+#include "teleassist/hil_mocks/profile_wrench.hpp"
 #include "teleassist/hil_mocks/simulated_drive.hpp"
 #include "teleassist/hil_mocks/simulated_jr3.hpp"
 
@@ -54,13 +56,12 @@ struct HilNodeHostOptions {
   std::int64_t budget_period_ns = 1'000'000;  // bit-time budget of mem:/shm: buses (1 kHz)
   bool record_candump = false;                // a listening endpoint + CandumpRecorder per bus
   std::size_t candump_capacity = 65536;       // frames buffered per bus between flushes
+  // The full plant (plant.hpp): when set, step() gathers every drive's measured position and
+  // velocity, runs plant->step and loads each JR3 with the plant's sensor wrench instead of
+  // `profile`. Not owned; must outlive the host. nullptr = the scripted ForceProfile.
+  Plant* plant = nullptr;
 };
 
-// The wrench a sensor is loaded with at time t (what the host feeds to SimulatedJr3).
-struct ProfileWrench {
-  std::array<double, 3> force_n{};
-  std::array<double, 3> moment_nm{};
-};
 // RT-safe. The profile's wrench for one device at `t_s` seconds since the start; `tool_mass_kg`
 // and `gravity` come from the devices section, `phase_rad` is φ.
 [[nodiscard]] ProfileWrench profile_wrench(const ForceProfile& profile, bool master,
@@ -111,6 +112,8 @@ class HilNodeHost {
   [[nodiscard]] std::size_t jr3_bus(std::size_t i) const { return jr3_[i].bus; }
   [[nodiscard]] std::size_t drive_bus(std::size_t i) const { return drives_[i].bus; }
   [[nodiscard]] ProfileWrench jr3_load(std::size_t i) const { return jr3_[i].load; }
+  // The plant's outputs of the last step() (all defaults without a plant).
+  [[nodiscard]] const PlantOutputs& plant_outputs() const noexcept { return plant_outputs_; }
 
   // ---- bus faults (RT-safe; false when the port kind cannot do it) ----
   // Sets the state of the whole bus (mem: VirtualCanBus::set_state, shm: set_bus_state) and
@@ -155,6 +158,9 @@ class HilNodeHost {
   std::vector<Jr3Slot> jr3_;
   std::vector<DriveSlot> drives_;
   ForceProfile profile_;
+  Plant* plant_ = nullptr;
+  PlantJointState plant_joints_{};
+  PlantOutputs plant_outputs_{};
   std::array<double, 3> gravity_{};
   double phase_rad_ = 0.0;
   std::int64_t start_ns_ = 0;
