@@ -424,3 +424,89 @@ ipc:                              # DESIGN §6, docs/ipc.md
   classifier:                     # the teleassist-classifier process
     priority: 40                  # SCHED_FIFO, below the RT loop
     cpu_affinity: []              # CPUs to pin to; [] = no pinning
+
+simulation:                       # HIL plant and operator model, DESIGN §8; docs/hil.md
+  scenario: hard_drive            # must match scenario.name
+  start_delay_s: 1.0              # operator holds still (gripper closes at 30 %) before the first phase
+  end_rest_s: 1.0                 # after the last phase before the run is finished
+  hard_drive:
+    # Positions relative to the slave's home tool position (FK of devices.slave.home, the
+    # flange at about (0.307, 0, 0.59)); the plant checks every waypoint against the devices'
+    # reach at the home orientation and the safety workspace boxes.
+    object_mass_kg: 1.5           # 3.5" drive in its sled (~0.7 kg drive + carrier)
+    lift_height_m: 0.06           # carry path height above the slot mouth / exchange surface
+    grasp_tolerance_m: 0.015      # the gripper grasps a drive whose grasp point is this close
+    settle_s: 0.6                 # hold at each phase goal before the next phase
+    slot:
+      inserted_offset_m: [0, 0, 0]  # the broken drive sits in the slot at the home pose
+      pull_direction: [-1, 0, 0]    # out of the rack towards the robot's base
+      length_m: 0.12              # drive travel on the rails
+      clearance_m: 0.001          # lateral/vertical play each side
+      entry_tolerance_m: 0.005    # lead-in chamfer at the mouth
+      face_half_extent_m: 0.1     # rack face around the mouth
+      wall_stiffness_n_per_m: 10000.0   # stiff but stable against the 12 kg admittance at 1 kHz
+      wall_damping_ns_per_m: 100.0
+      friction:                   # drive sled on steel rails
+        static_coefficient: 0.3
+        kinetic_coefficient: 0.2
+        viscous_ns_per_m: 5.0
+        stick_stiffness_n_per_m: 5000.0
+        stick_damping_ns_per_m: 250.0
+        stick_velocity_m_per_s: 0.002
+      connector_length_m: 0.01    # last 10 mm: the connector engages
+      connector_friction_factor: 3.0  # stick-slip near the end stop
+    exchange:                     # table the drive is put down on
+      offset_m: [-0.05, 0.25, -0.05]
+      half_extent_m: [0.15, 0.15]
+      grasp_height_m: 0.02        # grasp point above the drive's bottom face
+      stiffness_n_per_m: 10000.0
+      damping_ns_per_m: 100.0
+      friction:
+        static_coefficient: 0.4
+        kinetic_coefficient: 0.3
+        viscous_ns_per_m: 2.0
+        stick_stiffness_n_per_m: 5000.0
+        stick_damping_ns_per_m: 250.0
+        stick_velocity_m_per_s: 0.002
+    timing:                       # [min, max] s of each phase's motion (÷ speed_scale), uniform per trial
+      pull_out_s: [2.5, 4.0]      # CT
+      carry_s: [3.0, 4.5]         # CA (both carries)
+      swap_s: [2.0, 3.0]          # idle: release, grasp the new one
+      insert_s: [2.5, 4.0]        # CT
+      align_s: [1.5, 2.5]         # CP
+      release_s: [1.0, 1.5]       # idle
+  operator:                       # f_h = K(e)(x_ref − x_m(t−τ)) + D(ẋ_ref − ẋ_m(t−τ)) + f_ff + noise
+    profile: nominal              # teleassist-hil --operator PROFILE overrides
+    profiles:
+      nominal:                    # relaxed arm tracking a reference
+        stiffness_n_per_m: 300.0
+        damping_ns_per_m: 40.0
+        speed_scale: 1.0
+        force_noise_n: 0.3
+        reaction_delay_s: 0.08    # long-latency reflex
+        tremor_n: 0.3             # physiological tremor, 8–12 Hz band
+        tremor_hz: 10.0
+        drift_n: 0.5
+        drift_time_constant_s: 2.0
+        stiffening_per_m: 20.0    # K doubles at 5 cm error
+        max_stiffness_factor: 3.0
+        persistence_time_s: 1.0   # pushes harder while an error persists (friction, a wrong assistance)
+        visual_time_constant_s: 0.3
+        max_force_n: 60.0
+        weight_feedforward: 1.0
+      firm:                       # co-contracted, quicker
+        stiffness_n_per_m: 600.0
+        damping_ns_per_m: 60.0
+        speed_scale: 1.3
+        force_noise_n: 0.4
+        reaction_delay_s: 0.06
+        tremor_n: 0.4
+        stiffening_per_m: 30.0
+      gentle:                     # compliant, slower, visual delay
+        stiffness_n_per_m: 180.0
+        damping_ns_per_m: 30.0
+        speed_scale: 0.75
+        force_noise_n: 0.2
+        reaction_delay_s: 0.12
+        tremor_n: 0.5
+        stiffening_per_m: 15.0

@@ -206,3 +206,65 @@ ipc:                              # DESIGN §6, docs/ipc.md
   classifier:                     # the teleassist-classifier process
     priority: 40                  # SCHED_FIFO, below the RT loop
     cpu_affinity: []              # CPUs to pin to; [] = no pinning
+
+simulation:                       # HIL plant and operator model, DESIGN §8; docs/hil.md
+  scenario: sliding_object_1dof   # must match scenario.name
+  start_delay_s: 1.0              # operator holds still before the first phase
+  end_rest_s: 1.0                 # after the last phase before the run is finished
+  sliding_object_1dof:            # OIR §3: the admittance renders the 3 kg mass, the plant the friction
+    object_mass_kg: 3.0           # N = m·g = 29.4 N: break-away μs·N = 14.7 N, sliding μk·N = 5.9 N
+    friction:
+      static_coefficient: 0.5     # OIR §3
+      kinetic_coefficient: 0.2    # OIR §3
+      viscous_ns_per_m: 0.0       # OIR §3: μv = 0
+      stick_stiffness_n_per_m: 5000.0  # presliding spring (our choice): 3 mm at break-away
+      stick_damping_ns_per_m: 250.0    # ~critical with the 3 kg admittance mass
+      stick_velocity_m_per_s: 0.002
+    phases: 8                     # transportation/positioning, half each, randomly ordered per seed
+    transportation_distance_m: [0.12, 0.22]   # long moves
+    positioning_distance_m: [0.005, 0.03]     # short precise moves
+    transportation_s: [1.5, 2.5]
+    positioning_s: [1.2, 2.0]
+    travel_limit_m: 0.25          # goals within ±0.25 m of home (joint ±0.5 m, workspace ±0.3 m)
+    settle_s: 0.8
+  operator:                       # f_h = K(e)(x_ref − x_m(t−τ)) + D(ẋ_ref − ẋ_m(t−τ)) + f_p + noise
+    profile: nominal
+    # Against the undamped 3 kg admittance the delayed impedance needs a lower K and τ than the
+    # hard-drive file (phase margin ≥ 20° at the stiffened K; docs/hil.md).
+    profiles:
+      nominal:
+        stiffness_n_per_m: 150.0
+        damping_ns_per_m: 25.0
+        speed_scale: 1.0
+        force_noise_n: 0.3
+        reaction_delay_s: 0.04
+        tremor_n: 0.3
+        tremor_hz: 10.0
+        drift_n: 0.3
+        drift_time_constant_s: 2.0
+        stiffening_per_m: 20.0
+        max_stiffness_factor: 2.0
+        persistence_time_s: 0.5   # builds the 14.7 N break-away force on short moves
+        visual_time_constant_s: 0.3
+        max_force_n: 60.0
+        weight_feedforward: 0.0   # horizontal axis: no weight to carry
+      firm:
+        stiffness_n_per_m: 250.0
+        damping_ns_per_m: 35.0
+        speed_scale: 1.3
+        force_noise_n: 0.4
+        reaction_delay_s: 0.03
+        tremor_n: 0.4
+        max_stiffness_factor: 2.0
+        persistence_time_s: 0.4
+        weight_feedforward: 0.0
+      gentle:
+        stiffness_n_per_m: 100.0
+        damping_ns_per_m: 20.0
+        speed_scale: 0.75
+        force_noise_n: 0.2
+        reaction_delay_s: 0.06
+        tremor_n: 0.5
+        max_stiffness_factor: 2.0
+        persistence_time_s: 0.7
+        weight_feedforward: 0.0

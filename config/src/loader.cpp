@@ -312,6 +312,7 @@ constexpr Section kSections[] = {
     {"runtime", false, "DESIGN §4, docs/realtime.md", load_runtime, write_runtime},
     {"can", false, "DESIGN §5: buses, JR3 sensors, CiA 402 drives", load_can, write_can},
     {"ipc", false, "DESIGN §6", load_ipc, write_ipc},
+    {"simulation", false, "DESIGN §8, docs/hil.md", load_simulation, write_simulation},
 };
 
 Configuration load_document(const YamlDocument& document, const std::filesystem::path& file) {

@@ -171,4 +171,8 @@ void write_can(const Configuration& c, YamlWriter& w);
 void load_ipc(MapReader& m, Configuration& c, const LoadContext& context);  // section_ipc.cpp
 void write_ipc(const Configuration& c, YamlWriter& w);
 
+// simulation (section_simulation.cpp)
+void load_simulation(MapReader& m, Configuration& c, const LoadContext& context);
+void write_simulation(const Configuration& c, YamlWriter& w);
+
 }  // namespace teleassist::config::detail

@@ -1,5 +1,7 @@
 // teleassist-hil — the simulated JR3 sensors and CiA 402 drives of a configuration on its
-// shared-memory CAN buses, at 1 kHz in real time (DESIGN §8, §10; docs/hil.md).
+// shared-memory CAN buses, at 1 kHz in real time (DESIGN §8, §10; docs/hil.md). With a
+// `simulation` section the sensors read the full plant (environment, operator, ground truth)
+// and the operator's deadman/gripper/ground truth are published over DDS.
 // Exit codes: 0 success (duration elapsed, SIGINT or SIGTERM), 2 bad input (arguments,
 // configuration, candump directory), 1 any other failure (e.g. a bus that cannot be opened).
 
@@ -10,6 +12,8 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdint>
 #include <cstdio>
@@ -31,6 +35,9 @@
 #include "teleassist/drivers/shm_can_port.hpp"
 #include "teleassist/hil_mocks/hil_fault.hpp"
 #include "teleassist/hil_mocks/hil_node_host.hpp"
+#include "teleassist/hil_mocks/plant.hpp"
+#include "teleassist/ipc/dds.hpp"
+#include "teleassist/ipc/mailbox.hpp"
 
 namespace {
 
@@ -54,6 +61,10 @@ struct Args {
   std::vector<std::string> inject;
   double push_amplitude_n = 10.0;
   double push_frequency_hz = 0.2;
+  bool push_given = false;  // --push-amplitude/--push-frequency on the command line
+  std::string plant;        // scripted | scenario; empty = scenario when the config has one
+  std::string operator_profile;
+  bool until_finished = false;
   bool verbose = false;
   bool keep_shm = false;
 };
@@ -128,7 +139,30 @@ int run(const Args& a) {
     }
   }
 
+  // The plant: the scenario's when the file has a simulation section (unless --push-* asks for
+  // the scripted profile), else the scripted ForceProfile.
+  std::string plant_kind = a.plant;
+  if (plant_kind.empty()) {
+    plant_kind = config.simulation.present && !a.push_given ? "scenario" : "scripted";
+  }
+  if (plant_kind != "scripted" && plant_kind != "scenario") {
+    bad(fmt::format("--plant: expected scripted or scenario, got '{}'", plant_kind));
+  }
+  if (plant_kind == "scenario" && !config.simulation.present) {
+    bad(fmt::format("--plant scenario: {} has no simulation section (docs/hil.md)", a.config));
+  }
+  if (plant_kind != "scenario" && (!a.operator_profile.empty() || a.until_finished)) {
+    bad("--operator and --until-finished need the scenario plant (--plant scenario)");
+  }
+  std::unique_ptr<teleassist::hil_mocks::Plant> plant;
+  if (plant_kind == "scenario") {
+    plant = std::make_unique<teleassist::hil_mocks::Plant>(
+        config, a.seed,
+        a.operator_profile.empty() ? config.simulation.operator_model.profile : a.operator_profile);
+  }
+
   teleassist::hil_mocks::HilNodeHostOptions options;
+  options.plant = plant.get();
   options.profile.seed = a.seed;
   options.profile.push_amplitude_n = a.push_amplitude_n;
   options.profile.push_frequency_hz = a.push_frequency_hz;
@@ -168,6 +202,47 @@ int run(const Args& a) {
     });
   }
 
+  // The operator's panel over DDS (deadman, gripper, ground truth): the tick writes the latest
+  // value into a seqlock mailbox, this non-RT thread publishes it on change and every 100 ms.
+  teleassist::ipc::SeqlockMailbox<teleassist::ipc::OperatorInput> operator_mailbox;
+  std::thread publisher;
+  std::unique_ptr<teleassist::ipc::dds::Domain> domain;
+  std::unique_ptr<teleassist::ipc::dds::Participant> participant;
+  std::unique_ptr<teleassist::ipc::dds::Writer<teleassist::ipc::OperatorInput>> operator_writer;
+  if (plant) {
+    namespace dds = teleassist::ipc::dds;
+    const auto profile =
+        config.ipc.dds.profile.empty() ? dds::default_profile() : config.ipc.dds.profile;
+    domain = std::make_unique<dds::Domain>(static_cast<std::uint32_t>(config.ipc.dds.domain_id),
+                                           profile);
+    participant = std::make_unique<dds::Participant>(*domain);
+    operator_writer = std::make_unique<dds::Writer<teleassist::ipc::OperatorInput>>(*participant);
+    publisher = std::thread([&] {
+      std::uint64_t seen = 0;
+      std::uint64_t published_sequence = 0;
+      bool any = false;
+      auto last = std::chrono::steady_clock::now();
+      while (!done.load(std::memory_order_acquire)) {
+        teleassist::ipc::OperatorInput value;
+        if (operator_mailbox.read(value, seen) != teleassist::ipc::MailboxRead::empty) {
+          const auto now = std::chrono::steady_clock::now();
+          if (!any || value.sequence != published_sequence ||
+              now - last >= std::chrono::milliseconds(100)) {
+            try {
+              operator_writer->write(value);
+            } catch (const std::exception& e) {
+              std::fprintf(stderr, "teleassist-hil: operator input not published: %s\n", e.what());
+            }
+            any = true;
+            published_sequence = value.sequence;
+            last = now;
+          }
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    });
+  }
+
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
@@ -195,11 +270,32 @@ int run(const Args& a) {
     }
     host.step(now);
     ++cycles;
+    if (plant) {
+      operator_mailbox.write(host.plant_outputs().operator_input);
+      if (a.until_finished && plant->finished()) break;
+    }
     if (verbose && now >= next_status_ns) {
       // Once a second, in the slack of the cycle (the simulator is soft real time).
       next_status_ns += 1'000'000'000;
-      std::printf("t=%llds %s\n", static_cast<long long>((now - start_ns) / 1'000'000'000),
-                  host.status_line().c_str());
+      std::string scenario;
+      if (plant) {
+        const auto& o = host.plant_outputs();
+        const char* phase =
+            o.phase_index >= 0 ? plant->phase(static_cast<std::size_t>(o.phase_index)).name : "-";
+        scenario =
+            fmt::format(" | phase {}/{} {} truth={} grasp={} |f_h|={:.1f}N |f_e|={:.1f}N{}",
+                        o.phase_index + 1, plant->phase_count(), phase,
+                        o.ground_truth_task == teleassist::ipc::kNoLabel
+                            ? std::string("none")
+                            : fmt::format("{}", static_cast<int>(o.ground_truth_task)),
+                        o.grasped ? 1 : 0,
+                        std::hypot(o.human_force_n[0], o.human_force_n[1], o.human_force_n[2]),
+                        std::hypot(o.environment_force_n[0], o.environment_force_n[1],
+                                   o.environment_force_n[2]),
+                        o.finished ? " FINISHED" : "");
+      }
+      std::printf("t=%llds %s%s\n", static_cast<long long>((now - start_ns) / 1'000'000'000),
+                  host.status_line().c_str(), scenario.c_str());
       std::fflush(stdout);
     }
     add_ns(next, kPeriodNs);
@@ -217,6 +313,7 @@ int run(const Args& a) {
 
   done.store(true, std::memory_order_release);
   if (flusher.joinable()) flusher.join();
+  if (publisher.joinable()) publisher.join();
   std::uint64_t dropped = 0;
   for (std::size_t b = 0; b < host.bus_count(); ++b) dropped += host.candump_dropped(b);
   const bool others = other_endpoints_alive(host);
@@ -249,12 +346,24 @@ int main(int argc, char** argv) {
                  "test hook: fault KIND[:BUS]@SECONDS (drive-fault, heartbeat-loss, "
                  "drive-silence, jr3-silence, jr3-reboot, bus-off, bus-restart, error-passive, "
                  "malformed); repeatable");
-  app.add_option("--push-amplitude", a.push_amplitude_n,
-                 "peak operator push on the master sensor, N [0, 1000]")
-      ->default_val(10.0);
-  app.add_option("--push-frequency", a.push_frequency_hz, "frequency of the push, Hz [0, 50]")
-      ->default_val(0.2);
+  auto* amplitude = app.add_option("--push-amplitude", a.push_amplitude_n,
+                                   "scripted plant: peak operator push on the master sensor, N "
+                                   "[0, 1000]")
+                        ->default_val(10.0);
+  auto* frequency = app.add_option("--push-frequency", a.push_frequency_hz,
+                                   "scripted plant: frequency of the push, Hz [0, 50]")
+                        ->default_val(0.2);
+  app.add_option("--plant", a.plant,
+                 "scripted (ForceProfile) | scenario (the simulation section's plant); default "
+                 "scenario when the config has one and no --push-* option is given");
+  app.add_option("--operator", a.operator_profile,
+                 "scenario plant: operator profile (simulation.operator.profiles)");
+  app.add_flag("--until-finished", a.until_finished,
+               "scenario plant: exit when the scenario's last phase is done");
   app.add_flag("--verbose,-v", a.verbose, "status line every second even when not on a terminal");
   app.add_flag("--keep-shm", a.keep_shm, "leave the shm: segments in place at exit");
-  return teleassist::config::run_program("teleassist-hil", app, argc, argv, [&] { return run(a); });
+  return teleassist::config::run_program("teleassist-hil", app, argc, argv, [&] {
+    a.push_given = amplitude->count() > 0 || frequency->count() > 0;
+    return run(a);
+  });
 }

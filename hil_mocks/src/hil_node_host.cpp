@@ -57,7 +57,7 @@ ProfileWrench profile_wrench(const ForceProfile& profile, bool master, double to
 
 HilNodeHost::HilNodeHost(const config::Configuration& config, drivers::CanClock& clock,
                          const HilNodeHostOptions& options)
-    : profile_(options.profile), gravity_(config.devices.gravity_m_per_s2) {
+    : profile_(options.profile), plant_(options.plant), gravity_(config.devices.gravity_m_per_s2) {
   if (!(profile_.push_amplitude_n >= 0.0 && profile_.push_amplitude_n <= 1000.0)) {
     throw std::invalid_argument(fmt::format(
         "force profile: push_amplitude_n expected [0, 1000], got {}", profile_.push_amplitude_n));
@@ -134,6 +134,9 @@ HilNodeHost::HilNodeHost(const config::Configuration& config, drivers::CanClock&
     DriveSlot slot;
     slot.node = std::make_unique<SimulatedDrive>(p);
     slot.bus = bus_index(d.bus, "drive", d.node_id);
+    slot.device =
+        d.device == config::DeviceRole::master ? rt_core::kMasterDevice : rt_core::kSlaveDevice;
+    slot.joint = joint;
     attach(slot.bus, *slot.node, "drive", d.node_id);
     drives_.push_back(std::move(slot));
   }
@@ -155,10 +158,25 @@ void HilNodeHost::step(std::int64_t now_ns) noexcept {
   }
   const double t_s = static_cast<double>(now_ns - start_ns_) * 1e-9;
   for (auto& b : buses_) b->router->receive_all(now_ns);
-  // The plant: scripted sensor loads; the drives' servos advance inside their on_cycle.
-  for (auto& j : jr3_) {
-    j.load = profile_wrench(profile_, j.master, j.tool_mass_kg, gravity_, phase_rad_, t_s);
-    j.node->set_wrench(j.load.force_n, j.load.moment_nm);
+  // The plant: the drives' servos advance inside their on_cycle; the sensors read the full
+  // plant at the measured joints, or the scripted profile.
+  if (plant_ != nullptr) {
+    for (const auto& d : drives_) {
+      if (d.joint >= rt_core::kMaxCycleJoints) continue;
+      plant_joints_.position[d.device][d.joint] = d.node->position();
+      plant_joints_.velocity[d.device][d.joint] = d.node->velocity();
+    }
+    plant_->step(t_s, plant_joints_, plant_outputs_);
+    for (auto& j : jr3_) {
+      j.load =
+          plant_outputs_.sensor_wrench[j.master ? rt_core::kMasterDevice : rt_core::kSlaveDevice];
+      j.node->set_wrench(j.load.force_n, j.load.moment_nm);
+    }
+  } else {
+    for (auto& j : jr3_) {
+      j.load = profile_wrench(profile_, j.master, j.tool_mass_kg, gravity_, phase_rad_, t_s);
+      j.node->set_wrench(j.load.force_n, j.load.moment_nm);
+    }
   }
   for (auto& b : buses_) b->router->transmit_all(now_ns);
   for (auto& b : buses_) {

@@ -37,8 +37,10 @@ struct SlotParameters {
   std::array<double, 3> pull_direction = {-1.0, 0.0, 0.0};
   double length_m = 0.12;      // travel from fully inserted to free; (0, 0.5]
   double clearance_m = 0.001;  // lateral play each side of the centre line; [0, 0.01]
-  double entry_tolerance_m =
-      0.005;  // lateral error at the mouth that still enters; ≥ clearance, ≤ 0.05
+  // Lateral error at the mouth that still enters (lead-in chamfer); [clearance, 0.05].
+  double entry_tolerance_m = 0.005;
+  // Rack face around the mouth, each side; (entry_tolerance, 1].
+  double face_half_extent_m = 0.1;
   double wall_stiffness_n_per_m = 10000.0;  // walls, end stop and rack face; (0, 1e6]
   double wall_damping_ns_per_m = 100.0;     // [0, 1e4]
   FrictionParameters friction{0.3, 0.2, 5.0, 5000.0, 250.0, 0.002};  // drive on the rails
@@ -67,8 +69,9 @@ struct UniformRange {
 };
 
 struct HardDriveSimulationParameters {
-  double object_mass_kg = 1.5;  // drive in its sled; [0, 10]
-  double lift_height_m = 0.06;  // carry path height above the slot mouth / surface; [0, 0.3]
+  double object_mass_kg = 1.5;       // drive in its sled; [0, 10]
+  double lift_height_m = 0.06;       // carry path height above the slot mouth / surface; [0, 0.3]
+  double grasp_tolerance_m = 0.015;  // closing the gripper grasps a drive this close; (0, 0.1]
   SlotParameters slot;
   ExchangePlaceParameters exchange;
   // Motion time of each phase (min-jerk duration before speed_scale), s; each in (0, 60].
@@ -97,8 +100,9 @@ struct SlidingObjectSimulationParameters {
                          const SlidingObjectSimulationParameters&) = default;
 };
 
-// One operator parameter set. f_h = K(e)(x_ref − x_m(t−τ)) + D(ẋ_ref − ẋ_m(t−τ)) + f_ff + noise,
-// K(e) = K·min(1 + stiffening·|e|, max_stiffness_factor).
+// One operator parameter set. f_h = K(e)(x_ref − x_m(t−τ)) + D(ẋ_ref − ẋ_m(t−τ)) + f_p + f_ff
+// + noise, K(e) = K·min(1 + stiffening·|e|, max_stiffness_factor), ḟ_p = K(e)·e / T_p (the
+// operator pushes harder while an error persists; |f_p| ≤ max_force_n / 2).
 struct OperatorProfile {
   std::string name;
   double stiffness_n_per_m = 300.0;  // K; (0, 5000]
@@ -112,7 +116,12 @@ struct OperatorProfile {
   double drift_time_constant_s = 2.0;  // (0, 100]
   double stiffening_per_m = 20.0;      // K grows by this × |e| (1/m); [0, 1000]
   double max_stiffness_factor = 3.0;   // bound of K(e)/K; [1, 20]
-  double weight_feedforward = 1.0;     // share of the expected object weight fed forward; [0, 2]
+  double persistence_time_s = 1.0;     // T_p; 0 = no build-up; [0, 100]
+  // The operator watches the slave: the master reference is shifted by the master–slave offset
+  // (CA scales the slave's velocity), low-passed with this time constant; (0, 10].
+  double visual_time_constant_s = 0.3;
+  double max_force_n = 60.0;        // the operator's strength: bound on |f_h|; (0, 300]
+  double weight_feedforward = 1.0;  // share of the expected object weight fed forward; [0, 2]
   friend bool operator==(const OperatorProfile&, const OperatorProfile&) = default;
 };
 

@@ -6,9 +6,11 @@
 // CanNodeRouter per bus. step(now) is one 1 ms tick of every node on every bus: drain the
 // port, update the plant, let every node send.
 //
-// The plant is deliberately simple (a later issue replaces it): every simulated drive follows
-// its own CSP targets with its built-in second-order servo; every force sensor reads a scripted
-// ForceProfile — the tool weight and, on the master, a slow sinusoidal push of the operator.
+// The plant: every simulated drive follows its own CSP targets with its built-in second-order
+// servo. The force sensors read either a scripted ForceProfile (default: the tool weight and,
+// on the master, a slow sinusoidal push) or, with HilNodeHostOptions::plant, the full Plant
+// (plant.hpp: environment of the scenario, operator model, ground truth) fed with the drives'
+// measured joint positions and velocities.
 //
 // Fault injection reaches every node through jr3()/drive() (their own hooks) and every bus
 // through set_bus_state(), inject_error_frame() and inject_frame(). Optionally each bus gets a
@@ -152,6 +154,8 @@ class HilNodeHost {
   struct DriveSlot {
     std::unique_ptr<SimulatedDrive> node;
     std::size_t bus = 0;
+    std::size_t device = 0;  // rt_core::kMasterDevice / kSlaveDevice
+    std::size_t joint = 0;   // < rt_core::kMaxCycleJoints, else not fed to the plant
   };
 
   std::vector<std::unique_ptr<Bus>> buses_;
