@@ -480,7 +480,7 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
     profiles:
       nominal:                    # relaxed arm tracking a reference
         stiffness_n_per_m: 300.0
-        damping_ns_per_m: 40.0
+        damping_ns_per_m: 80.0    # phase margin ≥ 30° with τ against CA's 10 kg / 20 Ns/m
         speed_scale: 1.0
         force_noise_n: 0.3
         reaction_delay_s: 0.08    # long-latency reflex
@@ -489,24 +489,25 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
         drift_n: 0.5
         drift_time_constant_s: 2.0
         stiffening_per_m: 20.0    # K doubles at 5 cm error
-        max_stiffness_factor: 3.0
+        max_stiffness_factor: 2.0
         persistence_time_s: 1.0   # pushes harder while an error persists (friction, a wrong assistance)
+        persistence_ratio: 4.0    # ... by at most 4× the spring force, fading as the error closes
         visual_time_constant_s: 0.3
         max_force_n: 60.0
         weight_feedforward: 1.0
       firm:                       # co-contracted, quicker
-        stiffness_n_per_m: 600.0
-        damping_ns_per_m: 60.0
+        stiffness_n_per_m: 500.0
+        damping_ns_per_m: 100.0
         speed_scale: 1.3
         force_noise_n: 0.4
-        reaction_delay_s: 0.06
+        reaction_delay_s: 0.05
         tremor_n: 0.4
         stiffening_per_m: 30.0
       gentle:                     # compliant, slower, visual delay
         stiffness_n_per_m: 180.0
-        damping_ns_per_m: 30.0
+        damping_ns_per_m: 60.0
         speed_scale: 0.75
         force_noise_n: 0.2
-        reaction_delay_s: 0.12
+        reaction_delay_s: 0.1
         tremor_n: 0.5
         stiffening_per_m: 15.0

@@ -222,7 +222,7 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
       stick_velocity_m_per_s: 0.002
     phases: 8                     # transportation/positioning, half each, randomly ordered per seed
     transportation_distance_m: [0.12, 0.22]   # long moves
-    positioning_distance_m: [0.005, 0.03]     # short precise moves
+    positioning_distance_m: [0.01, 0.04]      # short precise moves (≥ 1 cm: the operator breaks the object away)
     transportation_s: [1.5, 2.5]
     positioning_s: [1.2, 2.0]
     travel_limit_m: 0.25          # goals within ±0.25 m of home (joint ±0.5 m, workspace ±0.3 m)
@@ -234,7 +234,7 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
     profiles:
       nominal:
         stiffness_n_per_m: 150.0
-        damping_ns_per_m: 25.0
+        damping_ns_per_m: 60.0
         speed_scale: 1.0
         force_noise_n: 0.3
         reaction_delay_s: 0.04
@@ -245,26 +245,29 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
         stiffening_per_m: 20.0
         max_stiffness_factor: 2.0
         persistence_time_s: 0.5   # builds the 14.7 N break-away force on short moves
+        persistence_ratio: 8.0    # 1 cm error: up to ~15 N in total
         visual_time_constant_s: 0.3
         max_force_n: 60.0
         weight_feedforward: 0.0   # horizontal axis: no weight to carry
       firm:
         stiffness_n_per_m: 250.0
-        damping_ns_per_m: 35.0
+        damping_ns_per_m: 70.0
         speed_scale: 1.3
         force_noise_n: 0.4
         reaction_delay_s: 0.03
         tremor_n: 0.4
         max_stiffness_factor: 2.0
         persistence_time_s: 0.4
+        persistence_ratio: 8.0
         weight_feedforward: 0.0
       gentle:
         stiffness_n_per_m: 100.0
-        damping_ns_per_m: 20.0
+        damping_ns_per_m: 55.0
         speed_scale: 0.75
         force_noise_n: 0.2
         reaction_delay_s: 0.06
         tremor_n: 0.5
         max_stiffness_factor: 2.0
         persistence_time_s: 0.7
+        persistence_ratio: 8.0
         weight_feedforward: 0.0

@@ -234,6 +234,7 @@ void load_profile(MapReader& m, OperatorProfile& p) {
   m.get("stiffening_per_m", p.stiffening_per_m, Range::closed(0.0, 1000.0));
   m.get("max_stiffness_factor", p.max_stiffness_factor, Range::closed(1.0, 20.0));
   m.get("persistence_time_s", p.persistence_time_s, Range::closed(0.0, 100.0));
+  m.get("persistence_ratio", p.persistence_ratio, Range::closed(0.0, 50.0));
   m.get("visual_time_constant_s", p.visual_time_constant_s, Range::open_closed(0.0, 10.0));
   m.get("max_force_n", p.max_force_n, Range::open_closed(0.0, 300.0));
   m.get("weight_feedforward", p.weight_feedforward, Range::closed(0.0, 2.0));
@@ -253,6 +254,7 @@ void write_profile(YamlWriter& w, const OperatorProfile& p) {
   w.value("stiffening_per_m", number(p.stiffening_per_m), "1/m, [0, 1000]");
   w.value("max_stiffness_factor", number(p.max_stiffness_factor), "[1, 20]");
   w.value("persistence_time_s", number(p.persistence_time_s), "T_p, s, [0, 100]; 0 = off");
+  w.value("persistence_ratio", number(p.persistence_ratio), "|f_p| <= ratio K_e |e|, [0, 50]");
   w.value("visual_time_constant_s", number(p.visual_time_constant_s), "s, (0, 10]");
   w.value("max_force_n", number(p.max_force_n), "N, (0, 300]");
   w.value("weight_feedforward", number(p.weight_feedforward), "[0, 2]");

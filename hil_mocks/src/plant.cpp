@@ -248,7 +248,9 @@ void Plant::Impl::check_reachable(const Vector3d& slave_point, const char* what)
     }
     for (int k = 0; k < 3; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      if (std::abs(p[k] - w.center_m[i]) > w.half_extent_m[i] - kMargin) return false;
+      // Thin boxes (a 1-DOF axis) get a proportionally thinner margin.
+      const double margin = std::min(kMargin, 0.5 * w.half_extent_m[i]);
+      if (std::abs(p[k] - w.center_m[i]) > w.half_extent_m[i] - margin) return false;
     }
     return true;
   };

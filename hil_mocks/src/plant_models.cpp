@@ -146,6 +146,12 @@ Eigen::Vector3d OperatorModel::step(const Eigen::Vector3d& reference,
   stiffness_ = profile_.stiffness_n_per_m * factor;
   if (profile_.persistence_time_s > 0.0) {
     persistence_ += (period_s_ / profile_.persistence_time_s) * stiffness_ * error_;
+    for (int k = 0; k < 3; ++k) {
+      // Conditional integration: never against the error, at most ratio × the spring force.
+      const double bound = profile_.persistence_ratio * stiffness_ * std::abs(error_[k]);
+      if (persistence_[k] * error_[k] < 0.0) persistence_[k] = 0.0;
+      persistence_[k] = std::clamp(persistence_[k], -bound, bound);
+    }
     const double limit = 0.5 * profile_.max_force_n;
     const double p = persistence_.norm();
     if (p > limit) persistence_ *= limit / p;

@@ -168,12 +168,12 @@ TEST(ConfigLoader, UnknownNestedKey) {
 TEST(ConfigLoader, UnknownTopLevelKey) {
   const auto file = data_file("unknown_key_top.yaml");
   const ConfigError e = single_error(file);
-  EXPECT_EQ(
-      std::string(e.what()),
-      file.string() +
-          ":3:1: agreemnt: expected one of the keys scenario, recognition, agreement, "
-          "control, devices, safety, runtime, can, ipc, got unknown key 'agreemnt' (did you mean "
-          "'agreement'?)");
+  EXPECT_EQ(std::string(e.what()),
+            file.string() +
+                ":3:1: agreemnt: expected one of the keys scenario, recognition, agreement, "
+                "control, devices, safety, runtime, can, ipc, simulation, got unknown key "
+                "'agreemnt' (did you mean "
+                "'agreement'?)");
 }
 
 TEST(ConfigLoader, WrongType) {
@@ -273,9 +273,10 @@ TEST(ConfigLoader, ScenarioIsRequired) {
                           "sliding_object_1dof, got nothing (required key is missing)"));
   EXPECT_THAT(
       inline_errors("- a\n"),
-      ElementsAre("inline.yaml:1:1: expected a map with the sections scenario, "
-                  "recognition, agreement, control, devices, safety, runtime, can, ipc, got a "
-                  "sequence of 1 element"));
+      ElementsAre(
+          "inline.yaml:1:1: expected a map with the sections scenario, "
+          "recognition, agreement, control, devices, safety, runtime, can, ipc, simulation, got a "
+          "sequence of 1 element"));
 }
 
 TEST(ConfigLoader, PerSignalListsMustMatchTheSignalCount) {

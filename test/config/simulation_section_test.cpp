@@ -29,7 +29,7 @@ TEST(ConfigSimulation, ShippedConfigsHaveTheirScenarioAndThreeProfiles) {
   EXPECT_EQ(hd.simulation.selected_profile()->name, "nominal");
   ASSERT_EQ(hd.simulation.operator_model.profiles.size(), 3U);
   EXPECT_EQ(hd.simulation.operator_model.profiles[1].name, "firm");
-  EXPECT_EQ(hd.simulation.operator_model.profiles[1].stiffness_n_per_m, 600.0);
+  EXPECT_EQ(hd.simulation.operator_model.profiles[1].stiffness_n_per_m, 500.0);
   EXPECT_EQ(hd.simulation.operator_model.profiles[2].name, "gentle");
 
   const Configuration so = load_configuration(shipped_config("sliding_object_1dof.yaml"));
@@ -69,7 +69,7 @@ TEST(ConfigSimulation, ProfilesStartFromTheBuiltInsAndOverride) {
   ASSERT_EQ(profiles.size(), 4U);
   EXPECT_EQ(profiles[1].name, "firm");
   EXPECT_EQ(profiles[1].reaction_delay_s, 0.2);
-  EXPECT_EQ(profiles[1].stiffness_n_per_m, 600.0);  // built-in firm, not overridden
+  EXPECT_EQ(profiles[1].stiffness_n_per_m, 500.0);  // built-in firm, not overridden
   EXPECT_EQ(profiles[3].name, "tired");
   EXPECT_EQ(profiles[3].speed_scale, 0.5);
   EXPECT_EQ(profiles[3].stiffness_n_per_m, 300.0);  // from nominal

@@ -31,20 +31,39 @@ TEST(StickSlipFriction, HoldsUpToTheStaticLimitThenSlidesAtTheKineticForce) {
   StickSlipFriction<1> f(oir_friction());
   const double normal = 3.0 * 9.81;  // N = m g of the 3 kg object
   f.reset({0.0});
-  // Creep forward at 1 mm/s: the stick spring loads up to μs N = 14.7 N (2.94 mm), no more.
+  // Creep forward at 5 mm/s: the stick spring loads up to μs N = 14.7 N (2.94 mm), then the
+  // contact breaks away and slides at μk N = 5.9 N.
   double x = 0.0;
   double peak = 0.0;
   std::vector<double> forces;
-  for (int i = 0; i < 6000; ++i) {
-    x += 1e-3 * kPeriod;
-    const double force = f.update({x}, {1e-3}, normal)[0];
+  for (int i = 0; i < 2000; ++i) {
+    x += 5e-3 * kPeriod;
+    const double force = f.update({x}, {5e-3}, normal)[0];
     forces.push_back(force);
     peak = std::max(peak, -force);
   }
   EXPECT_NEAR(peak, 0.5 * normal, 0.5 * normal * 0.01);
   // Before the break-away the force is the spring's, opposing the displacement.
-  EXPECT_NEAR(forces[1000], -5000.0 * 1e-3, 1e-9);
+  EXPECT_NEAR(forces[99], -5000.0 * 100 * 5e-6, 1e-9);
+  EXPECT_NEAR(forces.back(), -0.2 * normal, 1e-9);
   EXPECT_EQ(f.break_aways(), 1U);
+}
+
+TEST(StickSlipFriction, CreepingSlowerThanTheStickVelocityIsStickSlip) {
+  StickSlipFriction<1> f(oir_friction());
+  const double normal = 3.0 * 9.81;
+  f.reset({0.0});
+  // At 1 mm/s (< stick_velocity 2 mm/s) every slip sticks again at once: the force saw-tooths
+  // between μk N and μs N.
+  double x = 0.0;
+  double low = 1e9;
+  for (int i = 0; i < 20000; ++i) {
+    x += 1e-3 * kPeriod;
+    const double force = -f.update({x}, {1e-3}, normal)[0];
+    if (i > 5000) low = std::min(low, force);
+  }
+  EXPECT_GE(f.break_aways(), 3U);
+  EXPECT_NEAR(low, 0.2 * normal, 0.05);
 }
 
 TEST(StickSlipFriction, SlidingIsKineticPlusViscousOpposingTheVelocity) {
@@ -75,7 +94,7 @@ TEST(StickSlipFriction, SticksAgainWhenSlowWithAContinuousForce) {
   f.reset({0.0});
   double x = 0.0;
   double sliding = 0.0;
-  for (int i = 0; i < 50; ++i) {
+  for (int i = 0; i < 200; ++i) {
     x += 0.05 * kPeriod;
     sliding = f.update({x}, {0.05}, normal)[0];
   }
@@ -267,7 +286,7 @@ TEST(OperatorModel, StiffeningGrowsTheForceFasterThanTheErrorAndIsBounded) {
   auto p = quiet_profile();
   p.damping_ns_per_m = 0.0;
   p.reaction_delay_s = 0.0;
-  p.max_force_n = 300.0;
+  p.max_force_n = 1000.0;  // out of the way of the stiffness law
   const auto force_at = [&](double error) {
     OperatorModel op(p, kPeriod, 6);
     op.reset(Vector3d::Zero(), Vector3d::Zero());
@@ -306,6 +325,7 @@ TEST(OperatorModel, PersistencePushesHarderWhileTheErrorStaysAndIsBounded) {
   auto p = quiet_profile();
   p.reaction_delay_s = 0.0;
   p.persistence_time_s = 0.5;
+  p.persistence_ratio = 50.0;  // out of the way: the strength bound acts
   p.max_force_n = 60.0;
   OperatorModel op(p, kPeriod, 9);
   op.reset(Vector3d::Zero(), Vector3d::Zero());
@@ -320,6 +340,31 @@ TEST(OperatorModel, PersistencePushesHarderWhileTheErrorStaysAndIsBounded) {
   EXPECT_GT(fx[999], fx[0] + 5.0);                   // + K e · 1 s / T_p
   EXPECT_NEAR(op.persistence().norm(), 30.0, 1e-9);  // bounded at max_force / 2
   EXPECT_NEAR(fx.back(), k * 0.01 + 30.0, 1e-9);
+}
+
+TEST(OperatorModel, PersistenceFadesAsTheErrorClosesAndNeverPushesAgainstIt) {
+  auto p = quiet_profile();
+  p.reaction_delay_s = 0.0;
+  p.persistence_time_s = 0.2;
+  p.persistence_ratio = 4.0;
+  p.max_force_n = 200.0;  // out of the way of the ratio bound
+  OperatorModel op(p, kPeriod, 12);
+  op.reset(Vector3d::Zero(), Vector3d::Zero());
+  const auto step = [&](double error) {
+    (void)op.step(Vector3d(error, 0, 0), Vector3d::Zero(), Vector3d::Zero(), Vector3d::Zero(),
+                  Vector3d::Zero());
+    return op.persistence().x();
+  };
+  for (int i = 0; i < 3000; ++i) step(0.02);  // a stuck object 2 cm short
+  const double stuck = step(0.02);
+  EXPECT_NEAR(stuck, 4.0 * op.stiffness() * 0.02, 1e-9);
+  // It breaks away: 5 mm short now, the push is at most 4 × K_e · 5 mm.
+  const double moving = step(0.005);
+  EXPECT_NEAR(moving, 4.0 * op.stiffness() * 0.005, 1e-9);
+  // Past the goal: no push onwards.
+  const double past = step(-0.001);
+  EXPECT_LE(past, 0.0);
+  EXPECT_GE(past, -4.0 * op.stiffness() * 0.001);
 }
 
 TEST(OperatorModel, TheForceIsBoundedByTheOperatorsStrength) {

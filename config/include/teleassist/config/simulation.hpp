@@ -91,7 +91,7 @@ struct SlidingObjectSimulationParameters {
   FrictionParameters friction;  // OIR §3: μs 0.5, μk 0.2, μv 0
   int phases = 8;  // transportation/positioning phases, randomly concatenated; [1, 1000]
   UniformRange transportation_distance_m{0.12, 0.22};  // long moves; > 0
-  UniformRange positioning_distance_m{0.005, 0.03};    // short precise moves; > 0
+  UniformRange positioning_distance_m{0.01, 0.04};     // short precise moves; > 0
   UniformRange transportation_s{1.5, 2.5};
   UniformRange positioning_s{1.2, 2.0};
   double travel_limit_m = 0.25;  // |goal − home| along the axis; > 0, inside joint + workspace
@@ -102,11 +102,12 @@ struct SlidingObjectSimulationParameters {
 
 // One operator parameter set. f_h = K(e)(x_ref − x_m(t−τ)) + D(ẋ_ref − ẋ_m(t−τ)) + f_p + f_ff
 // + noise, K(e) = K·min(1 + stiffening·|e|, max_stiffness_factor), ḟ_p = K(e)·e / T_p (the
-// operator pushes harder while an error persists; |f_p| ≤ max_force_n / 2).
+// operator pushes harder while an error persists; |f_p| ≤ max_force_n / 2 and per axis
+// ≤ persistence_ratio·K(e)|e|).
 struct OperatorProfile {
   std::string name;
   double stiffness_n_per_m = 300.0;  // K; (0, 5000]
-  double damping_ns_per_m = 40.0;    // D; [0, 500]
+  double damping_ns_per_m = 80.0;    // D; [0, 500]
   double speed_scale = 1.0;          // phase motion times ÷ this; [0.2, 5]
   double force_noise_n = 0.3;        // white force noise, σ per sample; [0, 20]
   double reaction_delay_s = 0.08;    // τ; [0, 0.5]
@@ -115,8 +116,12 @@ struct OperatorProfile {
   double drift_n = 0.5;  // slow random-walk force (σ of the stationary process); [0, 20]
   double drift_time_constant_s = 2.0;  // (0, 100]
   double stiffening_per_m = 20.0;      // K grows by this × |e| (1/m); [0, 1000]
-  double max_stiffness_factor = 3.0;   // bound of K(e)/K; [1, 20]
+  double max_stiffness_factor = 2.0;   // bound of K(e)/K; [1, 20]
   double persistence_time_s = 1.0;     // T_p; 0 = no build-up; [0, 100]
+  // Bound of the build-up per axis relative to the spring force, |f_p| ≤ ratio·K_e|e| (and
+  // never against e): the push fades as the error closes, so a breaking-away object is not
+  // shot past its goal by a wound-up push; [0, 50].
+  double persistence_ratio = 4.0;
   // The operator watches the slave: the master reference is shifted by the master–slave offset
   // (CA scales the slave's velocity), low-passed with this time constant; (0, 10].
   double visual_time_constant_s = 0.3;

@@ -156,7 +156,8 @@ class TremorFilter {
 // The operator's arm as an impedance around the reference [DESIGN §8]:
 //   e   = x_ref − x_m(t − τ)
 //   K_e = K · min(1 + stiffening·|e|, max_stiffness_factor)      (co-contraction as e grows)
-//   f_p += h K_e e / T_p, |f_p| ≤ max force / 2        (pushing harder while the error persists)
+//   f_p += h K_e e / T_p, |f_p| ≤ max force / 2,       (pushing harder while the error persists,
+//         per axis 0 ≤ f_p·sign(e) ≤ ratio·K_e|e|       fading as the error closes)
 //   f_h = K_e e + D (ẋ_ref − ẋ_m(t − τ)) + f_p + f_ff + tremor + drift + noise,  |f_h| ≤ max force
 // τ is a preallocated ring buffer of the master's position/velocity, one entry per period. The
 // drift is an Ornstein-Uhlenbeck process (σ drift_n, time constant drift_time_constant_s); the
