@@ -321,6 +321,13 @@ int run(const Args& a) {
     std::printf("teleassist-hil: %llu cycles, %llu missed periods, %llu candump frames dropped\n",
                 static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(overruns),
                 static_cast<unsigned long long>(dropped));
+    if (plant) {
+      const auto& o = host.plant_outputs();
+      std::printf("teleassist-hil: scenario %s, %s (operator %s), last phase %d/%zu\n",
+                  std::string(teleassist::config::to_string(plant->scenario())).c_str(),
+                  plant->finished() ? "finished" : "not finished",
+                  plant->operator_profile().name.c_str(), o.phase_index + 1, plant->phase_count());
+    }
   }
   if (!a.keep_shm && !others) {
     // Our endpoints detach when `host` is destroyed; nobody else is attached, so the names go.

@@ -158,8 +158,9 @@ void HilNodeHost::step(std::int64_t now_ns) noexcept {
   }
   const double t_s = static_cast<double>(now_ns - start_ns_) * 1e-9;
   for (auto& b : buses_) b->router->receive_all(now_ns);
-  // The plant: the drives' servos advance inside their on_cycle; the sensors read the full
-  // plant at the measured joints, or the scripted profile.
+  // The plant: the drives' servos advance inside their on_cycle (in transmit_all); the sensors
+  // read the full plant at the joints measured at the start of this tick (1 ms older than the
+  // TPDOs of this tick, like a sensor sampled at the SYNC), or the scripted profile.
   if (plant_ != nullptr) {
     for (const auto& d : drives_) {
       if (d.joint >= rt_core::kMaxCycleJoints) continue;

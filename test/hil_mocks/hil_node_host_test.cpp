@@ -14,6 +14,7 @@
 #include <memory>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "alloc_counter.hpp"
 #include "hil_controller.hpp"
@@ -419,6 +420,78 @@ TEST(HilFault, AnUnknownBusTouchesNothing) {
   LockStep s(mem_config());
   EXPECT_EQ(apply_hil_fault(s.host.operator*(), HilFault{HilFaultKind::bus_off, "nope", 0.0}), 0U);
   EXPECT_EQ(apply_hil_fault(*s.host, HilFault{HilFaultKind::jr3_silence, "", 0.0}), 2U);
+}
+
+}  // namespace
+}  // namespace teleassist::hil_mocks
+
+// ---------------------------------------------------------------------------------------------
+// The full plant (HilNodeHostOptions::plant)
+
+namespace teleassist::hil_mocks {
+namespace {
+
+TEST(HilNodeHostPlant, FeedsTheMeasuredJointsToThePlantAndItsWrenchToTheSensors) {
+  const auto c = mem_config();
+  Plant plant(c, 3);
+  HilNodeHostOptions o;
+  o.plant = &plant;
+  LockStep s(c, o);
+  s.start();
+  for (int i = 0; i < 1500; ++i) s.cycle();
+  // The plant sees the joints as the drives measure them at the start of the tick (their
+  // servos advance afterwards, in on_cycle, as the TPDOs are sent).
+  std::vector<double> measured;
+  for (std::size_t d = 0; d < s.host->drive_count(); ++d) {
+    measured.push_back(s.host->drive(d).position());
+  }
+  s.cycle();
+  const PlantOutputs& out = s.host->plant_outputs();
+  for (std::size_t d = 0; d < s.host->drive_count(); ++d) {
+    // 1-DOF: the tool moves along base x.
+    const double tool_x = c.can.drives[d].device == config::DeviceRole::master
+                              ? out.master_position_m[0]
+                              : out.slave_position_m[0];
+    EXPECT_NEAR(tool_x, measured[d], 1e-12);
+  }
+  EXPECT_NE(out.master_position_m[0], 0.0);  // the target sine moved it
+  // Every sensor is loaded with the plant's wrench of its device, not the scripted profile.
+  for (std::size_t j = 0; j < s.host->jr3_count(); ++j) {
+    const std::size_t device = c.can.jr3[j].device == config::DeviceRole::master
+                                   ? rt_core::kMasterDevice
+                                   : rt_core::kSlaveDevice;
+    EXPECT_EQ(s.host->jr3_load(j).force_n, out.sensor_wrench[device].force_n);
+    EXPECT_EQ(s.host->jr3_load(j).moment_nm, out.sensor_wrench[device].moment_nm);
+  }
+  EXPECT_EQ(out.operator_input.deadman_pressed, 1);
+  EXPECT_EQ(out.operator_input.gripper_closed, 1);
+}
+
+TEST(HilNodeHostPlant, TheTickWithThePlantAllocatesNothing) {
+  const auto c = mem_config();
+  Plant plant(c, 4);
+  HilNodeHostOptions o;
+  o.plant = &plant;
+  LockStep s(c, o);
+  s.start();
+  std::size_t allocations = 0;
+  for (int i = 0; i < 1500; ++i) {
+    s.clock.advance_ns(kCycleNs);
+    const std::int64_t now = s.clock.now_ns();
+    s.ctl->cycle(now, [&] { s.ctl->drive_step([&](std::size_t k) { return s.target(k); }); });
+    const test::AllocationCounter counter;
+    s.host->step(now);
+    allocations += counter.count();
+  }
+  EXPECT_EQ(allocations, 0U);
+  EXPECT_GE(s.host->plant_outputs().phase_index, 0);  // into the first phase (after 1 s)
+}
+
+TEST(HilNodeHostPlant, WithoutAPlantTheOutputsStayDefault) {
+  LockStep s(mem_config());
+  s.start();
+  EXPECT_EQ(s.host->plant_outputs().phase_index, -1);
+  EXPECT_EQ(s.host->plant_outputs().ground_truth_task, ipc::kNoLabel);
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -21,6 +22,7 @@
 #include "hil_controller.hpp"
 #include "hil_process_fixture.hpp"
 #include "teleassist/drivers/shm_can_port.hpp"
+#include "teleassist/ipc/dds.hpp"
 
 namespace teleassist::hil_mocks {
 namespace {
@@ -140,6 +142,67 @@ TEST_F(HilProcess, SigintEndsTheRunCleanly) {
   EXPECT_NE(slurp(dir_ / "hil.out").find("teleassist-hil: "), std::string::npos);
 }
 
+class HilScenarioProcess : public test::HilProcessFixture {
+ protected:
+  // The 1-DOF scenario shortened to one phase, so that --until-finished ends the run soon.
+  void SetUp() override {
+    prepare("hilsc", "hil.yaml",
+            {{"phases: 8", "phases: 1"},
+             {"start_delay_s: 1.0", "start_delay_s: 0.3"},
+             {"end_rest_s: 1.0", "end_rest_s: 0.2"},
+             {"settle_s: 0.8", "settle_s: 0.2"},
+             {"transportation_s: [1.5, 2.5]", "transportation_s: [0.5, 0.6]"},
+             {"positioning_s: [1.2, 2.0]", "positioning_s: [0.5, 0.6]"},
+             // A domain of its own, so that other DDS tests on this host do not cross-talk.
+             {"domain_id: 0", "domain_id: " + std::to_string(100 + ::getpid() % 100)}});
+  }
+};
+
+TEST_F(HilScenarioProcess, PublishesTheOperatorInputOverDds) {
+  const auto cfg = config::load_configuration(config_);
+  ipc::dds::Domain domain(static_cast<std::uint32_t>(cfg.ipc.dds.domain_id), cfg.ipc.dds.profile);
+  ipc::dds::Participant participant(domain);
+  std::mutex mutex;
+  std::vector<ipc::OperatorInput> received;
+  ipc::dds::Subscription<ipc::OperatorInput> sub(participant, [&](const ipc::OperatorInput& m) {
+    const std::lock_guard lock(mutex);
+    received.push_back(m);
+  });
+  spawn_hil({"--duration", "60", "--until-finished", "--operator", "gentle"});
+  EXPECT_EQ(wait_child(), 0) << slurp(dir_ / "hil.err");
+  const std::lock_guard lock(mutex);
+  ASSERT_FALSE(received.empty());
+  // Deadman held and gripper closed throughout (1-DOF: the object is held); the ground truth
+  // of the single phase arrives (published on change, so none is lost to the 100 ms period).
+  bool saw_phase = false;
+  for (const auto& m : received) {
+    EXPECT_EQ(m.deadman_pressed, 1);
+    EXPECT_EQ(m.gripper_closed, 1);
+    saw_phase = saw_phase || m.ground_truth_task != ipc::kNoLabel;
+  }
+  EXPECT_TRUE(saw_phase);
+}
+
+TEST_F(HilScenarioProcess, RunsTheScenarioPlantUntilFinishedAndPrintsThePhase) {
+  spawn_hil({"--duration", "60", "--until-finished", "--operator", "firm", "--verbose"});
+  EXPECT_EQ(wait_child(), 0) << slurp(dir_ / "hil.err");
+  const std::string out = slurp(dir_ / "hil.out");
+  EXPECT_NE(out.find("| phase "), std::string::npos) << out;
+  EXPECT_NE(out.find("truth="), std::string::npos) << out;
+  EXPECT_NE(out.find("teleassist-hil: scenario sliding_object_1dof, finished (operator firm), "
+                     "last phase 0/1"),
+            std::string::npos)
+      << out;
+}
+
+TEST_F(HilScenarioProcess, PushOptionsSelectTheScriptedPlant) {
+  spawn_hil({"--duration", "1.5", "--push-amplitude", "0", "--verbose"});
+  EXPECT_EQ(wait_child(), 0) << slurp(dir_ / "hil.err");
+  const std::string out = slurp(dir_ / "hil.out");
+  EXPECT_EQ(out.find("scenario"), std::string::npos) << out;
+  EXPECT_NE(out.find("teleassist-hil: "), std::string::npos) << out;
+}
+
 TEST_F(HilProcess, BadArgumentsExitTwoNamingTheProblem) {
   const std::string hil = TELEASSIST_HIL;
   struct Case {
@@ -158,6 +221,15 @@ TEST_F(HilProcess, BadArgumentsExitTwoNamingTheProblem) {
       {"--config " + config_.string() + " --inject melt@1", "--inject: expected a fault kind"},
       {"--config " + config_.string() + " --inject bus-off:nope@1", "--inject: expected a bus of"},
       {"--config " + config_.string() + " --push-amplitude -3", "push_amplitude_n"},
+      {"--config " + config_.string() + " --plant bogus",
+       "--plant: expected scripted or scenario, got 'bogus'"},
+      {"--config " + config_.string() + " --operator sleepy",
+       "operator profile 'sleepy' is not in simulation.operator.profiles (nominal, firm, "
+       "gentle)"},
+      {"--config " + config_.string() + " --plant scripted --operator firm",
+       "--operator and --until-finished need the scenario plant"},
+      {"--config " + config_.string() + " --push-amplitude 0 --until-finished",
+       "--operator and --until-finished need the scenario plant"},
   };
   for (const auto& c : cases) {
     const Result r = run(hil + " " + c.args);
