@@ -10,4 +10,5 @@ target_compile_definitions(teleassist_hil_mocks PRIVATE
 # teleassist-hil: the simulated nodes of a configuration on its shm: buses at 1 kHz (docs/hil.md).
 add_executable(teleassist-hil app/teleassist_hil_main.cpp)
 target_link_libraries(teleassist-hil PRIVATE teleassist::hil_mocks teleassist::config
+  teleassist::ipc teleassist::ipc_dds
   teleassist_warnings CLI11::CLI11 fmt::fmt Threads::Threads)
