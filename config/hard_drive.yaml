@@ -470,7 +470,7 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
         stick_velocity_m_per_s: 0.002
     timing:                       # [min, max] s of each phase's motion (÷ speed_scale), uniform per trial
       pull_out_s: [2.5, 4.0]      # CT
-      carry_s: [3.0, 4.5]         # CA (both carries)
+      carry_s: [4.0, 5.5]         # CA (both carries)
       swap_s: [2.0, 3.0]          # idle: release, grasp the new one
       insert_s: [2.5, 4.0]        # CT
       align_s: [1.5, 2.5]         # CP

@@ -302,6 +302,9 @@ void Plant::Impl::build_hard_drive(std::mt19937_64& rng) {
   const double speed = profile.speed_scale;
   const Vector3d pulled = slot_inserted + slot_axis * (slot.length_m - 0.01);  // still on the rails
   const Vector3d clear = slot_inserted + slot_axis * (slot.length_m + 0.03);   // free, aligned
+  // The carry back ends with the drive's front on the rails, so that the insertion (CT) starts
+  // with the rails carrying the weight, as the pull-out ended (the task boundary of §3.1).
+  const Vector3d engaged = slot_inserted + slot_axis * (slot.length_m - 0.015);
   const Vector3d lift = up * hd.lift_height_m;
   const Vector3d connector = slot_inserted + slot_axis * slot.connector_length_m;
   const double lateral = std::uniform_real_distribution<double>(-0.6, 0.6)(rng) * slot.clearance_m;
@@ -343,8 +346,9 @@ void Plant::Impl::build_hard_drive(std::mt19937_64& rng) {
   {
     auto p = phase(ipc::TaskId::carrying, "carry_back", hd.carry_s);
     p.add(exchange + lift, 0.25);
-    p.add(clear + lift, 0.65);
-    p.add(clear, 1.0);
+    p.add(clear + lift, 0.6);
+    p.add(clear, 0.8);
+    p.add(engaged, 1.0);
     phases.push_back(p);
   }
   {

@@ -567,6 +567,43 @@ TEST(PlantClosedLoop, EveryProfileMovesTheSlidingObjectToItsGoalsStably) {
   }
 }
 
+TEST(PlantClosedLoop, TheHardDriveExchangeCompletesUnderTheRightAssistance) {
+  // A perfect classifier: the assistance of each phase's ground truth (CT, CP, CA; idle none),
+  // through all seven phases of §3.1. The broken drive comes out, the new one goes back in and
+  // is released in the slot, with forces and speeds well inside the safety limits.
+  Loop loop("hard_drive.yaml");
+  double max_force = 0.0;
+  std::uint8_t task = ipc::kNoLabel;
+  for (double t = 0.0; t < loop.plant.nominal_duration_s() + 0.01; t += kPeriod) {
+    Vector3d scale = Vector3d::Ones();
+    double mass = 12.0;
+    double damping = 70.0;
+    if (task == static_cast<std::uint8_t>(ipc::TaskId::transportation)) {
+      scale = {1, 1, 0.1};
+      damping = 100.0;
+    } else if (task == static_cast<std::uint8_t>(ipc::TaskId::positioning)) {
+      scale = {2, 2, 0.1};
+      damping = 100.0;
+    } else if (task == static_cast<std::uint8_t>(ipc::TaskId::carrying)) {
+      mass = 10.0;
+      damping = 20.0;
+    }
+    loop.tick(t, scale, mass, damping);
+    task = loop.out.ground_truth_task;
+    max_force = std::max(max_force, vec(loop.out.human_force_n).norm());
+  }
+  const auto& o = loop.out;
+  EXPECT_TRUE(o.finished);
+  EXPECT_TRUE(o.in_slot);
+  EXPECT_FALSE(o.grasped);
+  const Vector3d inserted = vec(loop.plant.home_tool_position(1)) +
+                            vec(loop.c.simulation.hard_drive.slot.inserted_offset_m);
+  EXPECT_LT((vec(o.object_position_m) - inserted).norm(), 0.01);  // home, up to the stiction
+  EXPECT_GT(o.slave_position_m[2], inserted.z() + 0.02);          // the hand withdrew
+  EXPECT_LT(max_force, 40.0);                                     // safety: 150 N
+  EXPECT_LT(loop.max_speed, 0.6);                                 // safety: 1 m/s
+}
+
 // ---------------------------------------------------------------------------------------------
 // Errors and RT safety
 
@@ -656,31 +693,4 @@ TEST(PlantRt, StepAllocatesNothing) {
 }
 
 }  // namespace
-}  // namespace teleassist::hil_mocks
-namespace teleassist::hil_mocks {
-TEST(PlantDebug, DISABLED_Trace) {
-  const char* file = std::getenv("TRACE_FILE");
-  const char* prof = std::getenv("TRACE_PROFILE");
-  Loop loop(file ? file : "sliding_object_1dof.yaml", prof ? prof : "nominal");
-  const auto& adm = loop.c.control.admittance;
-  const bool one = loop.c.devices.master.kinematics.joints.size() == 1;
-  int i = 0;
-  for (double t = 0.0; t < loop.plant.nominal_duration_s(); t += kPeriod, ++i) {
-    const bool ct = !one && loop.out.ground_truth_task != 3;
-    loop.tick(t, ct ? Vector3d(1, 1, 0.1) : Vector3d::Ones(), one ? adm.mass_kg[0] : 12.0,
-              one ? adm.damping_ns_per_m[0] : (ct ? 100.0 : 20.0));
-    if (t > 12) break;
-    if (i % 50 == 0) {
-      const auto& o = loop.out;
-      std::printf(
-          "%.2f ph=%d ref=(%.3f %.3f %.3f) m=(%.3f %.3f %.3f) v=%.3f fh=(%.1f %.1f %.1f) fe=(%.1f "
-          "%.1f %.1f) g=%d s=%d\n",
-          t, o.phase_index, o.reference_position_m[0], o.reference_position_m[1],
-          o.reference_position_m[2], o.master_position_m[0], o.master_position_m[1],
-          o.master_position_m[2], loop.v.norm(), o.human_force_n[0], o.human_force_n[1],
-          o.human_force_n[2], o.environment_force_n[0], o.environment_force_n[1],
-          o.environment_force_n[2], o.grasped, o.in_slot);
-    }
-  }
-}
 }  // namespace teleassist::hil_mocks

@@ -76,7 +76,7 @@ struct HardDriveSimulationParameters {
   ExchangePlaceParameters exchange;
   // Motion time of each phase (min-jerk duration before speed_scale), s; each in (0, 60].
   UniformRange pull_out_s{2.5, 4.0};
-  UniformRange carry_s{3.0, 4.5};
+  UniformRange carry_s{4.0, 5.5};
   UniformRange swap_s{2.0, 3.0};  // release, grasp the new one (idle)
   UniformRange insert_s{2.5, 4.0};
   UniformRange align_s{1.5, 2.5};
