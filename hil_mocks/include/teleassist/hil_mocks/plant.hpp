@@ -12,7 +12,7 @@
 // rt_core::GravityCompensation, so the controller's compensation returns f (test: PlantSensor).
 // The sensor reads the force the tool exerts on it, so a force f applied to the tool reads +Rᵀf.
 //
-// RT contract: step() is noexcept and allocation-free (test: Plant.StepAllocatesNothing);
+// RT contract: step() is noexcept and allocation-free (test: PlantRt.StepAllocatesNothing);
 // construction allocates and may throw std::invalid_argument.
 
 #include <array>
