@@ -80,6 +80,7 @@ control:                          # admittance and assistance laws, DESIGN §3.2
       transportation: transportation
       positioning: positioning
       carrying: carrying
+    forced: auto                  # auto: law of the label; none or a task: fixed while grasped
     transportation:               # CT, AGR §2.2 / THMS §V-C1
       damping_ns_per_m: 30.0      # d_a on every axis
       human_force_scale: [1.0, 1.0, 0.1]   # f_az = −0.9 f_hz

@@ -80,6 +80,7 @@ control:                          # DESIGN §3.2–3.3; docs/control.md
       positioning: static_friction
       carrying: none              # no carrying task here: CA is never selected, so its values
                                   # (defaults) are not checked against M = 3 kg, D = 0
+    forced: auto                  # auto: law of the label; none or a task: fixed while grasped
     static_friction:              # OIR §3: f_a = k f_h while |ẋ| ≤ ε, else 0
       # OIR gives neither k nor ε. k = 1 halves the human force needed to break the 3 kg object
       # loose (μs·m·g = 14.7 N → 7.4 N); ε is a few times the velocity noise of a stopped device.

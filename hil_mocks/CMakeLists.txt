@@ -1,5 +1,6 @@
 # Simulated CAN nodes (JR3, CiA 402 drives), plant, operator and the HIL runners (DESIGN §8).
 teleassist_module(hil_mocks DEPS teleassist::drivers teleassist::rt_core teleassist::config
+  teleassist::classifier_service
   PRIVATE_DEPS fmt::fmt)
 
 # teleassist-hil: the simulated nodes of a configuration on its shm: buses at 1 kHz (docs/hil.md).

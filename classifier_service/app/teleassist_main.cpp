@@ -1,5 +1,5 @@
-// teleassist — the offline tool: configuration check, HMM commands and CAN capture decoding
-// (DESIGN §10).
+// teleassist — the offline tool: configuration check, HMM commands, CAN capture decoding and
+// the lock-step simulation (DESIGN §10).
 // Exit codes: 0 success, 2 bad input (arguments, configuration, model or sequence files),
 // 1 any other failure.
 
@@ -10,6 +10,7 @@
 
 #include "can_commands.hpp"
 #include "hmm_commands.hpp"
+#include "simulate_command.hpp"
 #include "teleassist/config/check_config.hpp"
 #include "teleassist/config/error.hpp"
 #include "teleassist/config/program_main.hpp"
@@ -17,8 +18,8 @@
 int main(int argc, char** argv) {
   CLI::App app{
       "teleassist: offline tool of the teleassist haptic teleoperation controller.\n"
-      "Checks configurations, trains, scores and runs the task-recognition HMMs and decodes\n"
-      "CAN captures."};
+      "Checks configurations, trains, scores and runs the task-recognition HMMs, decodes\n"
+      "CAN captures and runs lock-step simulations."};
   app.require_subcommand(1);
   app.fallthrough(false);
 
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   });
   teleassist::app::add_hmm_commands(app, run);
   teleassist::app::add_can_commands(app, run);
+  teleassist::app::add_simulate_command(app, run);
 
   return teleassist::config::run_program("teleassist", app, argc, argv,
                                          [&] { return run ? run() : 2; });

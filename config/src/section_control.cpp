@@ -184,8 +184,10 @@ void load_assistance(MapReader& m, AssistanceParameters& a, const AdmittancePara
     t->get_enum("carrying", a.task_assistance.carrying, kAssistanceLawNames);
     t->finish();
   }
+  m.get_enum("forced", a.forced, kForcedAssistanceNames);
   // The CA cross-checks only matter when some task can switch CA on (the 1-DOF scenario renders
-  // a 3 kg undamped object and never selects CA).
+  // a 3 kg undamped object and never selects CA). A forced task selects its mapped law, so it
+  // adds nothing the map does not already say.
   const auto& map = a.task_assistance;
   const bool carrying_used = map.transportation == AssistanceLaw::carrying ||
                              map.positioning == AssistanceLaw::carrying ||
@@ -260,6 +262,8 @@ void write_control(const Configuration& c, YamlWriter& w) {
   w.value("positioning", std::string(to_string(a.task_assistance.positioning)));
   w.value("carrying", std::string(to_string(a.task_assistance.carrying)));
   w.end();
+  w.value("forced", std::string(to_string(a.forced)),
+          "auto = law of the classified task; none or a task: fixed law while grasped");
   const auto constrained = [&w](std::string_view key, const ConstrainedAssistanceParameters& k) {
     w.begin(key);
     w.value("damping_ns_per_m", flow_axis_values(k.damping_ns_per_m), "d_a, Ns/m, >= 0");

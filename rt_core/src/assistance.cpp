@@ -27,6 +27,24 @@ AssistanceLaw law_for_task(classifier::Task task,
   return AssistanceLaw::none;
 }
 
+AssistanceLaw selected_law(classifier::Task task, bool grasp, config::ForcedAssistance forced,
+                           const config::TaskAssistanceParameters& map) noexcept {
+  using config::ForcedAssistance;
+  switch (forced) {
+    case ForcedAssistance::automatic:
+      return law_for_task(task, map);
+    case ForcedAssistance::transportation:
+      return grasp ? law_for_task(classifier::Task::transportation, map) : AssistanceLaw::none;
+    case ForcedAssistance::positioning:
+      return grasp ? law_for_task(classifier::Task::positioning, map) : AssistanceLaw::none;
+    case ForcedAssistance::carrying:
+      return grasp ? law_for_task(classifier::Task::carrying, map) : AssistanceLaw::none;
+    case ForcedAssistance::none:
+      break;
+  }
+  return AssistanceLaw::none;
+}
+
 // ---------------------------------------------------------------------------------------------
 
 CylindricalPotentialField::CylindricalPotentialField(

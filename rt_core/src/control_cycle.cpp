@@ -117,6 +117,7 @@ ControlCycle::ControlCycle(const config::Configuration& c, const FeatureThreshol
     : period_s_(c.scenario.sample_period_s()),
       idle_from_grasp_(c.recognition.classifier.idle_from_grasp),
       task_assistance_(c.control.assistance.task_assistance),
+      forced_assistance_(c.control.assistance.forced),
       thresholds_per_signal_(c.recognition.features.subranges - 1),
       bus_count_(c.can.buses.size()),
       devices_{Device(c.devices.master, c.devices.gravity_m_per_s2, c.control.admittance.rotation,
@@ -411,8 +412,8 @@ void ControlCycle::step(const CycleInputs& in, CycleOutputs& out) noexcept {
   const bool dc = agreement_.evaluate(blender_.active(), signals);
   const Task task = correction_.step(rank, dc);
 
-  // 4. Law → blender → assistance terms.
-  blender_.select(law_for_task(task, task_assistance_));
+  // 4. Law (the task's, or the forced one) → blender → assistance terms.
+  blender_.select(selected_law(task, grasp_, forced_assistance_, task_assistance_));
   AssistanceInputs assistance_in;
   assistance_in.human_force_n = human_force_;
   assistance_in.master_velocity_m_per_s = devices_[kMasterDevice].velocity;

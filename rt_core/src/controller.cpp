@@ -208,7 +208,14 @@ void Controller::fill_inputs(std::int64_t now, bool overrun_limit) noexcept {
     dev.wrench_cycles_since_fresh = s.wrench_valid ? s.cycles_since_pair : s.cycles_since_pair + 1;
   }
   read_label(now);
-  read_thresholds();
+  // A ThresholdUpdate is consumed only once the cycle runs: one that arrives during the start-up
+  // hold (teleassist-classifier publishes its thresholds when it attaches, the lock-step runner
+  // at tick 0) would otherwise be read and dropped, and the extraction would stay inactive.
+  if (started()) {
+    read_thresholds();
+  } else {
+    in_.thresholds.pending = false;
+  }
   read_operator();
 }
 

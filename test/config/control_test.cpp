@@ -261,6 +261,29 @@ TEST(ConfigControl, AssistanceRangesNamesAndKeys) {
                           "'mass_reduction_site' (did you mean 'mass_reduction_sites'?)"));
 }
 
+// control.assistance.forced (teleassist simulate --assistance): auto by default, the four
+// names read and written back, anything else named with the expected values.
+TEST(ConfigControl, ForcedAssistance) {
+  EXPECT_EQ(AssistanceParameters{}.forced, ForcedAssistance::automatic);
+  for (const auto& [value, name] :
+       {std::pair{ForcedAssistance::automatic, "auto"}, std::pair{ForcedAssistance::none, "none"},
+        std::pair{ForcedAssistance::transportation, "transportation"},
+        std::pair{ForcedAssistance::positioning, "positioning"},
+        std::pair{ForcedAssistance::carrying, "carrying"}}) {
+    const auto c = load_configuration_from_string(
+        std::string("scenario: {name: hard_drive}\ncontrol: {assistance: {forced: ") + name +
+            "}}\n",
+        "inline.yaml");
+    EXPECT_EQ(c.control.assistance.forced, value);
+    EXPECT_EQ(load_configuration_from_string(to_yaml(c), "again.yaml").control, c.control);
+  }
+  EXPECT_THAT(inline_errors("scenario: {name: hard_drive}\n"
+                            "control: {assistance: {forced: static_friction}}\n"),
+              ElementsAre("inline.yaml:2:32: control.assistance.forced: expected one of auto, "
+                          "none, transportation, positioning or carrying, got "
+                          "'static_friction'"));
+}
+
 TEST(ConfigControl, ErrorsInAFileNameTheFile) {
   TempDir dir;
   const auto file = dir.write("bad.yaml",

@@ -110,9 +110,24 @@ struct TaskAssistanceParameters {
                          const TaskAssistanceParameters&) = default;
 };
 
+// Experiments with a fixed assistance (`teleassist simulate --assistance`, DESIGN §10):
+// `automatic` ("auto") = the law of the classified and corrected task (normal operation);
+// otherwise the law is fixed regardless of the label: the law task_assistance maps the named
+// task to while an object is held (operator input `grasp`), none while not; `none` = never any
+// assistance. The classification, DC and the correction still run and are recorded.
+enum class ForcedAssistance { automatic, none, transportation, positioning, carrying };
+inline constexpr EnumName<ForcedAssistance> kForcedAssistanceNames[] = {
+    {ForcedAssistance::automatic, "auto"},
+    {ForcedAssistance::none, "none"},
+    {ForcedAssistance::transportation, "transportation"},
+    {ForcedAssistance::positioning, "positioning"},
+    {ForcedAssistance::carrying, "carrying"},
+};
+
 struct AssistanceParameters {
   double blend_time_s = 0.02;  // switching blend (DESIGN §3.3); [1/sample_rate_hz, 10]
   TaskAssistanceParameters task_assistance;
+  ForcedAssistance forced = ForcedAssistance::automatic;
   ConstrainedAssistanceParameters transportation{{30.0, 30.0, 30.0}, {1.0, 1.0, 0.1}};  // CT
   ConstrainedAssistanceParameters positioning{{30.0, 30.0, 30.0}, {2.0, 2.0, 0.1}};     // CP
   CarryingAssistanceParameters carrying;                                                // CA
@@ -128,6 +143,9 @@ struct ControlParameters {
 
 [[nodiscard]] constexpr std::string_view to_string(AssistanceLaw v) noexcept {
   return enum_name<AssistanceLaw>(kAssistanceLawNames, v);
+}
+[[nodiscard]] constexpr std::string_view to_string(ForcedAssistance v) noexcept {
+  return enum_name<ForcedAssistance>(kForcedAssistanceNames, v);
 }
 [[nodiscard]] constexpr std::string_view to_string(MassReductionMode v) noexcept {
   return enum_name<MassReductionMode>(kMassReductionModeNames, v);

@@ -28,6 +28,14 @@ using config::AssistanceLaw;
 [[nodiscard]] AssistanceLaw law_for_task(classifier::Task task,
                                          const config::TaskAssistanceParameters& map) noexcept;
 
+// The law the cycle selects (control.assistance.forced): `automatic` → law_for_task(task);
+// a forced task → its law while an object is held (`grasp`), none while not, whatever the label
+// says; forced `none` → none. The forced law is what experiments compare assisted and
+// unassisted runs with (teleassist simulate --assistance, docs/simulation.md).
+[[nodiscard]] AssistanceLaw selected_law(classifier::Task task, bool grasp,
+                                         config::ForcedAssistance forced,
+                                         const config::TaskAssistanceParameters& map) noexcept;
+
 // What the laws read from the current cycle.
 struct AssistanceInputs {
   Eigen::Vector3d human_force_n = Eigen::Vector3d::Zero();            // f_h, gravity-compensated

@@ -119,6 +119,7 @@ class ControlCycle {
   double period_s_;
   bool idle_from_grasp_;
   config::TaskAssistanceParameters task_assistance_;
+  config::ForcedAssistance forced_assistance_;
   std::array<config::FeatureSignal, kMaxCycleSignals> signals_{};
   int signal_count_ = 0;
   int thresholds_per_signal_ = 0;
