@@ -84,8 +84,8 @@ int run_simulate(const SimulateArgs& a) {
                                p.trial + 1, p.trials, p.simulated_s, speed);
       if (p.done && p.trial + 1 == p.trials) std::cerr << '\n';
     } else if (p.done) {
-      std::cerr << fmt::format("trial {}/{}: {:.1f} s simulated, {:.1f}x real time\n",
-                               p.trial + 1, p.trials, p.simulated_s, speed);
+      std::cerr << fmt::format("trial {}/{}: {:.1f} s simulated, {:.1f}x real time\n", p.trial + 1,
+                               p.trials, p.simulated_s, speed);
     }
   };
 
@@ -113,14 +113,13 @@ int run_simulate(const SimulateArgs& a) {
     total.labels_rejected += k.labels_rejected;
     total.events += k.events;
     total.safe_stops += k.safe_stops;
-    std::cout << fmt::format("{},{},{},{},{:.3f},{:.3f},{},{},{},{},{}\n", i, r.seed,
-                             r.recording.filename().string(), r.finished ? "yes" : "no",
-                             r.simulated_s, r.wall_s, k.labels_accepted, k.labels_rejected,
-                             k.events, k.safe_stops,
-                             k.safe_stops > 0 ? std::string(rt_core::to_string(
-                                                    static_cast<rt_core::SafetyCause>(
-                                                        k.first_cause)))
-                                              : std::string("none"));
+    std::cout << fmt::format(
+        "{},{},{},{},{:.3f},{:.3f},{},{},{},{},{}\n", i, r.seed, r.recording.filename().string(),
+        r.finished ? "yes" : "no", r.simulated_s, r.wall_s, k.labels_accepted, k.labels_rejected,
+        k.events, k.safe_stops,
+        k.safe_stops > 0
+            ? std::string(rt_core::to_string(static_cast<rt_core::SafetyCause>(k.first_cause)))
+            : std::string("none"));
   }
   std::cout << fmt::format(
       "# {} trials ({} finished), {:.1f} s simulated in {:.1f} s wall: {:.1f}x real time; "

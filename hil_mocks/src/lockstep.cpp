@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -16,6 +17,7 @@
 
 #include "teleassist/classifier_service/classifier_service.hpp"
 #include "teleassist/drivers/can_clock.hpp"
+#include "teleassist/hil_mocks/plant.hpp"
 #include "teleassist/rt_core/controller.hpp"
 #include "teleassist/rt_core/telemetry_row.hpp"
 
@@ -123,17 +125,27 @@ struct LockstepTrial::Impl {
         now(kStartNs) {
     check_options(o);
     make_classifier();
+    if (o.use_plant && configuration.simulation.present) {
+      plant = std::make_unique<Plant>(configuration, o.seed,
+                                      o.operator_profile.empty()
+                                          ? configuration.simulation.operator_model.profile
+                                          : o.operator_profile);
+    } else if (!o.operator_profile.empty()) {
+      bad("operator profile '" + o.operator_profile +
+          "': needs the scenario plant (a simulation section in the configuration)");
+    }
     HilNodeHostOptions host_options;
     host_options.profile = o.profile;
     host_options.profile.seed = o.seed;
+    host_options.plant = plant.get();
     host = std::make_unique<HilNodeHost>(configuration, clock, host_options);
     controller = std::make_unique<rt::Controller>(configuration, clock, &sink, 1024);
     telemetry = std::make_unique<ipc::SpscRingReader<rt::TelemetryRecord>>(
         controller->telemetry().reader());
     result.seed = o.seed;
-    max_ticks = static_cast<std::uint64_t>(std::ceil(o.max_duration_s * 1e9 /
-                                                     static_cast<double>(period_ns)));
-    expected_s = o.max_duration_s;
+    max_ticks = static_cast<std::uint64_t>(
+        std::ceil(o.max_duration_s * 1e9 / static_cast<double>(period_ns)));
+    expected_s = plant ? std::min(plant->nominal_duration_s(), o.max_duration_s) : o.max_duration_s;
     // Without a plant the operator is scripted: deadman held, gripper closed (so the label, not
     // the grasp rule, decides the task), no ground truth.
     scripted_operator.deadman_pressed = 1;
@@ -171,8 +183,10 @@ struct LockstepTrial::Impl {
   void step_nodes() noexcept {
     clock.set_ns(now);
     host->step(now);
-    ipc::OperatorInput op = scripted_operator;
+    // The plant's operator: deadman, gripper and the ground truth of this tick.
+    ipc::OperatorInput op = plant ? host->plant_outputs().operator_input : scripted_operator;
     op.sequence = counters.ticks;
+    if (plant && host->plant_outputs().finished) plant_finished = true;
     controller->inbox().operator_input.write(op);
   }
 
@@ -220,7 +234,7 @@ struct LockstepTrial::Impl {
       next_progress_s += options.progress_interval_s;
       report(false);
     }
-    if (counters.ticks >= max_ticks) return false;
+    if (plant_finished || counters.ticks >= max_ticks) return false;
     if (options.stop_on_safe_stop && stop_seen_ns &&
         now - *stop_seen_ns >= static_cast<std::int64_t>(options.safe_stop_tail_s * 1e9)) {
       return false;
@@ -261,6 +275,7 @@ struct LockstepTrial::Impl {
   std::int64_t now;
   std::optional<cls::ClassifierService> service;
   BufferedSink sink;
+  std::unique_ptr<Plant> plant;  // before the host: the host holds a pointer to it
   std::unique_ptr<HilNodeHost> host;
   std::unique_ptr<rt::Controller> controller;
   std::unique_ptr<ipc::SpscRingReader<rt::TelemetryRecord>> telemetry;
@@ -337,7 +352,10 @@ HilNodeHost& LockstepTrial::host() noexcept {
   return *impl_->host;
 }
 bool LockstepTrial::has_plant() const noexcept {
-  return false;
+  return impl_->plant != nullptr;
+}
+const Plant* LockstepTrial::plant() const noexcept {
+  return impl_->plant.get();
 }
 bool LockstepTrial::has_classifier() const noexcept {
   return impl_->service.has_value();

@@ -30,3 +30,7 @@ target_include_directories(bench_cycle PRIVATE ${PROJECT_SOURCE_DIR}/test/rt_cor
 target_compile_definitions(bench_cycle PRIVATE TELEASSIST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_cycle PRIVATE teleassist::rt_core teleassist::counting_allocator
   fmt::fmt teleassist_warnings)
+# Lock-step simulation speed: one trial per shipped configuration, simulated vs wall time.
+add_executable(bench_lockstep bench_lockstep.cpp)
+target_compile_definitions(bench_lockstep PRIVATE TELEASSIST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_lockstep PRIVATE teleassist::hil_mocks fmt::fmt teleassist_warnings)

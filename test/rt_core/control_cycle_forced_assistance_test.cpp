@@ -34,7 +34,7 @@ struct Forced {
     plant->in.operator_input.grasp = grasp;
     for (int k = 0; k < cycles; ++k) {
       (void)plant->cycle(*cycle);
-      laws_seen[static_cast<int>(plant->out.assistance)] = true;
+      laws_seen[static_cast<std::size_t>(plant->out.assistance)] = true;
     }
   }
   void clear() { laws_seen = {}; }
@@ -71,7 +71,7 @@ TEST(ControlCycleForcedAssistance, ForcedTaskIsConstantWhileGraspedWhateverTheLa
     f.run(Task::carrying, Task::idle, LabelStatus::stale, true, 40);
     f.run(Task::carrying, Task::idle, LabelStatus::invalid, true, 40);
     EXPECT_EQ(f.distinct_laws(), 1);
-    EXPECT_TRUE(f.laws_seen[static_cast<int>(k.law)]);
+    EXPECT_TRUE(f.laws_seen[static_cast<std::size_t>(k.law)]);
     EXPECT_EQ(f.plant->out.safety_state, SafetyState::running);
     // Released: none (after the blend), grasped again: the forced law.
     f.run(Task::transportation, Task::idle, LabelStatus::fresh, false, 30);
@@ -88,7 +88,7 @@ TEST(ControlCycleForcedAssistance, ForcedNoneNeverAssists) {
     EXPECT_EQ(f.plant->out.raw_task, t);
   }
   EXPECT_EQ(f.distinct_laws(), 1);
-  EXPECT_TRUE(f.laws_seen[static_cast<int>(AssistanceLaw::none)]);
+  EXPECT_TRUE(f.laws_seen[static_cast<std::size_t>(AssistanceLaw::none)]);
 }
 
 TEST(ControlCycleForcedAssistance, AutoFollowsTheLabel) {

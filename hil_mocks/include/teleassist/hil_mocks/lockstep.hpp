@@ -35,6 +35,7 @@
 #include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/config/parameters.hpp"
 #include "teleassist/hil_mocks/hil_node_host.hpp"
+#include "teleassist/hil_mocks/plant.hpp"
 #include "teleassist/ipc/recording.hpp"
 
 namespace teleassist::rt_core {
@@ -76,8 +77,9 @@ struct LockstepOptions {
   // lock-step run, the operator can no longer move the device.
   bool stop_on_safe_stop = true;
   double safe_stop_tail_s = 0.5;
-  // Without a plant (no simulation section, or use_plant = false): the scripted ForceProfile of
-  // HilNodeHost, deadman held, gripper closed, ground truth unknown.
+  // With a `simulation` section (and use_plant) the scenario's Plant drives the sensors and the
+  // operator input (deadman, gripper, ground truth) and ends the trial. Without: the scripted
+  // ForceProfile of HilNodeHost, deadman held, gripper closed, ground truth unknown.
   bool use_plant = true;
   ForceProfile profile;  // HilNodeHost's default 10 N push; use 0 for the undamped 1-DOF object
   ProgressCallback progress;
@@ -149,6 +151,7 @@ class LockstepTrial {
   [[nodiscard]] rt_core::Controller& controller() noexcept;
   [[nodiscard]] HilNodeHost& host() noexcept;
   [[nodiscard]] bool has_plant() const noexcept;
+  [[nodiscard]] const Plant* plant() const noexcept;  // nullptr: scripted ForceProfile
   [[nodiscard]] bool has_classifier() const noexcept;
   [[nodiscard]] const classifier::ClassifierService* classifier() const noexcept;
   [[nodiscard]] const TrialCounters& counters() noexcept;  // refreshed from the controller

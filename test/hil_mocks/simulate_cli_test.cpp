@@ -1,0 +1,119 @@
+// `teleassist simulate` as a user runs it (docs/cli.md): N readable recordings and a summary on
+// stdout; every bad option value exits 2 with a message naming the option.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "teleassist/ipc/recording.hpp"
+#include "text_files.hpp"
+
+namespace teleassist::hil_mocks {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+struct Result {
+  int exit_code;
+  std::string out;
+  std::string err;
+};
+
+class SimulateCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("teleassist_simulate_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  Result run(const std::string& args) const {
+    const fs::path out = dir_ / "stdout.txt";
+    const fs::path err = dir_ / "stderr.txt";
+    const std::string cmd = std::string(TELEASSIST_CLI) + " simulate " + args + " >" +
+                            out.string() + " 2>" + err.string() + " </dev/null";
+    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::slurp(out), test::slurp(err)};
+  }
+  [[nodiscard]] std::string config() const {
+    return std::string(TELEASSIST_SOURCE_DIR) + "/config/sliding_object_1dof.yaml";
+  }
+  // A valid command line with `extra` appended (CLI11 takes the last value of a repeated option).
+  [[nodiscard]] std::string valid(const std::string& extra = "") const {
+    return "--config " + config() + " --trials 2 --seed 9 --max-duration 2 --out " +
+           (dir_ / "out").string() + " " + extra;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(SimulateCli, WritesOneReadableRecordingPerTrialAndASummary) {
+  const Result r = run(valid("--assistance positioning --correction off"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* name : {"trial_000.csv", "trial_001.csv"}) {
+    const auto rows = ipc::read_recording(dir_ / "out" / name);
+    EXPECT_GT(rows.size(), 1000U) << name;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "trial_002.csv"));
+  const auto lines = test::lines_of(r.out);
+  ASSERT_EQ(lines.size(), 4U) << r.out;
+  EXPECT_EQ(lines[0],
+            "trial,seed,file,finished,simulated_s,wall_s,labels_accepted,labels_rejected,events,"
+            "safe_stops,first_cause");
+  EXPECT_THAT(lines[1], ::testing::StartsWith("0,9,trial_000.csv,no,2.000,"));
+  EXPECT_THAT(lines[2], ::testing::StartsWith("1,10,trial_001.csv,no,2.000,"));
+  EXPECT_THAT(lines[3], HasSubstr("# 2 trials (0 finished), 4.0 s simulated"));
+  EXPECT_THAT(lines[3], HasSubstr("x real time"));
+  EXPECT_THAT(r.err, HasSubstr("trial 2/2: 2.0 s simulated"));  // progress, not a terminal
+}
+
+TEST_F(SimulateCli, BadOptionValuesExitTwoNamingTheOption) {
+  const struct {
+    std::string args;
+    std::string message;
+  } cases[] = {
+      {valid("--assistance friction"),
+       "--assistance: expected one of auto, none, transportation, positioning, carrying, got "
+       "'friction'"},
+      {valid("--correction maybe"), "--correction: expected on or off, got 'maybe'"},
+      {valid("--trials 0"), "--trials"},
+      {valid("--trials two"), "--trials"},
+      {valid("--seed x"), "--seed"},
+      {valid("--max-duration -1"), "--max-duration: expected a number of seconds in (0, 1e6]"},
+      {valid("--max-duration 0"), "--max-duration: expected a number of seconds in (0, 1e6]"},
+      {valid("--operator sleepy"), "'sleepy'"},
+      {valid("--models " + (dir_ / "missing.yaml").string()), "missing.yaml"},
+      {"--trials 1 --seed 1 --out " + (dir_ / "o").string(), "--config"},
+      {"--config " + config() + " --seed 1 --out " + (dir_ / "o").string(), "--trials"},
+      {"--config " + config() + " --trials 1 --out " + (dir_ / "o").string(), "--seed"},
+      {"--config " + config() + " --trials 1 --seed 1", "--out"},
+      {valid().replace(valid().find(config()), config().size(), (dir_ / "nope.yaml").string()),
+       "nope.yaml"},
+  };
+  for (const auto& k : cases) {
+    SCOPED_TRACE(k.args);
+    const Result r = run(k.args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_THAT(r.err, HasSubstr(k.message));
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "trial_000.csv"));
+}
+
+TEST_F(SimulateCli, HelpNamesEveryOption) {
+  const Result r = run("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* option : {"--config", "--trials", "--seed", "--assistance", "--correction",
+                             "--models", "--operator", "--max-duration", "--out"}) {
+    EXPECT_THAT(r.out, HasSubstr(option));
+  }
+}
+
+}  // namespace
+}  // namespace teleassist::hil_mocks
