@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -23,7 +24,7 @@ namespace {
 struct SimulateArgs {
   std::string config;
   std::size_t trials = 0;
-  std::uint64_t seed = 0;
+  std::string seed;
   std::string assistance = "auto";
   std::string correction;  // empty = as configured
   std::string models;      // empty = recognition.classifier.models of the configuration
@@ -44,6 +45,17 @@ config::ForcedAssistance parse_assistance(const std::string& text) {
   bad_argument("--assistance", "one of auto, none, transportation, positioning, carrying", text);
 }
 
+// CLI11 would wrap "-1" into 2^64 − 1 for an unsigned option: parse it here, digits only.
+std::uint64_t parse_seed(const std::string& text) {
+  std::uint64_t v = 0;
+  const char* end = text.data() + text.size();
+  const auto r = std::from_chars(text.data(), end, v);
+  if (text.empty() || r.ec != std::errc{} || r.ptr != end) {
+    bad_argument("--seed", "a whole number in [0, 2^64)", text);
+  }
+  return v;
+}
+
 std::optional<bool> parse_correction(const std::string& text) {
   if (text.empty()) return std::nullopt;
   if (text == "on") return true;
@@ -52,6 +64,7 @@ std::optional<bool> parse_correction(const std::string& text) {
 }
 
 int run_simulate(const SimulateArgs& a) {
+  const std::uint64_t seed = parse_seed(a.seed);
   hil_mocks::LockstepOptions options;
   options.assistance = parse_assistance(a.assistance);
   options.correction = parse_correction(a.correction);
@@ -91,7 +104,7 @@ int run_simulate(const SimulateArgs& a) {
 
   std::vector<hil_mocks::TrialResult> results;
   try {
-    results = hil_mocks::run_trials(cfg, options, a.trials, a.seed, a.out);
+    results = hil_mocks::run_trials(cfg, options, a.trials, seed, a.out);
   } catch (const std::invalid_argument& e) {
     // What the runner rejects is this command's input (models, operator profile, options).
     throw std::invalid_argument(fmt::format("{} (config {})", e.what(), a.config));

@@ -110,8 +110,8 @@ TEST(LockstepTrial, SlidingObjectTrialLabelsEveryEventAndLosesNoRecord) {
   std::size_t with_truth = 0;
   for (std::size_t i = 1; i < r.rows.size(); ++i) {
     EXPECT_EQ(r.rows[i].cycle, r.rows[i - 1].cycle + 1);  // no record lost
-    fresh += r.rows[i].label_status == ipc::RecordedLabelStatus::fresh ? 1 : 0;
-    with_truth += r.rows[i].ground_truth != ipc::kNoLabel ? 1 : 0;
+    fresh += r.rows[i].label_status == ipc::RecordedLabelStatus::fresh ? 1U : 0U;
+    with_truth += r.rows[i].ground_truth != ipc::kNoLabel ? 1U : 0U;
   }
   EXPECT_GT(fresh, r.rows.size() / 2);
   EXPECT_GT(with_truth, r.rows.size() / 2);
@@ -142,7 +142,7 @@ TEST(LockstepTrial, ForcedAssistanceIsConstantWhileGrasped) {
   std::size_t grasped = 0;
   std::size_t labelled = 0;
   for (const auto& row : r.rows) {
-    labelled += row.label_status == ipc::RecordedLabelStatus::fresh ? 1 : 0;
+    labelled += row.label_status == ipc::RecordedLabelStatus::fresh ? 1U : 0U;
     if (!row.grasp || row.blend_weight < 1.0) continue;
     ++grasped;
     EXPECT_EQ(row.assistance, AssistanceLaw::static_friction) << "t = " << row.time_s;

@@ -45,17 +45,19 @@ class SimulateCli : public ::testing::Test {
   [[nodiscard]] std::string config() const {
     return std::string(TELEASSIST_SOURCE_DIR) + "/config/sliding_object_1dof.yaml";
   }
-  // A valid command line with `extra` appended (CLI11 takes the last value of a repeated option).
-  [[nodiscard]] std::string valid(const std::string& extra = "") const {
-    return "--config " + config() + " --trials 2 --seed 9 --max-duration 2 --out " +
-           (dir_ / "out").string() + " " + extra;
+  // A command line, valid with the defaults; each option given once.
+  [[nodiscard]] std::string line(const std::string& extra = "", const std::string& trials = "2",
+                                 const std::string& seed = "9",
+                                 const std::string& max_duration = "2") const {
+    return "--config " + config() + " --trials " + trials + " --seed " + seed + " --max-duration " +
+           max_duration + " --out " + (dir_ / "out").string() + " " + extra;
   }
 
   fs::path dir_;
 };
 
 TEST_F(SimulateCli, WritesOneReadableRecordingPerTrialAndASummary) {
-  const Result r = run(valid("--assistance positioning --correction off"));
+  const Result r = run(line("--assistance positioning --correction off"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* name : {"trial_000.csv", "trial_001.csv"}) {
     const auto rows = ipc::read_recording(dir_ / "out" / name);
@@ -79,22 +81,24 @@ TEST_F(SimulateCli, BadOptionValuesExitTwoNamingTheOption) {
     std::string args;
     std::string message;
   } cases[] = {
-      {valid("--assistance friction"),
+      {line("--assistance friction"),
        "--assistance: expected one of auto, none, transportation, positioning, carrying, got "
        "'friction'"},
-      {valid("--correction maybe"), "--correction: expected on or off, got 'maybe'"},
-      {valid("--trials 0"), "--trials"},
-      {valid("--trials two"), "--trials"},
-      {valid("--seed x"), "--seed"},
-      {valid("--max-duration -1"), "--max-duration: expected a number of seconds in (0, 1e6]"},
-      {valid("--max-duration 0"), "--max-duration: expected a number of seconds in (0, 1e6]"},
-      {valid("--operator sleepy"), "'sleepy'"},
-      {valid("--models " + (dir_ / "missing.yaml").string()), "missing.yaml"},
-      {"--trials 1 --seed 1 --out " + (dir_ / "o").string(), "--config"},
-      {"--config " + config() + " --seed 1 --out " + (dir_ / "o").string(), "--trials"},
-      {"--config " + config() + " --trials 1 --out " + (dir_ / "o").string(), "--seed"},
-      {"--config " + config() + " --trials 1 --seed 1", "--out"},
-      {valid().replace(valid().find(config()), config().size(), (dir_ / "nope.yaml").string()),
+      {line("--correction maybe"), "--correction: expected on or off, got 'maybe'"},
+      {line("", "0"), "--trials: Value 0 not in range"},
+      {line("", "two"), "Could not convert: --trials = two"},
+      {line("", "2", "x"), "--seed: expected a whole number in [0, 2^64), got 'x'"},
+      {line("", "2", "-1"), "--seed: expected a whole number in [0, 2^64), got '-1'"},
+      {line("", "2", "9", "-1"), "--max-duration: expected a number of seconds in (0, 1e6]"},
+      {line("", "2", "9", "0"), "--max-duration: expected a number of seconds in (0, 1e6]"},
+      {line("--operator sleepy"), "operator profile 'sleepy'"},
+      {line("--models " + (dir_ / "missing.yaml").string()), "missing.yaml"},
+      {"--trials 1 --seed 1 --out " + (dir_ / "o").string(), "--config is required"},
+      {"--config " + config() + " --seed 1 --out " + (dir_ / "o").string(), "--trials is required"},
+      {"--config " + config() + " --trials 1 --out " + (dir_ / "o").string(), "--seed is required"},
+      {"--config " + config() + " --trials 1 --seed 1", "--out is required"},
+      {"--config " + (dir_ / "nope.yaml").string() + " --trials 1 --seed 1 --out " +
+           (dir_ / "o").string(),
        "nope.yaml"},
   };
   for (const auto& k : cases) {
