@@ -1,8 +1,7 @@
-// teleassist — the offline tool: configuration check, HMM commands, CAN capture decoding and
-// evaluation reports (DESIGN §10).
+// teleassist — the offline tool: configuration check, HMM commands, CAN capture decoding,
+// training, the lock-step simulation and evaluation reports (DESIGN §10).
 // Exit codes: 0 success, 2 bad input (arguments, configuration, model, sequence or recording
-// files),
-// 1 any other failure.
+// files), 1 any other failure.
 
 #include <CLI/CLI.hpp>
 #include <exception>
@@ -12,6 +11,7 @@
 #include "can_commands.hpp"
 #include "hmm_commands.hpp"
 #include "report_command.hpp"
+#include "simulate_command.hpp"
 #include "teleassist/config/check_config.hpp"
 #include "teleassist/config/error.hpp"
 #include "teleassist/config/program_main.hpp"
@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "teleassist: offline tool of the teleassist haptic teleoperation controller.\n"
       "Checks configurations, trains, scores and runs the task-recognition HMMs, decodes\n"
-      "CAN captures and writes evaluation reports of recorded trials."};
+      "CAN captures, runs lock-step simulations and writes evaluation reports."};
   app.require_subcommand(1);
   app.fallthrough(false);
 
@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   teleassist::app::add_can_commands(app, run);
   teleassist::app::add_train_command(app, run);
   teleassist::app::add_report_command(app, run);
+  teleassist::app::add_simulate_command(app, run);
 
   return teleassist::config::run_program("teleassist", app, argc, argv,
                                          [&] { return run ? run() : 2; });

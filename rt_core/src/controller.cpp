@@ -219,7 +219,14 @@ void Controller::fill_inputs(std::int64_t now, bool overrun_limit) noexcept {
     dev.wrench_cycles_since_fresh = s.wrench_valid ? s.cycles_since_pair : s.cycles_since_pair + 1;
   }
   read_label(now);
-  read_thresholds();
+  // A ThresholdUpdate is consumed only once the cycle runs: one that arrives during the start-up
+  // hold (teleassist-classifier publishes its thresholds when it attaches, the lock-step runner
+  // at tick 0) would otherwise be read and dropped, and the extraction would stay inactive.
+  if (started()) {
+    read_thresholds();
+  } else {
+    in_.thresholds.pending = false;
+  }
   read_operator();
 }
 
@@ -252,9 +259,6 @@ void Controller::read_label(std::int64_t now) noexcept {
 }
 
 void Controller::read_thresholds() noexcept {
-  // An update read during the start-up hold waits for the first cycle: the classifier sends
-  // its thresholds once, when it attaches, and the cycle extracts no features without them.
-  if (in_.thresholds.pending && !started()) return;
   ipc::ThresholdUpdate u;
   in_.thresholds.pending = false;
   if (inbox_.thresholds.read(u, thresholds_seen_) != ipc::MailboxRead::fresh) return;
