@@ -12,7 +12,8 @@ teleassist_module(classifier_service DEPS teleassist::config teleassist::feature
   teleassist::ipc Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt EXCLUDE feature_extraction.cpp)
 
 add_executable(teleassist app/teleassist_main.cpp app/hmm_commands.cpp app/can_commands.cpp
-  app/train_command.cpp app/report_command.cpp app/simulate_command.cpp)
+  app/train_command.cpp app/report_command.cpp app/simulate_command.cpp
+  app/eval_command.cpp)
 # teleassist simulate runs the lock-step runner of hil_mocks (DESIGN §8).
 target_link_libraries(teleassist PRIVATE teleassist::classifier_service teleassist::config
   teleassist::drivers teleassist::hil_mocks

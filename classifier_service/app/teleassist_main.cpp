@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "can_commands.hpp"
+#include "eval_command.hpp"
 #include "hmm_commands.hpp"
 #include "report_command.hpp"
 #include "simulate_command.hpp"
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
   teleassist::app::add_can_commands(app, run);
   teleassist::app::add_train_command(app, run);
   teleassist::app::add_report_command(app, run);
+  teleassist::app::add_eval_command(app, run);
   teleassist::app::add_simulate_command(app, run);
 
   return teleassist::config::run_program("teleassist", app, argc, argv,

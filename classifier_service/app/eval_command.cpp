@@ -1,0 +1,218 @@
+// `teleassist eval --config C --models MODELS --trials N --seed S --out DIR`: the evaluation of
+// AGR §3.2 in lock-step simulation (DESIGN §3.6, §10; docs/evaluation.md, docs/cli.md). Runs N
+// trials without correction (classical, judged by the raw label), N with correction (judged by
+// the corrected label; also the assisted group of the task-performance figures) and N without
+// any assistance (unassisted), all on the seeds S … S+N−1, so the groups meet the same
+// operators and phase timings. Writes the recordings to DIR/recordings/<group>/, then
+// report.json, report.md and the plots to DIR.
+#include "eval_command.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "teleassist/classifier_service/classifier_service.hpp"
+#include "teleassist/classifier_service/model_file.hpp"
+#include "teleassist/config/loader.hpp"
+#include "teleassist/hil_mocks/evaluation.hpp"
+#include "teleassist/hil_mocks/lockstep.hpp"
+#include "teleassist/hil_mocks/report.hpp"
+#include "teleassist/ipc/recording.hpp"
+
+namespace teleassist::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvalArgs {
+  std::string config;
+  std::string models;
+  std::size_t trials = 25;
+  std::uint64_t seed = 1;
+  std::string out;
+  std::string score;
+  std::string operator_profile;
+  unsigned jobs = 0;
+  double max_duration_s = 600.0;
+  bool no_plots = false;
+  hil_mocks::EvaluationOptions options;
+};
+
+struct Group {
+  std::string name;
+  bool correction = false;
+  std::optional<config::ForcedAssistance> assistance;  // nullopt: automatic
+  std::vector<hil_mocks::Trial> trials;
+};
+
+void write_recording(const fs::path& file, const std::vector<ipc::RecordingRow>& rows) {
+  const fs::path tmp = file.string() + ".part";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+    ipc::RecordingWriter writer(out);
+    for (const auto& r : rows) writer.write(r);
+    out.flush();
+    if (!out) throw std::runtime_error("write failed on " + tmp.string());
+  }
+  fs::rename(tmp, file);
+}
+
+int run_eval(const EvalArgs& a) {
+  const config::Configuration config = config::load_configuration(a.config);
+  if (!config.simulation.present) {
+    throw std::invalid_argument(
+        fmt::format("{}: simulation: expected a simulation section (the plant and operator of the "
+                    "lock-step trials), got none",
+                    a.config));
+  }
+  const classifier::ModelSet models = classifier::read_model_file(a.models);
+  if (const std::string mismatch = classifier::check_alphabet(config.recognition.features, models);
+      !mismatch.empty()) {
+    throw std::invalid_argument("--models: " + mismatch);
+  }
+  std::optional<config::ScoreMode> score;
+  if (!a.score.empty()) {
+    for (const auto& n : config::kScoreModeNames) {
+      if (n.name == a.score) score = n.value;
+    }
+    if (!score) {
+      throw std::invalid_argument(
+          fmt::format("--score: expected per_symbol or raw, got '{}'", a.score));
+    }
+  }
+  std::vector<Group> groups;
+  groups.push_back({"classical", false, std::nullopt, {}});
+  groups.push_back({"correction", true, std::nullopt, {}});
+  groups.push_back({"unassisted", false, config::ForcedAssistance::none, {}});
+  for (auto& g : groups) {
+    g.trials.resize(a.trials);
+    fs::create_directories(fs::path(a.out) / "recordings" / g.name);
+  }
+
+  // Trials are independent (each has its own in-process buses, plant and classifier): a pool of
+  // `jobs` threads takes them in order; the results do not depend on the pool size.
+  const std::size_t total = groups.size() * a.trials;
+  const unsigned jobs =
+      std::max(1U, std::min<unsigned>(a.jobs > 0 ? a.jobs : std::thread::hardware_concurrency(),
+                                      static_cast<unsigned>(total)));
+  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> done{0};
+  std::mutex report_mutex;
+  std::exception_ptr failure;
+  const auto start = std::chrono::steady_clock::now();
+  const bool tty = ::isatty(STDERR_FILENO) == 1;
+  auto worker = [&] {
+    for (std::size_t job = next++; job < total; job = next++) {
+      Group& g = groups[job / a.trials];
+      const std::size_t i = job % a.trials;
+      try {
+        hil_mocks::LockstepOptions o;
+        o.seed = a.seed + i;
+        o.correction = g.correction;
+        o.assistance = g.assistance;
+        o.models = &models;
+        o.score = score;
+        o.operator_profile = a.operator_profile;
+        o.max_duration_s = a.max_duration_s;
+        hil_mocks::TrialResult r = hil_mocks::run_lockstep_trial(config, o);
+        const fs::path file =
+            fs::path(a.out) / "recordings" / g.name / hil_mocks::trial_file_name(i);
+        write_recording(file, r.rows);
+        const std::lock_guard<std::mutex> lock(report_mutex);
+        const std::size_t k = ++done;
+        const double elapsed =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::fprintf(stderr,
+                     "%s[%zu/%zu] %-10s trial %zu (seed %llu): %.1f s simulated in %.1f s "
+                     "(%.0fx), %s, %llu labels, %llu safe stops; elapsed %.0f s, about %.0f s "
+                     "left%s",
+                     tty ? "\r\033[K" : "", k, total, g.name.c_str(), i,
+                     static_cast<unsigned long long>(o.seed), r.simulated_s, r.wall_s,
+                     r.wall_s > 0.0 ? r.simulated_s / r.wall_s : 0.0,
+                     r.finished ? "finished" : "NOT finished",
+                     static_cast<unsigned long long>(r.counters.labels_accepted),
+                     static_cast<unsigned long long>(r.counters.safe_stops), elapsed,
+                     elapsed / static_cast<double>(k) * static_cast<double>(total - k),
+                     tty && k < total ? "" : "\n");
+        std::fflush(stderr);
+        g.trials[i] = {file.string(), std::move(r.rows)};
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(report_mutex);
+        if (!failure) failure = std::current_exception();
+        next = total;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < jobs; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+
+  hil_mocks::EvaluationInput input;
+  input.classical = std::move(groups[0].trials);
+  input.correction = std::move(groups[1].trials);
+  input.assisted = input.correction;  // the assisted runs are the system as deployed
+  input.unassisted = std::move(groups[2].trials);
+  const hil_mocks::EvaluationResult result = hil_mocks::evaluate(input, a.options);
+  hil_mocks::ReportOptions options;
+  options.plots = !a.no_plots;
+  options.timeline = input.correction.front().rows;
+  options.timeline_name = fs::path(input.correction.front().name).filename().string();
+  std::cout << hil_mocks::report_summary(result);
+  const hil_mocks::ReportFiles files = hil_mocks::write_report(result, a.out, options);
+  std::cout << "wrote " << files.json.string() << ", " << files.markdown.string();
+  for (const auto& p : files.plots) std::cout << ", " << p.string();
+  std::cout << "\nrecordings in " << (fs::path(a.out) / "recordings").string() << '\n';
+  return 0;
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app, std::function<int()>& run) {
+  auto args = std::make_shared<EvalArgs>();
+  auto* cmd = app.add_subcommand(
+      "eval",
+      "Evaluate the method in lock-step simulation: N classical, N correction and N unassisted "
+      "trials, then report.json, report.md and PNG plots (AGR §3.2)");
+  cmd->add_option("--config", args->config, "configuration with a simulation section")->required();
+  cmd->add_option("--models", args->models, "model file (teleassist-models/1)")->required();
+  cmd->add_option("--trials", args->trials, "trials per group")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{10000}))
+      ->capture_default_str();
+  cmd->add_option("--seed", args->seed, "seed of the first trial (trial i uses seed + i)")
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "output directory (created if needed)")->required();
+  cmd->add_option("--score", args->score,
+                  "per_symbol or raw (default: recognition.classifier.score of the config)");
+  cmd->add_option("--operator", args->operator_profile,
+                  "operator profile of simulation.operator.profiles (default: as configured)");
+  cmd->add_option("--jobs", args->jobs, "trials run in parallel (0 = one per CPU)")
+      ->capture_default_str();
+  cmd->add_option("--max-duration", args->max_duration_s, "cap on simulated seconds per trial")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
+  cmd->add_option("--exclusion", args->options.exclusion_s,
+                  "seconds left out before and after every ground-truth change")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_flag("--no-plots", args->no_plots, "write report.json and report.md only");
+  cmd->callback([&run, args] { run = [args] { return run_eval(*args); }; });
+}
+
+}  // namespace teleassist::app
