@@ -56,6 +56,7 @@ ClassifierServiceOptions service_options(const config::RecognitionParameters& r,
   o.classifier_instance = classifier_instance;
   if (models.features) {
     o.initial_thresholds = models.features->thresholds;
+    o.hysteresis = models.features->hysteresis;
   } else {
     o.initial_thresholds = r.features.thresholds;
   }
@@ -119,6 +120,11 @@ ClassifierService::ClassifierService(std::span<const TaskClassifierModel> classi
         return t.size() == th[0].size() && t.size() <= ipc::kMaxThresholdsPerSignal;
       })) {
     initial_thresholds_ = th;
+  }
+  if (options.hysteresis.size() == th.size() && th.size() <= ipc::kMaxSignals &&
+      std::all_of(options.hysteresis.begin(), options.hysteresis.end(),
+                  [](double h) { return std::isfinite(h) && h >= 0.0; })) {
+    hysteresis_ = options.hysteresis;
   }
   if (!options.adaptation_enabled) {
     return;
@@ -247,6 +253,10 @@ std::optional<ipc::ThresholdUpdate> ClassifierService::threshold_update(std::int
   u.thresholds_per_signal = static_cast<std::uint8_t>(in_force[0].size());
   for (std::size_t d = 0; d < in_force.size(); ++d) {
     std::copy(in_force[d].begin(), in_force[d].end(), u.thresholds[d].begin());
+  }
+  if (hysteresis_.size() == in_force.size()) {
+    u.has_hysteresis = 1;
+    std::copy(hysteresis_.begin(), hysteresis_.end(), u.hysteresis.begin());
   }
   ++stats_.threshold_updates;
   return u;

@@ -85,6 +85,8 @@ struct Binding<ThresholdUpdate> {
     for (std::size_t d = 0; d < kMaxSignals; ++d) {
       std::copy(m.thresholds[d].begin(), m.thresholds[d].end(), s.thresholds[d]);
     }
+    s.has_hysteresis = m.has_hysteresis;
+    std::copy(m.hysteresis.begin(), m.hysteresis.end(), s.hysteresis);
   }
   static void from_dds(const Sample& s, ThresholdUpdate& m) {
     m = ThresholdUpdate{};
@@ -95,6 +97,8 @@ struct Binding<ThresholdUpdate> {
     for (std::size_t d = 0; d < kMaxSignals; ++d) {
       std::copy(std::begin(s.thresholds[d]), std::end(s.thresholds[d]), m.thresholds[d].begin());
     }
+    m.has_hysteresis = s.has_hysteresis;
+    std::copy(std::begin(s.hysteresis), std::end(s.hysteresis), m.hysteresis.begin());
   }
 };
 

@@ -265,7 +265,10 @@ void Controller::read_thresholds() noexcept {
   in_.thresholds.pending = true;
   in_.thresholds.signals = u.signal_count;
   in_.thresholds.thresholds = u.thresholds_per_signal;
-  in_.thresholds.has_hysteresis = false;
+  in_.thresholds.has_hysteresis = u.has_hysteresis != 0;
+  for (std::size_t s = 0; s < kMaxCycleSignals && s < ipc::kMaxSignals; ++s) {
+    in_.thresholds.hysteresis[s] = u.hysteresis[s];
+  }
   for (std::size_t s = 0; s < kMaxCycleSignals && s < ipc::kMaxSignals; ++s) {
     for (std::size_t g = 0; g < kMaxCycleThresholds && g < ipc::kMaxThresholdsPerSignal; ++g) {
       in_.thresholds.values[s][g] = u.thresholds[s][g];

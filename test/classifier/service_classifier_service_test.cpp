@@ -341,6 +341,11 @@ TEST(ServiceClassifierService, TheInitialThresholdsArePublishableWithAndWithoutA
         EXPECT_EQ(u->thresholds[d][k], expected[d][k]);
       }
     }
+    // The model's trained hysteresis goes with the thresholds (the RT quantiser must use it).
+    ASSERT_EQ(u->has_hysteresis, 1);
+    for (std::size_t d = 0; d < expected.size(); ++d) {
+      EXPECT_EQ(u->hysteresis[d], models.features->hysteresis[d]);
+    }
     EXPECT_EQ(service.threshold_update(124)->sequence, u->sequence + 1);
   }
   ClassifierService without(models.classifiers, pooled_options());

@@ -154,6 +154,8 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   t.thresholds_per_signal = 3;
   t.thresholds[2] = {0.5, 1.5, 2.5};
   t.thresholds[3][14] = 9.0;
+  t.has_hysteresis = 1;
+  t.hysteresis = {0.1, 0.2, 0.003, 0.004};
   thresholds_out.write(t);
   Writer<OperatorInput> input_out(a);
   OperatorInput in;
@@ -173,6 +175,8 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   EXPECT_EQ(t_got.signal_count, 4);
   EXPECT_EQ(t_got.thresholds_per_signal, 3);
   EXPECT_EQ(t_got.thresholds, t.thresholds);
+  EXPECT_EQ(t_got.has_hysteresis, 1);
+  EXPECT_EQ(t_got.hysteresis, t.hysteresis);
   OperatorInput in_got;
   ASSERT_TRUE(eventually([&] { return input_in.take({&in_got, 1}) == 1; }));
   EXPECT_EQ(in_got.sequence, 8U);

@@ -36,6 +36,9 @@ struct ClassifierServiceOptions {
   // THMS eq. 7–8; needs initial thresholds (`initial_thresholds`, D × (G−1)).
   bool adaptation_enabled = false;
   std::vector<std::vector<double>> initial_thresholds;
+  // δ_d per signal sent with every ThresholdUpdate (the model file's trained hysteresis); empty =
+  // none sent, the RT side keeps its configured hysteresis.
+  std::vector<double> hysteresis;
   std::vector<double> decay_per_signal;  // c_d < 0, one per signal (or one for all)
   std::size_t min_samples_per_task = 5000;
   // Least time between two threshold updates, measured on the samples' RT clock.
@@ -112,6 +115,7 @@ class ClassifierService {
   std::vector<Task> adaptation_tasks_;
   std::array<int, kTaskCount> adaptation_index_{};  // Task → index into adaptation_tasks_, or −1
   std::vector<std::vector<double>> initial_thresholds_;  // from the options, D × (G−1)
+  std::vector<double> hysteresis_;                       // D, or empty
   std::vector<ThresholdAdaptation> adaptation_;          // one per signal
   std::int64_t update_period_ns_;
   std::optional<std::int64_t> last_update_attempt_ns_;

@@ -75,8 +75,12 @@ struct ThresholdUpdate {
   std::int64_t publish_timestamp_ns = 0;
   std::uint8_t signal_count = 0;           // D, ≤ kMaxSignals
   std::uint8_t thresholds_per_signal = 0;  // G − 1, ≤ kMaxThresholdsPerSignal
-  std::uint8_t reserved[6] = {};
+  std::uint8_t has_hysteresis = 0;         // 1: apply `hysteresis` with the thresholds
+  std::uint8_t reserved[5] = {};
   std::array<std::array<double, kMaxThresholdsPerSignal>, kMaxSignals> thresholds{};
+  // δ_d per signal (THMS eq. 1–2), the trained values of the model file: the RT quantiser must
+  // use the hysteresis the HMMs were trained with.
+  std::array<double, kMaxSignals> hysteresis{};
 };
 
 // Supervisor / operator console → RT.
