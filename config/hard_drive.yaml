@@ -445,8 +445,11 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
       clearance_m: 0.001          # lateral/vertical play each side
       entry_tolerance_m: 0.005    # lead-in chamfer at the mouth
       face_half_extent_m: 0.1     # rack face around the mouth
-      wall_stiffness_n_per_m: 10000.0   # stiff but stable against the 12 kg admittance at 1 kHz
-      wall_damping_ns_per_m: 100.0
+      # Stable against the 12 kg / 70 Ns/m admittance with the loop's 1–2 ms delay: 10 kN/m with
+      # 100 Ns/m (ζ ≈ 0.1) rattled between rail and cover and grew into an environment-force
+      # stop in 4 of 6 unassisted lock-step trials; 5 kN/m with 500 Ns/m (ζ ≈ 1.3) ran all.
+      wall_stiffness_n_per_m: 5000.0
+      wall_damping_ns_per_m: 500.0
       friction:                   # drive sled on steel rails
         static_coefficient: 0.3
         kinetic_coefficient: 0.2
@@ -460,8 +463,8 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
       offset_m: [-0.05, 0.25, -0.05]
       half_extent_m: [0.15, 0.15]
       grasp_height_m: 0.02        # grasp point above the drive's bottom face
-      stiffness_n_per_m: 10000.0
-      damping_ns_per_m: 100.0
+      stiffness_n_per_m: 5000.0   # as the slot walls
+      damping_ns_per_m: 500.0
       friction:
         static_coefficient: 0.4
         kinetic_coefficient: 0.3
