@@ -409,7 +409,8 @@ can:                              # DESIGN §5; load model and set-up in docs/ca
       settle_s: 0.5               # wait after start before ZERO_OFFS
       stale_cycles: 5
 ipc:                              # DESIGN §6, docs/ipc.md
-  event_stream:                   # POSIX shared memory, RT process -> classifier (same host)
+  event_stream:                   # RT process -> classifier
+    transport: shm                # shm: POSIX shared memory (same host) | dds: DDS topics (remote classifier)
     name: /teleassist-events      # shm name ('/' + name, no further '/')
     event_capacity: 4096          # feature events, power of two; the RT side drops (and counts) when full
     sample_capacity: 16384        # 1 kHz signal samples, power of two: 16 s of backlog

@@ -28,6 +28,7 @@
 #include "teleassist/config/loader.hpp"
 #include "teleassist/config/program_main.hpp"
 #include "teleassist/ipc/dds.hpp"
+#include "teleassist/ipc/dds_event_stream.hpp"
 #include "teleassist/ipc/event_stream.hpp"
 #include "teleassist/ipc/from_config.hpp"
 
@@ -140,14 +141,18 @@ int run(const Options& opt) {
   ipc::dds::Writer<ipc::ThresholdUpdate> threshold_writer(participant);
 
   const ipc::EventStreamOptions stream = ipc::event_stream_options(cfg.ipc.event_stream);
+  // transport dds (remote classifier, docs/ipc.md): the events come over DDS, not the segment.
+  const bool remote_stream =
+      cfg.ipc.event_stream.transport == teleassist::config::EventStreamTransport::dds;
   const bool terminal = ::isatty(STDERR_FILENO) == 1;
   const auto start = Clock::now();
   const auto deadline = opt.duration_s > 0.0
                             ? start + std::chrono::duration_cast<Clock::duration>(
                                           std::chrono::duration<double>(opt.duration_s))
                             : Clock::time_point::max();
-  std::cerr << fmt::format("teleassist-classifier: instance {:016x}, waiting for {}\n", instance,
-                           stream.name);
+  std::cerr << fmt::format(
+      "teleassist-classifier: instance {:016x}, waiting for {}\n", instance,
+      remote_stream ? std::string(ipc::dds::kFeatureEventsTopic) + " (DDS)" : stream.name);
 
   std::optional<ipc::EventStreamReader> reader;
   std::uint64_t epoch = 0;
@@ -158,7 +163,50 @@ int run(const Options& opt) {
   auto next_status = start + std::chrono::seconds(1);
   std::string writer_state = "absent";
 
-  while (!g_stop.load(std::memory_order_relaxed) && Clock::now() < deadline) {
+  std::optional<ipc::dds::RemoteEventStreamReader> remote;
+  if (remote_stream) {
+    remote.emplace(participant);
+    // No segment to attach to: publish the thresholds now (transient-local, so an RT process
+    // that starts later gets them at once); its feature extraction waits for them.
+    if (auto update = service->threshold_update(ipc::monotonic_now_ns())) {
+      threshold_writer.write(*update);
+      ++updates_published;
+    }
+  }
+  while (remote && !g_stop.load(std::memory_order_relaxed) && Clock::now() < deadline) {
+    remote->wait(std::chrono::milliseconds(100));
+    ipc::FeatureEventRecord event;
+    for (int i = 0; i < 256 && remote->pop_event(event); ++i) {
+      const auto popped = Clock::now();
+      if (remote->epoch() != epoch) {  // a new RT run: its symbols start afresh
+        epoch = remote->epoch();
+        service->writer_restarted();
+        std::cerr << fmt::format("teleassist-classifier: following the RT run {:016x} on {}\n",
+                                 epoch, ipc::dds::kFeatureEventsTopic);
+      }
+      if (auto label = service->on_event(event, ipc::monotonic_now_ns())) {
+        label_writer.write(*label);
+        ++labels_published;
+        latency.add(std::chrono::duration<double, std::micro>(Clock::now() - popped).count());
+      }
+    }
+    ipc::SignalSampleRecord sample;
+    for (int i = 0; i < 4096 && remote->pop_sample(sample); ++i) {
+      if (auto update = service->on_sample(sample, ipc::monotonic_now_ns())) {
+        threshold_writer.write(*update);
+        ++updates_published;
+      }
+    }
+    writer_state = remote->matched_writers() > 0 ? "alive" : "absent";
+    if (terminal && Clock::now() >= next_status) {
+      next_status += std::chrono::seconds(1);
+      const auto& s = service->stats();
+      std::cerr << fmt::format(
+          "\rteleassist-classifier: events {} labels {} gaps {} thresholds {} writer {}   ",
+          s.events, labels_published, s.events_missed, updates_published, writer_state);
+    }
+  }
+  while (!remote && !g_stop.load(std::memory_order_relaxed) && Clock::now() < deadline) {
     if (!reader) {
       reader = ipc::EventStreamReader::try_open(stream);  // IpcError (mismatch) → exit 1
       if (!reader) {
@@ -234,10 +282,13 @@ int run(const Options& opt) {
         "  \"events_missed\": {},\n  \"events_skipped\": {},\n  \"events_unclassified\": {},\n"
         "  \"writer_restarts\": {},\n  \"labels_published\": {},\n  \"samples_received\": {},\n"
         "  \"threshold_updates\": {},\n"
-        "  \"classify_us\": {{\"p50\": {:.3f}, \"p99\": {:.3f}, \"max\": {:.3f}}}\n}}\n",
+        "  \"classify_us\": {{\"p50\": {:.3f}, \"p99\": {:.3f}, \"max\": {:.3f}}},\n"
+        "  \"event_stream_transport\": \"{}\",\n  \"samples_missed\": {}\n}}\n",
         instance, s.events, s.events_missed, skipped, s.unclassified, s.writer_restarts,
         labels_published, s.samples, updates_published, latency.quantile(0.5),
-        latency.quantile(0.99), latency.max());
+        latency.quantile(0.99), latency.max(),
+        teleassist::config::to_string(cfg.ipc.event_stream.transport),
+        remote ? remote->samples_missed() : 0);
     if (!out) {
       throw std::runtime_error("cannot write " + opt.stats_json);
     }

@@ -30,6 +30,7 @@ void load_capacity(MapReader& m, std::string_view key, std::int64_t& out) {
 }
 
 void load_event_stream(MapReader& m, EventStreamParameters& e) {
+  m.get_enum("transport", e.transport, kEventStreamTransportNames);
   std::string name = e.name;
   if (m.get("name", name)) {
     if (name.size() < 2 || name.size() > 255 || name[0] != '/' ||
@@ -103,7 +104,9 @@ void load_ipc(MapReader& m, Configuration& c, const LoadContext& context) {
 
 void write_ipc(const Configuration& c, YamlWriter& w) {
   const IpcParameters& p = c.ipc;
-  w.begin("event_stream", "shared memory, RT -> classifier");
+  w.begin("event_stream", "RT -> classifier");
+  w.value("transport", std::string(to_string(p.event_stream.transport)),
+          "shm (same host) | dds (remote classifier)");
   w.value("name", detail::quoted(p.event_stream.name), "POSIX shm name");
   w.value("event_capacity", fmt::format("{}", p.event_stream.event_capacity),
           "records, power of two in [2, 2^24]");

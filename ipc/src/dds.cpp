@@ -7,8 +7,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "FeatureEvent.h"
 #include "OperatorInput.h"
 #include "RtStatus.h"
+#include "SignalSample.h"
 #include "TaskLabel.h"
 #include "ThresholdUpdate.h"
 
@@ -37,6 +39,7 @@ enum class Durability { volatile_, transient_local };
 struct QosChoice {
   Reliability reliability;
   Durability durability;
+  std::int32_t history_depth = 1;  // keep-last depth, on writer and reader
 };
 
 template <>
@@ -167,6 +170,74 @@ struct Binding<OperatorInput> {
   }
 };
 
+template <>
+struct Binding<RemoteFeatureEvent> {
+  using Sample = teleassist_msgs_msg_dds__FeatureEvent_;
+  static constexpr const dds_topic_descriptor_t* descriptor =
+      &teleassist_msgs_msg_dds__FeatureEvent__desc;
+  static constexpr std::string_view topic = kFeatureEventsTopic;
+  // Every event is a symbol of the classifier's history: reliable, and a deep keep-last rather
+  // than keep-all, so a stalled or vanished reader makes the writer drop its oldest unacked
+  // events (seen as a sequence gap, events_missed) instead of blocking the forwarder. Volatile:
+  // a classifier that joins late starts at the current events, as a late shm reader does.
+  static constexpr QosChoice qos{Reliability::reliable, Durability::volatile_,
+                                 kFeatureEventHistoryDepth};
+  static void to_dds(const RemoteFeatureEvent& m, Sample& s) {
+    s.epoch = m.epoch;
+    s.sequence_number = m.event.sequence;
+    s.timestamp_ns = m.event.timestamp_ns;
+    s.symbol = m.event.symbol;
+    s.active_assistance = m.event.active_assistance;
+    s.signal_count = m.event.signal_count;
+    std::copy(m.event.signal_values.begin(), m.event.signal_values.end(), s.signal_values);
+  }
+  static void from_dds(const Sample& s, RemoteFeatureEvent& m) {
+    m = RemoteFeatureEvent{};
+    m.epoch = s.epoch;
+    m.event.sequence = s.sequence_number;
+    m.event.timestamp_ns = s.timestamp_ns;
+    m.event.symbol = s.symbol;
+    m.event.active_assistance = s.active_assistance;
+    m.event.signal_count = s.signal_count;
+    std::copy(std::begin(s.signal_values), std::end(s.signal_values),
+              m.event.signal_values.begin());
+  }
+};
+
+template <>
+struct Binding<RemoteSignalSample> {
+  using Sample = teleassist_msgs_msg_dds__SignalSample_;
+  static constexpr const dds_topic_descriptor_t* descriptor =
+      &teleassist_msgs_msg_dds__SignalSample__desc;
+  static constexpr std::string_view topic = kSignalSamplesTopic;
+  // 1 kHz samples only feed the threshold adaptation (THMS eq. 7–8: thousands of samples per
+  // task, an update every few seconds): a lost one changes nothing measurable, retransmitting
+  // 1 kHz traffic over the link would cost more. Best effort; the reader's history absorbs a
+  // short stall of the classifier. Gaps are counted by the reader (samples_missed).
+  static constexpr QosChoice qos{Reliability::best_effort, Durability::volatile_,
+                                 kSignalSampleHistoryDepth};
+  static void to_dds(const RemoteSignalSample& m, Sample& s) {
+    s.epoch = m.epoch;
+    s.sequence_number = m.sample.sequence;
+    s.timestamp_ns = m.sample.timestamp_ns;
+    std::copy(m.sample.signal_values.begin(), m.sample.signal_values.end(), s.signal_values);
+    s.signal_count = m.sample.signal_count;
+    s.active_assistance = m.sample.active_assistance;
+    s.current_label = m.sample.current_label;
+  }
+  static void from_dds(const Sample& s, RemoteSignalSample& m) {
+    m = RemoteSignalSample{};
+    m.epoch = s.epoch;
+    m.sample.sequence = s.sequence_number;
+    m.sample.timestamp_ns = s.timestamp_ns;
+    std::copy(std::begin(s.signal_values), std::end(s.signal_values),
+              m.sample.signal_values.begin());
+    m.sample.signal_count = s.signal_count;
+    m.sample.active_assistance = s.active_assistance;
+    m.sample.current_label = s.current_label;
+  }
+};
+
 // RAII for dds_qos_t.
 class Qos {
  public:
@@ -178,7 +249,7 @@ class Qos {
     dds_qset_durability(qos_, choice.durability == Durability::transient_local
                                   ? DDS_DURABILITY_TRANSIENT_LOCAL
                                   : DDS_DURABILITY_VOLATILE);
-    dds_qset_history(qos_, DDS_HISTORY_KEEP_LAST, 1);
+    dds_qset_history(qos_, DDS_HISTORY_KEEP_LAST, choice.history_depth);
     // XCDR1 (DESIGN §6): what ROS 2 (rmw_cyclonedds) speaks for final types.
     const dds_data_representation_id_t xcdr1[] = {DDS_DATA_REPRESENTATION_XCDR1};
     dds_qset_data_representation(qos_, 1, xcdr1);
@@ -235,6 +306,14 @@ std::string_view topic_name<OperatorInput>() noexcept {
   return Binding<OperatorInput>::topic;
 }
 template <>
+std::string_view topic_name<RemoteFeatureEvent>() noexcept {
+  return Binding<RemoteFeatureEvent>::topic;
+}
+template <>
+std::string_view topic_name<RemoteSignalSample>() noexcept {
+  return Binding<RemoteSignalSample>::topic;
+}
+template <>
 std::string_view type_name<TaskLabel>() noexcept {
   return Binding<TaskLabel>::descriptor->m_typename;
 }
@@ -249,6 +328,14 @@ std::string_view type_name<RtStatus>() noexcept {
 template <>
 std::string_view type_name<OperatorInput>() noexcept {
   return Binding<OperatorInput>::descriptor->m_typename;
+}
+template <>
+std::string_view type_name<RemoteFeatureEvent>() noexcept {
+  return Binding<RemoteFeatureEvent>::descriptor->m_typename;
+}
+template <>
+std::string_view type_name<RemoteSignalSample>() noexcept {
+  return Binding<RemoteSignalSample>::descriptor->m_typename;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -433,10 +520,14 @@ template class Writer<TaskLabel>;
 template class Writer<ThresholdUpdate>;
 template class Writer<RtStatus>;
 template class Writer<OperatorInput>;
+template class Writer<RemoteFeatureEvent>;
+template class Writer<RemoteSignalSample>;
 template class Reader<TaskLabel>;
 template class Reader<ThresholdUpdate>;
 template class Reader<RtStatus>;
 template class Reader<OperatorInput>;
+template class Reader<RemoteFeatureEvent>;
+template class Reader<RemoteSignalSample>;
 template class Subscription<TaskLabel>;
 template class Subscription<ThresholdUpdate>;
 template class Subscription<RtStatus>;

@@ -34,6 +34,7 @@
 #include "teleassist/drivers/cia402_drive.hpp"
 #include "teleassist/drivers/jr3_sensor.hpp"
 #include "teleassist/ipc/dds.hpp"
+#include "teleassist/ipc/dds_event_stream.hpp"
 #include "teleassist/ipc/event_stream.hpp"
 #include "teleassist/ipc/from_config.hpp"
 #include "teleassist/ipc/label_gate.hpp"
@@ -78,6 +79,19 @@ class StreamSink final : public rt::EventSink {
 
  private:
   ipc::EventStreamWriter& w_;
+};
+
+// ipc.event_stream.transport: dds (remote classifier, docs/ipc.md): the RT thread only pushes
+// into the forwarder's in-process rings; its non-RT thread publishes on DDS. Liveness is DDS's
+// (matched writers), so there is no heartbeat to write.
+class ForwarderSink final : public rt::EventSink {
+ public:
+  explicit ForwarderSink(ipc::dds::EventForwarder& f) : f_(f) {}
+  bool push_event(const ipc::FeatureEventRecord& e) noexcept override { return f_.push_event(e); }
+  bool push_sample(const ipc::SignalSampleRecord& s) noexcept override { return f_.push_sample(s); }
+
+ private:
+  ipc::dds::EventForwarder& f_;
 };
 
 // The RT thread's callable for RtLoop.
@@ -271,15 +285,27 @@ int run(const Args& a) {
   // Non-RT set-up. Thresholds: recognition.features of the config; the model file's are not
   // read here (rt_core does not link the model reader) — the classifier publishes them as a
   // ThresholdUpdate at its start, applied between samples (docs/cycle.md).
-  auto stream = ipc::EventStreamWriter::create(ipc::event_stream_options(config.ipc.event_stream));
-  StreamSink sink(stream);
-  rt::Controller controller(config, drv::monotonic_can_clock(), &sink, kTelemetryCapacity);
-  Recorder recorder(controller.telemetry(), a.record);
-
   const auto profile =
       config.ipc.dds.profile.empty() ? ipc::dds::default_profile() : config.ipc.dds.profile;
   ipc::dds::Domain domain(static_cast<std::uint32_t>(config.ipc.dds.domain_id), profile);
   ipc::dds::Participant participant(domain);
+  // The event stream: the shm segment, or (transport dds) the rings of the DDS forwarder.
+  const bool remote_stream = config.ipc.event_stream.transport == cfg::EventStreamTransport::dds;
+  std::optional<ipc::EventStreamWriter> stream;
+  std::optional<ipc::dds::EventForwarder> forwarder;
+  std::optional<StreamSink> stream_sink;
+  std::optional<ForwarderSink> forwarder_sink;
+  rt::EventSink* sink = nullptr;
+  if (remote_stream) {
+    forwarder.emplace(participant, ipc::dds::event_forwarder_options(config.ipc.event_stream));
+    sink = &forwarder_sink.emplace(*forwarder);
+  } else {
+    stream.emplace(
+        ipc::EventStreamWriter::create(ipc::event_stream_options(config.ipc.event_stream)));
+    sink = &stream_sink.emplace(*stream);
+  }
+  rt::Controller controller(config, drv::monotonic_can_clock(), sink, kTelemetryCapacity);
+  Recorder recorder(controller.telemetry(), a.record);
   auto& inbox = controller.inbox();
   // DDS threads write the mailboxes; the RT thread reads them (wait-free / seqlock, no locks).
   // Event-to-label latency on arrival: from the event's sample time to the label answering it
@@ -316,6 +342,7 @@ int run(const Args& a) {
   rt::RtProcess process(config.runtime, policy);
   rt::RtLoop loop(options, statistics);
   RtApp app{controller};
+  if (forwarder) forwarder->start();
   const rt::RtSetupReport report = loop.start(app, &process);
   if (report.refused()) {
     std::cerr << "teleassist-rt: RT set-up failed (--rt-policy enforce): " << report.failures()
@@ -335,6 +362,7 @@ int run(const Args& a) {
   }
   safe_stop(controller, options.period_ns);
   recorder.stop();
+  if (forwarder) forwarder->stop();  // publishes what the rings still hold
 
   const rt::StatisticsSnapshot snap = statistics.snapshot();
   const auto& k = controller.counters();
@@ -352,13 +380,21 @@ int run(const Args& a) {
         "\"safe_stop_cycles\": {},\n"
         "  \"safe_stop_cause\": \"{}\",\n  \"drives\": {},\n  \"drives_enabled\": {},\n"
         "  \"cycle_started\": {},\n  \"telemetry_records\": {},\n  \"telemetry_dropped\": {},\n"
-        "  \"status_published\": {},\n  \"labels_rejected_by_reason\": {}\n",
+        "  \"status_published\": {},\n  \"labels_rejected_by_reason\": {},\n"
+        "  \"event_stream_transport\": \"{}\",\n  \"event_stream_epoch\": {},\n"
+        "  \"events_published\": {},\n  \"samples_published\": {},\n"
+        "  \"publish_errors\": {}\n",
         labels.received(), k.labels_accepted.load(), k.labels_rejected.load(), k.events_sent.load(),
         k.events_dropped.load(), k.samples_dropped.load(), latency_json(e2l),
         latency_json(e2l_applied), k.faults.load(), k.stopped_cycles.load(),
         rt::to_string(static_cast<rt::SafetyCause>(k.first_cause.load())), controller.drive_count(),
         controller.drives_enabled(), controller.started() ? "true" : "false", recorder.records(),
-        k.telemetry_dropped.load(), status_published, rejected_by_reason(controller.label_gate()));
+        k.telemetry_dropped.load(), status_published, rejected_by_reason(controller.label_gate()),
+        cfg::to_string(config.ipc.event_stream.transport),
+        forwarder ? forwarder->epoch() : stream->epoch(),
+        forwarder ? forwarder->counters().events_published.load() : 0,
+        forwarder ? forwarder->counters().samples_published.load() : 0,
+        forwarder ? forwarder->counters().publish_errors.load() : 0);
     // Append before the closing brace (the runtime's keys stay first and unchanged).
     auto body_end = json.find_last_not_of(" \n", close - 1);
     json = json.substr(0, body_end + 1) + extra + "}\n";

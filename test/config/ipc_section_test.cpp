@@ -35,12 +35,13 @@ TEST(ConfigIpc, AllKeysLoadAndRoundTrip) {
   const auto file = dir.write("ipc.yaml",
                               "scenario: {name: hard_drive}\n"
                               "ipc:\n"
-                              "  event_stream: {name: /ta-ev, event_capacity: 64, "
+                              "  event_stream: {transport: dds, name: /ta-ev, event_capacity: 64, "
                               "sample_capacity: 1024, access: group, group: video}\n"
                               "  dds: {domain_id: 17, profile: profile.xml, status_rate_hz: 2.5}\n"
                               "  labels: {timeout_s: 0.25}\n"
                               "  classifier: {priority: 30, cpu_affinity: [1, 3]}\n");
   const Configuration c = load_configuration(file);
+  EXPECT_EQ(c.ipc.event_stream.transport, EventStreamTransport::dds);
   EXPECT_EQ(c.ipc.event_stream.name, "/ta-ev");
   EXPECT_EQ(c.ipc.event_stream.event_capacity, 64);
   EXPECT_EQ(c.ipc.event_stream.sample_capacity, 1024);
@@ -77,6 +78,8 @@ TEST_P(ConfigIpcErrors, NameTheFileKeyAndExpectation) {
 INSTANTIATE_TEST_SUITE_P(
     Every, ConfigIpcErrors,
     ::testing::Values(
+        BadIpc{"  event_stream: {transport: udp}\n",
+               "ipc.event_stream.transport: expected shm or dds, got 'udp'"},
         BadIpc{"  event_stream: {name: no-slash}\n",
                "ipc.event_stream.name: expected a POSIX shm name: '/' followed by 1-254 "
                "characters without '/', got 'no-slash'"},

@@ -65,12 +65,16 @@ TEST(IpcDds, TypeAndTopicNamesFollowTheRos2Convention) {
   EXPECT_EQ(topic_name<ThresholdUpdate>(), "rt/teleassist/thresholds");
   EXPECT_EQ(topic_name<RtStatus>(), "rt/teleassist/status");
   EXPECT_EQ(topic_name<OperatorInput>(), "rt/teleassist/operator_input");
+  EXPECT_EQ(type_name<RemoteFeatureEvent>(), "teleassist_msgs::msg::dds_::FeatureEvent_");
+  EXPECT_EQ(type_name<RemoteSignalSample>(), "teleassist_msgs::msg::dds_::SignalSample_");
+  EXPECT_EQ(topic_name<RemoteFeatureEvent>(), "rt/teleassist/feature_events");
+  EXPECT_EQ(topic_name<RemoteSignalSample>(), "rt/teleassist/signal_samples");
 }
 
 // The QoS each topic's reader is created with (docs/ipc.md table), XCDR1 everywhere.
 template <class Msg>
 void expect_qos(const Participant& p, dds_reliability_kind_t reliability,
-                dds_durability_kind_t durability) {
+                dds_durability_kind_t durability, int32_t history_depth = 1) {
   SCOPED_TRACE(std::string(topic_name<Msg>()));
   Reader<Msg> reader(p);
   dds_qos_t* qos = dds_create_qos();
@@ -86,7 +90,7 @@ void expect_qos(const Participant& p, dds_reliability_kind_t reliability,
   int32_t depth = 0;
   ASSERT_TRUE(dds_qget_history(qos, &h, &depth));
   EXPECT_EQ(h, DDS_HISTORY_KEEP_LAST);
-  EXPECT_EQ(depth, 1);
+  EXPECT_EQ(depth, history_depth);
   uint32_t n = 0;
   dds_data_representation_id_t* ids = nullptr;
   ASSERT_TRUE(dds_qget_data_representation(qos, &n, &ids));
@@ -103,6 +107,9 @@ TEST(IpcDds, EachTopicHasItsDocumentedQos) {
   expect_qos<ThresholdUpdate>(p, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_TRANSIENT_LOCAL);
   expect_qos<RtStatus>(p, DDS_RELIABILITY_BEST_EFFORT, DDS_DURABILITY_VOLATILE);
   expect_qos<OperatorInput>(p, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_TRANSIENT_LOCAL);
+  // The event stream for a remote classifier (docs/ipc.md "Remote classifier").
+  expect_qos<RemoteFeatureEvent>(p, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_VOLATILE, 4096);
+  expect_qos<RemoteSignalSample>(p, DDS_RELIABILITY_BEST_EFFORT, DDS_DURABILITY_VOLATILE, 1024);
 }
 
 TEST(IpcDds, MissingOrBrokenProfileIsAClearError) {
@@ -205,6 +212,59 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   EXPECT_EQ(s_got.labels_rejected, 4U);
   EXPECT_EQ(s_got.active_task, 2);
   EXPECT_EQ(s_got.safe_stop_latched, 1);
+}
+
+TEST(IpcDds, FeatureEventsAndSignalSamplesRoundTripWithTheirEpoch) {
+  Domain domain(test_domain(), default_profile());
+  Participant rt(domain);
+  Participant classifier(domain);
+  Reader<RemoteFeatureEvent> events_in(classifier);
+  Reader<RemoteSignalSample> samples_in(classifier);
+  Writer<RemoteFeatureEvent> events_out(rt);
+  Writer<RemoteSignalSample> samples_out(rt);
+  ASSERT_TRUE(events_out.wait_for_readers(1, 20s));
+  ASSERT_TRUE(samples_out.wait_for_readers(1, 20s));
+
+  RemoteFeatureEvent e;
+  e.epoch = 0xFEDCBA9876543210ULL;
+  e.event.sequence = 77;
+  e.event.timestamp_ns = -5;  // any RT-clock value crosses unchanged
+  e.event.symbol = 0xABCD;
+  e.event.active_assistance = static_cast<std::uint8_t>(AssistanceId::positioning);
+  e.event.signal_count = 3;
+  e.event.signal_values = {1.5, -2.25, 1e-9, 4.0};
+  events_out.write(e);
+  RemoteFeatureEvent e_got;
+  ASSERT_TRUE(eventually([&] { return events_in.take({&e_got, 1}) == 1; }));
+  EXPECT_EQ(e_got.epoch, e.epoch);
+  EXPECT_EQ(e_got.event.sequence, 77U);
+  EXPECT_EQ(e_got.event.timestamp_ns, -5);
+  EXPECT_EQ(e_got.event.symbol, 0xABCDU);
+  EXPECT_EQ(e_got.event.active_assistance, 2);
+  EXPECT_EQ(e_got.event.signal_count, 3);
+  EXPECT_EQ(e_got.event.signal_values, e.event.signal_values);
+
+  RemoteSignalSample s;
+  s.epoch = 9;
+  s.sample.sequence = 123456789;
+  s.sample.timestamp_ns = 42'000'000'001;
+  s.sample.signal_values = {0.125, 3.0, -7.5, 2e6};
+  s.sample.signal_count = 4;
+  s.sample.active_assistance = static_cast<std::uint8_t>(AssistanceId::carrying);
+  s.sample.current_label = kNoLabel;
+  RemoteSignalSample s_got;
+  // Best effort: repeat until one arrives.
+  ASSERT_TRUE(eventually([&] {
+    samples_out.write(s);
+    return samples_in.wait_for_data(10ms) && samples_in.take({&s_got, 1}) == 1;
+  }));
+  EXPECT_EQ(s_got.epoch, 9U);
+  EXPECT_EQ(s_got.sample.sequence, 123456789U);
+  EXPECT_EQ(s_got.sample.timestamp_ns, 42'000'000'001);
+  EXPECT_EQ(s_got.sample.signal_values, s.sample.signal_values);
+  EXPECT_EQ(s_got.sample.signal_count, 4);
+  EXPECT_EQ(s_got.sample.active_assistance, 3);
+  EXPECT_EQ(s_got.sample.current_label, kNoLabel);
 }
 
 // Malformed and out-of-range labels cross DDS unchanged and are stopped by the gate.

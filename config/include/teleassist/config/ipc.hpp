@@ -19,10 +19,21 @@ inline constexpr EnumName<ShmAccess> kShmAccessNames[] = {
     {ShmAccess::group, "group"},
 };
 
+// How the event stream reaches the classifier (DESIGN §6 "Remote classifier"): shared memory on
+// the RT host, or DDS topics (rt/teleassist/feature_events, rt/teleassist/signal_samples) when
+// the classifier runs on another host. Both processes must use the same (docs/ipc.md).
+enum class EventStreamTransport { shm, dds };
+inline constexpr EnumName<EventStreamTransport> kEventStreamTransportNames[] = {
+    {EventStreamTransport::shm, "shm"},
+    {EventStreamTransport::dds, "dds"},
+};
+
 struct EventStreamParameters {
+  EventStreamTransport transport = EventStreamTransport::shm;
   std::string name = "/teleassist-events";  // POSIX shm name: '/' + 1–254 characters, no '/'
   // Ring capacities in records, powers of two in [2, 2^24]. 4096 events cover seconds of
   // symbols; 16384 samples are 16 s at 1 kHz, so a classifier stalled that long loses nothing.
+  // With transport dds they size the RT process's in-process rings to the DDS forwarder.
   std::int64_t event_capacity = 4096;
   std::int64_t sample_capacity = 16384;
   ShmAccess access = ShmAccess::owner;
@@ -64,6 +75,9 @@ struct IpcParameters {
 
 [[nodiscard]] constexpr std::string_view to_string(ShmAccess v) noexcept {
   return enum_name<ShmAccess>(kShmAccessNames, v);
+}
+[[nodiscard]] constexpr std::string_view to_string(EventStreamTransport v) noexcept {
+  return enum_name<EventStreamTransport>(kEventStreamTransportNames, v);
 }
 
 }  // namespace teleassist::config

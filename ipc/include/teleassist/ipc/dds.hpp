@@ -8,6 +8,9 @@
 //   rt/teleassist/thresholds      ThresholdUpdate  reliable, keep-last 1, transient-local
 //   rt/teleassist/status          RtStatus         best-effort, keep-last 1, volatile
 //   rt/teleassist/operator_input  OperatorInput    reliable, keep-last 1, transient-local
+//   rt/teleassist/feature_events  RemoteFeatureEvent  reliable, keep-last 4096, volatile
+//   rt/teleassist/signal_samples  RemoteSignalSample  best-effort, keep-last 1024, volatile
+// (the last two only with ipc.event_stream.transport: dds, dds_event_stream.hpp)
 // docs/ipc.md explains each choice.
 
 #include <dds/dds.h>
@@ -40,8 +43,16 @@ inline constexpr std::string_view kTaskLabelTopic = "rt/teleassist/task_label";
 inline constexpr std::string_view kThresholdsTopic = "rt/teleassist/thresholds";
 inline constexpr std::string_view kStatusTopic = "rt/teleassist/status";
 inline constexpr std::string_view kOperatorInputTopic = "rt/teleassist/operator_input";
+inline constexpr std::string_view kFeatureEventsTopic = "rt/teleassist/feature_events";
+inline constexpr std::string_view kSignalSamplesTopic = "rt/teleassist/signal_samples";
+// History depths of the event-stream topics (docs/ipc.md "Remote classifier"): feature events
+// must not be lost in normal operation, so the reliable writer keeps seconds of them unacked
+// (at the seeds' symbol rates) rather than blocking; samples are best effort, and the reader's
+// history absorbs a classifier stall of about 1 s at 1 kHz.
+inline constexpr std::int32_t kFeatureEventHistoryDepth = 4096;
+inline constexpr std::int32_t kSignalSampleHistoryDepth = 1024;
 
-// The topic a message type is published on (defined for the four messages above).
+// The topic a message type is published on (defined for the six messages above).
 template <class Msg>
 [[nodiscard]] std::string_view topic_name() noexcept;
 template <>
@@ -52,6 +63,10 @@ template <>
 std::string_view topic_name<RtStatus>() noexcept;
 template <>
 std::string_view topic_name<OperatorInput>() noexcept;
+template <>
+std::string_view topic_name<RemoteFeatureEvent>() noexcept;
+template <>
+std::string_view topic_name<RemoteSignalSample>() noexcept;
 // The DDS type name ("teleassist_msgs::msg::dds_::TaskLabel_", ...).
 template <class Msg>
 [[nodiscard]] std::string_view type_name() noexcept;
@@ -63,6 +78,10 @@ template <>
 std::string_view type_name<RtStatus>() noexcept;
 template <>
 std::string_view type_name<OperatorInput>() noexcept;
+template <>
+std::string_view type_name<RemoteFeatureEvent>() noexcept;
+template <>
+std::string_view type_name<RemoteSignalSample>() noexcept;
 
 // A DDS domain configured from a Cyclone XML profile (dds_create_domain). One per domain id per
 // process; create it before any participant on that id.
@@ -171,10 +190,14 @@ extern template class Writer<TaskLabel>;
 extern template class Writer<ThresholdUpdate>;
 extern template class Writer<RtStatus>;
 extern template class Writer<OperatorInput>;
+extern template class Writer<RemoteFeatureEvent>;
+extern template class Writer<RemoteSignalSample>;
 extern template class Reader<TaskLabel>;
 extern template class Reader<ThresholdUpdate>;
 extern template class Reader<RtStatus>;
 extern template class Reader<OperatorInput>;
+extern template class Reader<RemoteFeatureEvent>;
+extern template class Reader<RemoteSignalSample>;
 extern template class Subscription<TaskLabel>;
 extern template class Subscription<ThresholdUpdate>;
 extern template class Subscription<RtStatus>;

@@ -112,7 +112,21 @@ struct RtStatus {
   std::uint8_t reserved[4] = {};
 };
 
+// The event stream over DDS (DESIGN §6 "Remote classifier", docs/ipc.md): the same records, each
+// stamped with the writer's epoch — the RT run's identity (random, non-zero, fixed for the run),
+// so a classifier on another host can tell a restarted RT process, as the shm segment's epoch does.
+struct RemoteFeatureEvent {
+  std::uint64_t epoch = 0;
+  FeatureEventRecord event;
+};
+struct RemoteSignalSample {
+  std::uint64_t epoch = 0;
+  SignalSampleRecord sample;
+};
+
 static_assert(std::is_trivially_copyable_v<FeatureEventRecord>);
+static_assert(std::is_trivially_copyable_v<RemoteFeatureEvent>);
+static_assert(std::is_trivially_copyable_v<RemoteSignalSample>);
 static_assert(std::is_trivially_copyable_v<SignalSampleRecord>);
 static_assert(std::is_trivially_copyable_v<TaskLabel>);
 static_assert(std::is_trivially_copyable_v<ThresholdUpdate>);

@@ -1,0 +1,155 @@
+// The remote-classifier wiring (DESIGN §6 "Remote classifier", docs/ipc.md): teleassist-hil +
+// teleassist-rt + teleassist-classifier with ipc.event_stream.transport: dds, so the feature
+// events and signal samples go over rt/teleassist/feature_events and
+// rt/teleassist/signal_samples instead of the shm segment (on loopback here, on a domain and
+// shm: CAN buses private to this test). Labels flow back as on the shm path, and a restarted RT
+// process is followed by the classifier through the event epoch. Bounds are loose: the machine
+// is shared, timing is not tested.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "hil_process_fixture.hpp"
+
+namespace teleassist::hil_mocks {
+namespace {
+
+using namespace std::chrono_literals;
+using test::slurp;
+namespace fs = std::filesystem;
+
+std::optional<std::string> json_value(const std::string& json, const std::string& key) {
+  const std::string needle = "\"" + key + "\": ";
+  const std::size_t p = json.find(needle);
+  if (p == std::string::npos) return std::nullopt;
+  const std::size_t b = p + needle.size();
+  const std::size_t e = json.find_first_of(",\n}", b);
+  return json.substr(b, e - b);
+}
+
+std::uint64_t json_count(const std::string& json, const std::string& key) {
+  const auto v = json_value(json, key);
+  EXPECT_TRUE(v) << key << " missing in " << json;
+  return v ? std::stoull(*v) : 0;
+}
+
+class RemoteClassifierProcess : public test::HilProcessFixture {
+ protected:
+  void SetUp() override {
+    // The shm name must not exist afterwards: with transport dds no process creates it.
+    stream_ = "/ta-remote-" + std::to_string(::getpid()) + "-events";
+    domain_ = 1 + static_cast<int>(::getpid() % 200);
+    prepare("remote", "remote.yaml",
+            {{"transport: shm", "transport: dds"},
+             // As system_process_test: no operator station, wide fault windows for a loaded
+             // machine, a damped rendered object so the scripted push keeps the axis moving.
+             {"require_deadman: true", "require_deadman: false"},
+             {"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
+             {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
+             {"max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"},
+             {"damping_ns_per_m: 0.0", "damping_ns_per_m: 70.0"},
+             {"timeout_s: 0.5", "timeout_s: 1.0"},
+             {"name: /teleassist-events", "name: " + stream_},
+             {"domain_id: 0", "domain_id: " + std::to_string(domain_)}});
+    ASSERT_NE(slurp(config_).find("transport: dds"), std::string::npos);
+    models_ = (fs::path(TELEASSIST_SOURCE_DIR) / "config/models/sliding_object_1dof.yaml").string();
+  }
+  void TearDown() override {
+    test::HilProcessFixture::TearDown();
+    ::shm_unlink(stream_.c_str());
+  }
+
+  void start_hil(double duration_s) {
+    // The push starts after the JR3s have zeroed (the RT process zeroes them at its start).
+    spawn_hil({"--duration", std::to_string(duration_s), "--push-amplitude", "4",
+               "--push-frequency", "1", "--push-delay", "3"});
+  }
+  pid_t start_classifier(const std::string& tag, double duration_s) {
+    return spawn(tag, {TELEASSIST_CLASSIFIER, "--config", config_.string(), "--models", models_,
+                       "--duration", std::to_string(duration_s), "--stats-json",
+                       (dir_ / (tag + ".json")).string()});
+  }
+  pid_t start_rt(const std::string& tag, double duration_s) {
+    return spawn(tag,
+                 {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn", "--duration",
+                  std::to_string(duration_s), "--stats-json", (dir_ / (tag + ".json")).string()});
+  }
+  std::string stats(const std::string& tag) const { return slurp(dir_ / (tag + ".json")); }
+  std::string log(const std::string& tag) const {
+    return slurp(dir_ / (tag + ".err")) + slurp(dir_ / (tag + ".out"));
+  }
+  bool stream_segment_exists() const {
+    const int fd = ::shm_open(stream_.c_str(), O_RDONLY, 0);
+    if (fd >= 0) ::close(fd);
+    return fd >= 0;
+  }
+
+  std::string stream_;
+  int domain_ = 0;
+  std::string models_;
+};
+
+TEST_F(RemoteClassifierProcess, LabelsFlowWithTheEventStreamOverDds) {
+  start_hil(30);
+  const pid_t classifier = start_classifier("classifier", 25);
+  std::this_thread::sleep_for(300ms);
+  const pid_t rt = start_rt("rt", 8);
+  ASSERT_EQ(wait_for(rt), 0) << log("rt");
+  std::this_thread::sleep_for(500ms);  // the classifier takes the last events (already acked)
+  ::kill(classifier, SIGTERM);
+  ASSERT_EQ(wait_for(classifier), 0) << log("classifier");
+
+  const std::string rt_json = stats("rt");
+  EXPECT_EQ(json_value(rt_json, "event_stream_transport").value_or(""), "\"dds\"") << rt_json;
+  const std::uint64_t sent = json_count(rt_json, "events_sent");
+  EXPECT_GT(sent, 5U) << rt_json;
+  EXPECT_EQ(json_count(rt_json, "events_dropped"), 0U) << rt_json;
+  EXPECT_EQ(json_count(rt_json, "samples_dropped"), 0U) << rt_json;
+  // The forwarder published every event the cycle handed it, and samples at 1 kHz.
+  EXPECT_EQ(json_count(rt_json, "events_published"), sent) << rt_json;
+  EXPECT_GT(json_count(rt_json, "samples_published"), 1000U) << rt_json;
+  EXPECT_EQ(json_count(rt_json, "publish_errors"), 0U) << rt_json;
+  EXPECT_GT(json_count(rt_json, "labels_accepted"), 5U) << rt_json;
+  EXPECT_EQ(json_count(rt_json, "labels_rejected"), 0U) << rt_json;
+  EXPECT_EQ(json_value(rt_json, "safe_stop_cause").value_or(""), "\"none\"") << rt_json;
+
+  const std::string c_json = stats("classifier");
+  EXPECT_EQ(json_value(c_json, "event_stream_transport").value_or(""), "\"dds\"") << c_json;
+  const std::uint64_t received = json_count(c_json, "events_received");
+  EXPECT_GT(received, 5U) << c_json;
+  // Reliable: the classifier (attached before the RT run) saw every event, no gaps.
+  EXPECT_EQ(received, sent) << c_json << rt_json;
+  EXPECT_EQ(json_count(c_json, "events_missed"), 0U) << c_json;
+  EXPECT_GT(json_count(c_json, "samples_received"), 1000U) << c_json;
+  EXPECT_GT(json_count(c_json, "labels_published"), 5U) << c_json;
+  EXPECT_EQ(json_count(c_json, "writer_restarts"), 1U) << c_json;
+  // Nothing went through shared memory.
+  EXPECT_FALSE(stream_segment_exists());
+}
+
+TEST_F(RemoteClassifierProcess, TheClassifierFollowsARestartedRtProcessByItsEpoch) {
+  start_hil(60);
+  const pid_t classifier = start_classifier("classifier", 50);
+  std::this_thread::sleep_for(300ms);
+  ASSERT_EQ(wait_for(start_rt("rt1", 6)), 0) << log("rt1");
+  ASSERT_EQ(wait_for(start_rt("rt2", 6)), 0) << log("rt2");
+  ::kill(classifier, SIGTERM);
+  ASSERT_EQ(wait_for(classifier), 0) << log("classifier");
+  const std::string rt1 = stats("rt1");
+  const std::string rt2 = stats("rt2");
+  EXPECT_GT(json_count(rt1, "labels_accepted"), 0U) << rt1;
+  EXPECT_GT(json_count(rt2, "labels_accepted"), 0U) << rt2;
+  EXPECT_NE(json_count(rt1, "event_stream_epoch"), json_count(rt2, "event_stream_epoch"));
+  // One history reset per RT run: the second run's new epoch (its sequence restarts at 0).
+  EXPECT_EQ(json_count(stats("classifier"), "writer_restarts"), 2U) << stats("classifier");
+}
+
+}  // namespace
+}  // namespace teleassist::hil_mocks
