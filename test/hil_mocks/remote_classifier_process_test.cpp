@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -130,6 +131,16 @@ TEST_F(RemoteClassifierProcess, LabelsFlowWithTheEventStreamOverDds) {
   EXPECT_GT(json_count(c_json, "samples_received"), 1000U) << c_json;
   EXPECT_GT(json_count(c_json, "labels_published"), 5U) << c_json;
   EXPECT_EQ(json_count(c_json, "writer_restarts"), 1U) << c_json;
+  const auto e2l = rt_json.find("\"event_to_label_us\": ");
+  std::printf(
+      "events sent %llu, received %llu; samples published %llu, received %llu; labels "
+      "accepted %llu; %s\n",
+      static_cast<unsigned long long>(sent), static_cast<unsigned long long>(received),
+      static_cast<unsigned long long>(json_count(rt_json, "samples_published")),
+      static_cast<unsigned long long>(json_count(c_json, "samples_received")),
+      static_cast<unsigned long long>(json_count(rt_json, "labels_accepted")),
+      e2l == std::string::npos ? "no event_to_label_us"
+                               : rt_json.substr(e2l, rt_json.find('}', e2l) - e2l + 1).c_str());
   // Nothing went through shared memory.
   EXPECT_FALSE(stream_segment_exists());
 }
