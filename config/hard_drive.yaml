@@ -422,7 +422,12 @@ ipc:                              # DESIGN §6, docs/ipc.md
     profile: dds/cyclonedds-loopback.xml   # relative to this file; loopback only, no multicast
     status_rate_hz: 10.0          # RtStatus on rt/teleassist/status
   labels:
-    timeout_s: 0.5                # older labels are ignored: assistance falls back to none
+    # Older labels are ignored: assistance falls back to none. Labels are event-triggered, so a
+    # slow, steady phase (CP alignment) produces none for a while: with 0.5 s the label expired
+    # in most CP phases of the lock-step evaluation (CR all 78.7 % classical); 2 s keeps the
+    # last ranking through such gaps (85.5 %) and still drops a dead classifier's label within
+    # 2 s (docs/evaluation.md, docs/decisions.md).
+    timeout_s: 2.0
   classifier:                     # the teleassist-classifier process
     priority: 40                  # SCHED_FIFO, below the RT loop
     cpu_affinity: []              # CPUs to pin to; [] = no pinning
