@@ -23,7 +23,8 @@ TEST(ConfigIpc, ShippedConfigsUseTheLoopbackProfileAndDefaults) {
     EXPECT_EQ(c.ipc.dds.profile,
               (shipped_config("dds") / "cyclonedds-loopback.xml").lexically_normal());
     EXPECT_EQ(c.ipc.event_stream, EventStreamParameters{});
-    EXPECT_EQ(c.ipc.labels.timeout_s, 0.5);
+    // hard_drive: 2 s, the event-triggered labels' gap in the CP phase (docs/decisions.md).
+    EXPECT_EQ(c.ipc.labels.timeout_s, std::string(name) == "hard_drive.yaml" ? 2.0 : 0.5);
     EXPECT_EQ(c.ipc.classifier.priority, 40);
     EXPECT_TRUE(c.ipc.classifier.cpu_affinity.empty());
   }

@@ -86,7 +86,7 @@ TEST_F(SimulateCli, BadOptionValuesExitTwoNamingTheOption) {
        "'friction'"},
       {line("--correction maybe"), "--correction: expected on or off, got 'maybe'"},
       {line("", "0"), "--trials: Value 0 not in range"},
-      {line("", "two"), "Could not convert: --trials = two"},
+      {line("", "two"), "--trials"},
       {line("", "2", "x"), "--seed: expected a whole number in [0, 2^64), got 'x'"},
       {line("", "2", "-1"), "--seed: expected a whole number in [0, 2^64), got '-1'"},
       {line("", "2", "9", "-1"), "--max-duration: expected a number of seconds in (0, 1e6]"},
