@@ -30,7 +30,7 @@ cleanup() {
 trap cleanup EXIT
 
 echo "== teleassist-hil: plant and operator of $config (until the scenario is finished)"
-"$bin/hil_mocks/teleassist-hil" --config "$config" --until-finished --duration 180 --seed 1 \
+"$bin/hil_mocks/teleassist-hil" --config "$config" --until-finished --duration 180 --seed 1 --verbose \
   >"$out/hil.log" 2>&1 &
 hil=$!
 pids+=("$hil")
@@ -47,7 +47,7 @@ rt=$!
 pids+=("$rt")
 start=$SECONDS
 while kill -0 "$hil" 2>/dev/null; do
-  sleep 5
+  sleep 2
   if [[ -t 1 ]]; then
     printf '\r  %3d s  %s' $((SECONDS - start)) "$(tail -n 1 "$out/hil.log" | cut -c1-100)"
   else
@@ -70,6 +70,9 @@ e = s["event_to_label_us"]
 print(f"  cycles {s['cycles']}, overruns {s['overruns']}, wake-up p99 {s['wake_latency_us']['p99']:.0f} µs, "
       f"labels accepted {s['labels_accepted']}, rejected {s['labels_rejected']}, "
       f"event-to-label p50 {e['p50']} µs p99 {e['p99']} µs, safe stop cause {s['safe_stop_cause']}")
+if s["safe_stop_cause"] in ("stale_sensor", "stale_drive", "heartbeat"):
+    print("  (the simulator exits when the scenario is finished, before the controller is stopped:"
+          " its sensors fall silent and the supervisor stops, as it must)")
 PY
 echo "== classification of this trial (teleassist report)"
 "$bin/classifier_service/teleassist" report --correction "$out/trial" --assisted "$out/trial" \
