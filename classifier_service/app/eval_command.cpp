@@ -16,7 +16,6 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -59,19 +58,6 @@ struct Group {
   std::optional<config::ForcedAssistance> assistance;  // nullopt: automatic
   std::vector<hil_mocks::Trial> trials;
 };
-
-void write_recording(const fs::path& file, const std::vector<ipc::RecordingRow>& rows) {
-  const fs::path tmp = file.string() + ".part";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-    ipc::RecordingWriter writer(out);
-    for (const auto& r : rows) writer.write(r);
-    out.flush();
-    if (!out) throw std::runtime_error("write failed on " + tmp.string());
-  }
-  fs::rename(tmp, file);
-}
 
 int run_eval(const EvalArgs& a) {
   const config::Configuration config = config::load_configuration(a.config);
@@ -133,7 +119,7 @@ int run_eval(const EvalArgs& a) {
         hil_mocks::TrialResult r = hil_mocks::run_lockstep_trial(config, o);
         const fs::path file =
             fs::path(a.out) / "recordings" / g.name / hil_mocks::trial_file_name(i);
-        write_recording(file, r.rows);
+        ipc::write_recording(file, r.rows);
         const std::lock_guard<std::mutex> lock(report_mutex);
         const std::size_t k = ++done;
         const double elapsed =

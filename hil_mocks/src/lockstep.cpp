@@ -10,7 +10,6 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -416,12 +415,7 @@ std::vector<TrialResult> run_trials(const cfg::Configuration& config,
     o.seed = seed + i;
     TrialResult r = run_one(config, o, i, trials);
     r.recording = out_dir / trial_file_name(i);
-    std::ofstream out(r.recording);
-    if (!out) throw std::runtime_error("cannot write " + r.recording.string());
-    ipc::RecordingWriter writer(out);
-    for (const auto& row : r.rows) writer.write(row);
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write " + r.recording.string());
+    ipc::write_recording(r.recording, r.rows);
     r.rows.clear();
     r.rows.shrink_to_fit();
     results.push_back(std::move(r));

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <istream>
 #include <ostream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -313,6 +314,19 @@ std::vector<RecordingRow> read_recording(std::istream& in, const std::string& so
     rows.push_back(r);
   }
   return rows;
+}
+
+void write_recording(const std::filesystem::path& file, std::span<const RecordingRow> rows) {
+  const std::filesystem::path tmp = file.string() + ".part";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+    RecordingWriter writer(out);
+    for (const auto& r : rows) writer.write(r);
+    out.flush();
+    if (!out) throw std::runtime_error("write failed on " + tmp.string());
+  }
+  std::filesystem::rename(tmp, file);
 }
 
 std::vector<RecordingRow> read_recording(const std::filesystem::path& file) {

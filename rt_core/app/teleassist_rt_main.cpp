@@ -282,6 +282,14 @@ int run(const Args& a) {
     bad(fmt::format("{}: can.buses: expected at least one bus, got none", a.config));
   }
 
+  if (!a.record.empty() && !std::ofstream(a.record + ".part", std::ios::trunc)) {
+    // Checked before any bus or segment is opened: a typo costs nothing.
+    bad(
+        fmt::format("--record: cannot write '{}.part' (the recording is written there and "
+                    "renamed at exit)",
+                    a.record));
+  }
+
   // Non-RT set-up. Thresholds: recognition.features of the config; the model file's are not
   // read here (rt_core does not link the model reader) — the classifier publishes them as a
   // ThresholdUpdate at its start, applied between samples (docs/cycle.md).

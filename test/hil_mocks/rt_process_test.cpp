@@ -127,6 +127,12 @@ TEST_F(RtProcess, BadArgumentsExitTwoNamingTheProblem) {
   EXPECT_EQ(duration.exit_code, 2);
   EXPECT_NE(duration.err.find("--duration"), std::string::npos) << duration.err;
 
+  const Result record = run_rt("--config " + config_.string() + " --duration 1 --record " +
+                               (dir_ / "no" / "rt.csv").string());
+  EXPECT_EQ(record.exit_code, 2);
+  EXPECT_NE(record.err.find("--record: cannot write"), std::string::npos) << record.err;
+  EXPECT_NE(record.err.find("no/rt.csv.part"), std::string::npos) << record.err;
+
   const Result no_config = run_rt("--duration 1");
   EXPECT_EQ(no_config.exit_code, 2);
   EXPECT_NE(no_config.err.find("--config"), std::string::npos) << no_config.err;

@@ -3,6 +3,7 @@
 #include "teleassist/ipc/recording.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <sstream>
@@ -158,6 +159,23 @@ TEST(Recording, EachBadFieldNamesItsColumn) {
     EXPECT_NE(e.find(c.column + ": "), std::string::npos) << e;
     EXPECT_NE(e.find(c.expected), std::string::npos) << c.column << ": " << e;
   }
+}
+
+TEST(Recording, WriteRecordingWritesTheWholeFileOrNamesIt) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("teleassist_recording_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::vector<RecordingRow> rows = {sample_row(), sample_row()};
+  write_recording(dir / "trial.csv", rows);
+  EXPECT_EQ(read_recording(dir / "trial.csv"), rows);
+  EXPECT_FALSE(std::filesystem::exists(dir / "trial.csv.part"));
+  try {
+    write_recording(dir / "missing" / "trial.csv", rows);
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing/trial.csv.part"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Recording, MissingFileIsNamed) {

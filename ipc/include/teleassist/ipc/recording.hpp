@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <iosfwd>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -81,6 +82,10 @@ class RecordingWriter {
   std::string line_;
   std::uint64_t rows_ = 0;
 };
+
+// Writes a whole recording to `file` (to `file.part`, renamed into place when complete, so a
+// failed run never leaves a half-written recording). Throws std::runtime_error naming the file.
+void write_recording(const std::filesystem::path& file, std::span<const RecordingRow> rows);
 
 // Reads a whole recording. Throws config::ConfigError naming `source` (the file name), the
 // line and column, the column name and what was expected, e.g.

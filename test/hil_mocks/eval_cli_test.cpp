@@ -1,0 +1,145 @@
+// `teleassist eval` as a user runs it (docs/cli.md): three groups of lock-step trials on the
+// same seeds, their recordings, report.json and report.md; every bad input exits 2 naming the
+// option or the file/key.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "teleassist/ipc/recording.hpp"
+#include "text_files.hpp"
+
+namespace teleassist::hil_mocks {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+struct Result {
+  int exit_code;
+  std::string out;
+  std::string err;
+};
+
+class EvalCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("teleassist_eval_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  Result run(const std::string& args) const {
+    const fs::path out = dir_ / "stdout.txt";
+    const fs::path err = dir_ / "stderr.txt";
+    const std::string cmd = std::string(TELEASSIST_CLI) + " eval " + args + " >" + out.string() +
+                            " 2>" + err.string() + " </dev/null";
+    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::slurp(out), test::slurp(err)};
+  }
+  static std::string shipped(const std::string& file) {
+    return std::string(TELEASSIST_SOURCE_DIR) + "/config/" + file;
+  }
+  // The 1-DOF scenario (fast in lock-step), capped at 6 simulated seconds per trial.
+  [[nodiscard]] std::string line(const std::string& extra = "") const {
+    return "--config " + shipped("sliding_object_1dof.yaml") + " --models " +
+           shipped("models/sliding_object_1dof.yaml") + " --trials 2 --seed 3 --jobs 2" +
+           " --max-duration 6 --no-plots --out " + (dir_ / "out").string() + " " + extra;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(EvalCli, RunsTheThreeGroupsOnTheSameSeedsAndWritesTheReport) {
+  const Result r = run(line());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* group : {"classical", "correction", "unassisted"}) {
+    for (const char* trial : {"trial_000.csv", "trial_001.csv"}) {
+      const fs::path file = dir_ / "out" / "recordings" / group / trial;
+      ASSERT_TRUE(fs::exists(file)) << file;
+      const auto rows = ipc::read_recording(file);
+      EXPECT_GT(rows.size(), 1000U) << file;
+    }
+  }
+  // The same seed gives the same operator: the unassisted and classical trials share their
+  // ground truth sample by sample until the assistance makes the motions differ (start-up).
+  const auto classical = ipc::read_recording(dir_ / "out/recordings/classical/trial_000.csv");
+  const auto unassisted = ipc::read_recording(dir_ / "out/recordings/unassisted/trial_000.csv");
+  ASSERT_FALSE(classical.empty());
+  EXPECT_EQ(classical.front().ground_truth, unassisted.front().ground_truth);
+  // Unassisted means no assistance at all.
+  for (const auto& row : unassisted) ASSERT_EQ(row.assistance, config::AssistanceLaw::none);
+
+  const YAML::Node report = YAML::LoadFile((dir_ / "out" / "report.json").string());
+  EXPECT_EQ(report["trials"].as<int>(), 2);
+  for (const char* group : {"classical", "correction"}) {
+    const YAML::Node all = report[group]["all"];
+    ASSERT_TRUE(all.IsMap()) << group;
+    const double mean = all["mean"].as<double>();
+    EXPECT_GE(mean, 0.0);
+    EXPECT_LE(mean, 100.0);
+  }
+  EXPECT_TRUE(report["assisted"].IsMap());
+  EXPECT_TRUE(report["unassisted"].IsMap());
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "report.md"));
+  EXPECT_THAT(r.out, HasSubstr("carrying_during_constrained"));
+  // One progress line per trial on stderr (3 groups × 2 trials).
+  EXPECT_THAT(r.err, HasSubstr("[6/6]"));
+}
+
+TEST_F(EvalCli, BadInputExitsTwoNamingTheProblem) {
+  const std::string models = shipped("models/sliding_object_1dof.yaml");
+  // A configuration without a simulation section cannot be simulated: drop the section (its
+  // header line and every following indented or comment line).
+  const std::string text = test::slurp(shipped("sliding_object_1dof.yaml"));
+  const std::size_t begin = text.find("\nsimulation:");
+  ASSERT_NE(begin, std::string::npos);
+  std::size_t end = text.find('\n', begin + 1);
+  while (end != std::string::npos && end + 1 < text.size() &&
+         (text[end + 1] == ' ' || text[end + 1] == '#' || text[end + 1] == '\n')) {
+    end = text.find('\n', end + 1);
+  }
+  std::string without =
+      text.substr(0, begin) + (end == std::string::npos ? "\n" : text.substr(end));
+  without = test::replace_all(without, "profile: dds/", "profile: " + shipped("dds/"));
+  without = test::replace_all(without, "models: models/", "models: " + shipped("models/"));
+  std::ofstream(dir_ / "nosim.yaml") << without;
+
+  struct Case {
+    std::string args;
+    std::string message;
+  };
+  const Case cases[] = {
+      {"--config " + (dir_ / "nosim.yaml").string() + " --models " + models + " --out " +
+           (dir_ / "o").string(),
+       "simulation: expected a simulation section"},
+      {line("--score loud"), "--score: expected per_symbol or raw, got 'loud'"},
+      {"--config " + shipped("sliding_object_1dof.yaml") + " --models " + models +
+           " --trials 0 --out " + (dir_ / "o").string(),
+       "--trials"},
+      {"--config " + shipped("sliding_object_1dof.yaml") + " --models " +
+           (dir_ / "missing.yaml").string() + " --out " + (dir_ / "o").string(),
+       "missing.yaml"},
+      {"--models " + models + " --out " + (dir_ / "o").string(), "--config is required"},
+      {"--config " + shipped("sliding_object_1dof.yaml") + " --out " + (dir_ / "o").string(),
+       "--models is required"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.args);
+    const Result r = run(c.args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_THAT(r.err, HasSubstr(c.message));
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "o" / "report.json"));
+}
+
+}  // namespace
+}  // namespace teleassist::hil_mocks
