@@ -8,10 +8,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -29,6 +31,24 @@ struct Result {
   std::string out;
   std::string err;
 };
+
+// The text after `"key": ` in a statistics JSON (teleassist-rt/-classifier --stats-json), up
+// to the next ',', newline or '}'; nullopt when the key is missing.
+inline std::optional<std::string> json_value(const std::string& json, const std::string& key) {
+  const std::string needle = "\"" + key + "\": ";
+  const std::size_t p = json.find(needle);
+  if (p == std::string::npos) return std::nullopt;
+  const std::size_t b = p + needle.size();
+  const std::size_t e = json.find_first_of(",\n}", b);
+  return json.substr(b, e - b);
+}
+
+// json_value as a count; a missing key is a test failure (and 0).
+inline std::uint64_t json_count(const std::string& json, const std::string& key) {
+  const auto v = json_value(json, key);
+  EXPECT_TRUE(v) << key << " missing in " << json;
+  return v ? std::stoull(*v) : 0;
+}
 
 class HilProcessFixture : public ::testing::Test {
  protected:

@@ -26,16 +26,7 @@ using test::replace_all;
 using test::Result;
 using test::slurp;
 namespace fs = std::filesystem;
-
-// The text after `"key": ` in the statistics JSON, up to the next ',' or newline.
-std::optional<std::string> json_value(const std::string& json, const std::string& key) {
-  const std::string needle = "\"" + key + "\": ";
-  const std::size_t p = json.find(needle);
-  if (p == std::string::npos) return std::nullopt;
-  const std::size_t b = p + needle.size();
-  const std::size_t e = json.find_first_of(",\n", b);
-  return json.substr(b, e - b);
-}
+using test::json_value;
 
 class RtProcess : public test::HilProcessFixture {
  protected:

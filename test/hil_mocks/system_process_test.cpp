@@ -30,22 +30,9 @@ namespace {
 using namespace std::chrono_literals;
 using test::slurp;
 namespace fs = std::filesystem;
+using test::json_count;
+using test::json_value;
 using Clock = std::chrono::steady_clock;
-
-std::optional<std::string> json_value(const std::string& json, const std::string& key) {
-  const std::string needle = "\"" + key + "\": ";
-  const std::size_t p = json.find(needle);
-  if (p == std::string::npos) return std::nullopt;
-  const std::size_t b = p + needle.size();
-  const std::size_t e = json.find_first_of(",\n}", b);
-  return json.substr(b, e - b);
-}
-
-std::uint64_t json_count(const std::string& json, const std::string& key) {
-  const auto v = json_value(json, key);
-  EXPECT_TRUE(v) << key << " missing in " << json;
-  return v ? std::stoull(*v) : 0;
-}
 
 class SystemProcess : public test::HilProcessFixture {
  protected:
