@@ -163,9 +163,10 @@ runtime:                          # RT thread set-up, DESIGN §4; docs/realtime.
   cpu_dma_latency: true           # hold /dev/cpu_dma_latency at 0 µs (no deep C-states)
 can:                              # DESIGN §5; load model and set-up in docs/can.md
   # Worst-case bit stuffing at 1 Mbit/s and 1 kHz: a drive costs 325 µs per cycle (RPDO1 6 B,
-  # TPDO1 6 B, TPDO2 4 B), the SYNC 55 µs, a JR3 270 µs (FORCES + MOMENTS). Two drives on one
-  # bus would be 70.5 %, so every joint has its own bus and the wrist bus also carries the JR3
-  # (65.1 %); the other buses run at 38.1 %. On the robot use socketcan:canN URIs instead.
+  # TPDO1 6 B, TPDO2 4 B), the SYNC 55 µs, a JR3 pair 270 µs (FORCES + MOMENTS). Two drives on
+  # one bus would be 70.5 %, so every joint has its own bus and the wrist bus also carries the
+  # JR3 in sync mode, one pair per SYNC (65.1 %; async would add a pair: 92 %, docs/jr3.md); the
+  # other buses run at 38.1 %. On the robot use socketcan:canN URIs and tx_queue_frames: 4.
   buses:
     - name: master0                 # master joint 0
       uri: shm:teleassist-can0
@@ -396,16 +397,18 @@ can:                              # DESIGN §5; load model and set-up in docs/ca
     - device: master
       bus: master6
       node_id: 16                # differs from the drive node IDs on the bus (DESIGN §5)
+      acquisition: sync           # START_SYNC: a pair per SYNC (the firmware answers SYNC anyway)
       cutoff_hz: 100.0            # firmware low-pass
-      sample_period_s: 0.001      # START_ASYNC, 1 kHz: FORCES + MOMENTS every ms
+      sample_period_s: 0.001      # START_ASYNC period; unused in sync mode
       ack_timeout_s: 0.1
       settle_s: 0.5               # wait after start before ZERO_OFFS
       stale_cycles: 5
     - device: slave
       bus: slave6
       node_id: 16                # differs from the drive node IDs on the bus (DESIGN §5)
+      acquisition: sync           # START_SYNC: a pair per SYNC (the firmware answers SYNC anyway)
       cutoff_hz: 100.0            # firmware low-pass
-      sample_period_s: 0.001      # START_ASYNC, 1 kHz: FORCES + MOMENTS every ms
+      sample_period_s: 0.001      # START_ASYNC period; unused in sync mode
       ack_timeout_s: 0.1
       settle_s: 0.5               # wait after start before ZERO_OFFS
       stale_cycles: 5

@@ -137,9 +137,10 @@ runtime:                          # docs/realtime.md
   prefault_heap_mib: 32
   cpu_dma_latency: true
 can:                              # DESIGN §5; load model and set-up in docs/can.md
-  # Worst-case bit stuffing at 1 Mbit/s and 1 kHz: drive 325 µs + SYNC 55 µs + JR3 270 µs =
-  # 65.1 % per bus. All four devices on one bus would need 124 %, so each device has its own
-  # bus with its JR3. On the robot use socketcan:canN URIs instead.
+  # Worst-case bit stuffing at 1 Mbit/s and 1 kHz: drive 325 µs + SYNC 55 µs + JR3 pair per
+  # SYNC 270 µs = 65.1 % per bus (the JR3 in sync mode; docs/jr3.md). All four devices on one
+  # bus would need 124 %, so each device has its own bus with its JR3. On the robot use
+  # socketcan:canN URIs and tx_queue_frames: 4 instead.
   buses:
     - name: master                 # master device + its JR3
       uri: shm:teleassist-can0
@@ -178,16 +179,18 @@ can:                              # DESIGN §5; load model and set-up in docs/ca
     - device: master
       bus: master
       node_id: 16                # differs from the drive node IDs on the bus (DESIGN §5)
+      acquisition: sync           # START_SYNC: a pair per SYNC (the firmware answers SYNC anyway)
       cutoff_hz: 100.0            # firmware low-pass
-      sample_period_s: 0.001      # START_ASYNC, 1 kHz: FORCES + MOMENTS every ms
+      sample_period_s: 0.001      # START_ASYNC period; unused in sync mode
       ack_timeout_s: 0.1
       settle_s: 0.5               # wait after start before ZERO_OFFS
       stale_cycles: 5
     - device: slave
       bus: slave
       node_id: 16                # differs from the drive node IDs on the bus (DESIGN §5)
+      acquisition: sync           # START_SYNC: a pair per SYNC (the firmware answers SYNC anyway)
       cutoff_hz: 100.0            # firmware low-pass
-      sample_period_s: 0.001      # START_ASYNC, 1 kHz: FORCES + MOMENTS every ms
+      sample_period_s: 0.001      # START_ASYNC period; unused in sync mode
       ack_timeout_s: 0.1
       settle_s: 0.5               # wait after start before ZERO_OFFS
       stale_cycles: 5

@@ -132,7 +132,12 @@ int run_decode(const DecodeArgs& a) {
           map->jr3_context.set_force_full_scales(j.node_id, as_fs(j.full_scale_forces_n));
         }
         if (j.full_scale_moments_nm.size() == 3) {
-          map->jr3_context.set_moment_full_scales(j.node_id, as_fs(j.full_scale_moments_nm));
+          // The configuration has N·m, the firmware (and the decoder) 0.1 N·m.
+          const auto& m = j.full_scale_moments_nm;
+          map->jr3_context.set_moment_full_scales(j.node_id,
+                                                  {drivers::jr3_moment_full_scale_units(m[0]),
+                                                   drivers::jr3_moment_full_scale_units(m[1]),
+                                                   drivers::jr3_moment_full_scale_units(m[2])});
         }
       }
       buses[b.name] = map;

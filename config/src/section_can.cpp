@@ -1,6 +1,7 @@
 // The `can` section [DESIGN §5]: CAN buses and the JR3 sensors and CiA 402 drives on them.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <optional>
 #include <string>
 #include <vector>
@@ -116,6 +117,8 @@ void load_can(MapReader& m, Configuration& c, const LoadContext&) {
               fmt::format("a timeout > heartbeat_period_s ({} s)", drive.heartbeat_period_s));
     }
     d.get("sdo_timeout_s", drive.sdo_timeout_s, Range::open_closed(0.0, 10.0));
+    // CiA 301 sets no limit on pre-operational → operational; docs/cia402.md.
+    d.get("nmt_start_timeout_s", drive.nmt_start_timeout_s, Range::open_closed(0.0, 60.0));
     d.get("stale_cycles", drive.stale_cycles, kStaleCycles);
     for (const auto& other : can.drives) {
       if (node_ok && other.bus == drive.bus && other.node_id == drive.node_id) {
@@ -138,6 +141,27 @@ void load_can(MapReader& m, Configuration& c, const LoadContext&) {
     j.require_enum("device", jr3.device, kDeviceRoleNames);
     load_bus_reference(j, can, jr3.bus);
     const bool node_ok = j.require("node_id", jr3.node_id, kNodeId);
+    // The firmware answers every SYNC while acquisition runs (docs/jr3.md): on a bus with drives
+    // (and so a SYNC producer) the sensor must run synchronously, and without one it would
+    // never send anything in sync mode.
+    const bool bus_has_sync =
+        std::any_of(can.drives.begin(), can.drives.end(),
+                    [&](const DriveParameters& d) { return d.bus == jr3.bus; });
+    jr3.acquisition = bus_has_sync ? Jr3Acquisition::sync : Jr3Acquisition::async;
+    if (j.get_enum("acquisition", jr3.acquisition, kJr3AcquisitionNames) &&
+        find_bus(can, jr3.bus) != nullptr) {
+      if (bus_has_sync && jr3.acquisition == Jr3Acquisition::async) {
+        j.error("acquisition",
+                fmt::format("sync (bus '{}' has drives and so a SYNC producer; the firmware "
+                            "answers every SYNC in async mode too, which doubles the JR3 traffic)",
+                            jr3.bus),
+                "async");
+      } else if (!bus_has_sync && jr3.acquisition == Jr3Acquisition::sync) {
+        j.error("acquisition",
+                fmt::format("async (bus '{}' has no drive and so no SYNC producer)", jr3.bus),
+                "sync");
+      }
+    }
     // The cutoff is sent in units of 0.01 Hz as a uint16.
     j.get("cutoff_hz", jr3.cutoff_hz, Range::open_closed(0.0, 655.35));
     // START_ASYNC period is a uint32 in µs; faster than 10 kHz the firmware cannot deliver.
@@ -147,8 +171,9 @@ void load_can(MapReader& m, Configuration& c, const LoadContext&) {
     j.get("stale_cycles", jr3.stale_cycles, kStaleCycles);
     j.get("full_scale_forces_n", jr3.full_scale_forces_n, Length::exactly(3),
           Range::closed(1, 65535));
+    // N·m; the firmware keeps 0.1 N·m in a uint16, so at most 6553 N·m.
     j.get("full_scale_moments_nm", jr3.full_scale_moments_nm, Length::exactly(3),
-          Range::closed(1, 65535));
+          Range::closed(1, 6553));
     if (node_ok) {
       // DESIGN §5: the JR3 IDs (opcode + node) overlap the CANopen function codes.
       for (const auto& drive : can.drives) {
@@ -206,6 +231,7 @@ void write_can(const Configuration& c, YamlWriter& w) {
       w.value("heartbeat_period_s", number(d.heartbeat_period_s), "s, [0.001, 65.535]");
       w.value("heartbeat_timeout_s", number(d.heartbeat_timeout_s), "s, > heartbeat_period_s");
       w.value("sdo_timeout_s", number(d.sdo_timeout_s), "s, (0, 10]");
+      w.value("nmt_start_timeout_s", number(d.nmt_start_timeout_s), "s, (0, 60]");
       w.value("stale_cycles", integer(d.stale_cycles), "[1, 1000]");
       w.end_item();
     }
@@ -217,19 +243,20 @@ void write_can(const Configuration& c, YamlWriter& w) {
       w.item("device", std::string(to_string(j.device)), "master | slave");
       w.value("bus", quoted(j.bus));
       w.value("node_id", integer(j.node_id), "[1, 127], differs from the drives on the bus");
+      w.value("acquisition", std::string(to_string(j.acquisition)),
+              "sync on a bus with drives, async otherwise");
       w.value("cutoff_hz", number(j.cutoff_hz), "Hz, (0, 655.35]");
       w.value("sample_period_s", number(j.sample_period_s), "s, [0.0001, 1]");
       w.value("ack_timeout_s", number(j.ack_timeout_s), "s, (0, 10]");
       w.value("settle_s", number(j.settle_s), "s, [0, 60]");
       w.value("stale_cycles", integer(j.stale_cycles), "[1, 1000]");
       const auto full_scales = [&w](std::string_view key, const std::vector<int>& fs,
-                                    std::string_view unit) {
+                                    std::string_view range) {
         if (fs.empty()) return;
-        w.value(key, flow(fs, [](int v) { return fmt::format("{}", v); }),
-                fmt::format("{}, 3 values in [1, 65535]", unit));
+        w.value(key, flow(fs, [](int v) { return fmt::format("{}", v); }), range);
       };
-      full_scales("full_scale_forces_n", j.full_scale_forces_n, "N");
-      full_scales("full_scale_moments_nm", j.full_scale_moments_nm, "N·m");
+      full_scales("full_scale_forces_n", j.full_scale_forces_n, "N, 3 values in [1, 65535]");
+      full_scales("full_scale_moments_nm", j.full_scale_moments_nm, "N·m, 3 values in [1, 6553]");
       w.end_item();
     }
     w.end();

@@ -23,11 +23,16 @@ std::vector<CanBusLoad> estimate_can_bus_load(const config::CanParameters& can,
       wire += frame_s(kCia402Rpdo1Bytes) + frame_s(kCia402Tpdo1Bytes) + frame_s(kCia402Tpdo2Bytes);
       wire += frame_s(1) * cycle_s / d.heartbeat_period_s;
     }
-    if (load.drives > 0) wire += frame_s(0);  // SYNC
+    const bool sync_on_bus = load.drives > 0;  // every bus with drives has a SyncProducer
+    if (sync_on_bus) wire += frame_s(0);       // SYNC
     for (const auto& j : can.jr3) {
       if (j.bus != bus.name) continue;
       ++load.jr3;
-      wire += 2.0 * frame_s(kJr3FrameBytes) * cycle_s / j.sample_period_s;
+      const double pair_s = 2.0 * frame_s(kJr3FrameBytes);
+      // One pair per SYNC while acquisition runs, whatever the mode (firmware main.cpp).
+      if (sync_on_bus) wire += pair_s;
+      if (j.acquisition == config::Jr3Acquisition::async)
+        wire += pair_s * cycle_s / j.sample_period_s;
     }
     load.wire_time_per_cycle_s = wire;
     load.load = wire / cycle_s;

@@ -32,11 +32,19 @@ void apply_can_error_frame(const CanFrame& frame, CanBusState& state,
     counters.rx_error_count = frame.data[7];
   }
   if ((classes & kCanErrRestarted) != 0) state = CanBusState::error_active;
-  // Bus-off is left only through a restart (restart-ms or `ip link set … type can restart`);
-  // controller reports that arrive meanwhile do not revive the node.
-  if ((classes & kCanErrCrtl) != 0 && frame.length >= 2 && state != CanBusState::bus_off) {
+  // Bus-off is left through a restart (restart-ms or `ip link set … type can restart`: RESTARTED)
+  // or when the controller reports error-active again (CAN_ERR_CRTL_ACTIVE, which drivers send
+  // on the way back); warning/passive reports while bus-off do not revive the node. A down/up
+  // of the link sends no frame at all: SocketCanPort re-reads the interface flags for that.
+  if ((classes & kCanErrCrtl) != 0 && frame.length >= 2) {
     const std::uint8_t c = frame.data[1];
-    if ((c & (kCanErrCrtlRxPassive | kCanErrCrtlTxPassive)) != 0) {
+    if (state == CanBusState::bus_off) {
+      if ((c & kCanErrCrtlActive) != 0 &&
+          (c & (kCanErrCrtlRxPassive | kCanErrCrtlTxPassive | kCanErrCrtlRxWarning |
+                kCanErrCrtlTxWarning)) == 0) {
+        state = CanBusState::error_active;
+      }
+    } else if ((c & (kCanErrCrtlRxPassive | kCanErrCrtlTxPassive)) != 0) {
       state = CanBusState::error_passive;
     } else if ((c & (kCanErrCrtlRxWarning | kCanErrCrtlTxWarning)) != 0) {
       state = CanBusState::error_warning;

@@ -57,6 +57,8 @@ std::unique_ptr<CanPort> open_can_port(const config::CanBusParameters& bus, CanC
         SocketCanOptions o;
         o.fd = bus.data_bitrate_bps > 0;
         o.rcvbuf_bytes = bus.socket_rcvbuf_bytes;
+        // Drop, never replay: at most tx_queue_frames frames queued but not yet on the wire.
+        o.tx_backlog_limit_frames = static_cast<std::uint32_t>(options.tx_queue_frames);
         return std::make_unique<SocketCanPort>(uri.name, o);
       }
       case CanUriScheme::shm: {

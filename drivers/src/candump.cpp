@@ -193,10 +193,11 @@ bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& 
       return fail("one hex digit of CAN FD flags after '##'", rest);
     }
     const int flags = hex_value(rest.front());
-    if ((flags & ~(kCanFdBrs | kCanFdEsi)) != 0) {
-      return fail("CAN FD flags 0-3 (BRS = 1, ESI = 2)", rest.substr(0, 1));
+    if ((flags & ~(kCanFdBrs | kCanFdEsi | kCanFdFdf)) != 0) {
+      return fail("CAN FD flags 0-7 (BRS = 1, ESI = 2, FDF = 4)", rest.substr(0, 1));
     }
-    frame.flags = static_cast<std::uint8_t>(kCanFdFrame | flags);
+    // FDF only says "FD frame", which '##' already does.
+    frame.flags = static_cast<std::uint8_t>(kCanFdFrame | (flags & (kCanFdBrs | kCanFdEsi)));
     rest.remove_prefix(1);
     max = kCanMaxFdData;
   } else if (!rest.empty() && (rest.front() == 'R' || rest.front() == 'r')) {
@@ -318,7 +319,11 @@ void CandumpRecorder::record(const CanFrame& frame, std::int64_t timestamp_ns) n
 std::size_t CandumpRecorder::drain(CanPort& listener, std::size_t max_frames) noexcept {
   std::size_t n = 0;
   CanFrame f;
-  while (n < max_frames && listener.receive(f) == CanIo::ok) {
+  // Frames the port consumed itself (error frames) count against max_frames too.
+  for (std::size_t taken = 0; taken < max_frames; ++taken) {
+    const CanIo io = listener.receive(f);
+    if (io == CanIo::consumed) continue;
+    if (io != CanIo::ok) break;
     record(f, f.timestamp_ns);
     ++n;
   }

@@ -713,9 +713,10 @@ bool SdoClient::start_download(std::uint16_t index, std::uint8_t sub,
   return true;
 }
 
-bool SdoClient::start_upload(std::uint16_t index, std::uint8_t sub) noexcept {
+bool SdoClient::start_upload(std::uint16_t index, std::uint8_t sub, bool truncate) noexcept {
   if (state_ == SdoTransferState::busy) return false;
   reset();
+  truncate_ = truncate;
   index_ = index;
   sub_ = sub;
   state_ = SdoTransferState::busy;
@@ -733,6 +734,10 @@ void SdoClient::reset() noexcept {
   length_ = 0;
   offset_ = 0;
   expected_ = 0;
+  received_ = 0;
+  size_indicated_ = false;
+  truncate_ = false;
+  truncated_ = false;
   has_pending_ = false;
   started_ = false;
   abort_code_ = 0;
@@ -824,6 +829,7 @@ void SdoClient::on_response(const CanFrame& frame, std::int64_t now_ns) noexcept
         fail(sdo_abort_code::kBadCommand);
         return;
       }
+      size_indicated_ = m.size_indicated;
       if (m.expedited) {
         std::copy_n(m.data.begin(), m.data_length, buffer_.begin());
         length_ = m.data_length;
@@ -832,11 +838,12 @@ void SdoClient::on_response(const CanFrame& frame, std::int64_t now_ns) noexcept
         return;
       }
       expected_ = m.size_indicated ? m.size : 0;
-      if (expected_ > buffer_.size()) {
+      if (expected_ > buffer_.size() && !truncate_) {
         fail(sdo_abort_code::kOutOfMemory);
         return;
       }
       length_ = 0;
+      received_ = 0;
       toggle_ = false;
       queue(sdo_segment(SdoService::upload_segment, toggle_, {}, false), now_ns);
       step_ = Step::upload_segment;
@@ -850,15 +857,20 @@ void SdoClient::on_response(const CanFrame& frame, std::int64_t now_ns) noexcept
         fail(sdo_abort_code::kToggleBit);
         return;
       }
-      if (length_ + m.data_length > buffer_.size()) {
+      if (length_ + m.data_length > buffer_.size() && !truncate_) {
         fail(sdo_abort_code::kOutOfMemory);
         return;
       }
-      std::copy_n(m.data.begin(), m.data_length, buffer_.begin() + static_cast<long>(length_));
-      length_ += m.data_length;
+      {
+        const std::size_t kept = std::min<std::size_t>(m.data_length, buffer_.size() - length_);
+        std::copy_n(m.data.begin(), kept, buffer_.begin() + static_cast<long>(length_));
+        length_ += kept;
+        received_ += m.data_length;
+        if (kept < m.data_length) truncated_ = true;
+      }
       toggle_ = !toggle_;
       if (m.last) {
-        if (expected_ != 0 && length_ != expected_) {
+        if (expected_ != 0 && received_ != expected_) {
           fail(sdo_abort_code::kLengthMismatch);
           return;
         }

@@ -119,6 +119,7 @@ Cia402Drive::Cia402Drive(const config::DriveParameters& parameters, double cycle
       // A drive answers NMT reset communication within milliseconds; allow the longer of the
       // SDO and heartbeat timeouts before calling it absent.
       boot_timeout_ns_(to_ns(std::max(parameters.sdo_timeout_s, parameters.heartbeat_timeout_s))),
+      nmt_start_timeout_ns_(to_ns(parameters.nmt_start_timeout_s)),
       sdo_(parameters.node_id, to_ns(parameters.sdo_timeout_s)) {
   if (node_ < canopen::kMinNodeId || node_ > canopen::kMaxNodeId) {
     throw std::invalid_argument(fmt::format("Cia402Drive: node id {} outside 1–127", node_));
@@ -163,18 +164,35 @@ Cia402Drive::Cia402Drive(const config::DriveParameters& parameters, double cycle
     throw std::invalid_argument("Cia402Drive: heartbeat_period_s must be in [0.001, 65.535] s");
   }
   add_write(0x1017, 0, static_cast<std::uint32_t>(heartbeat_ms), 2);
-  // 0x60C2: period = value · 10^index s; whole milliseconds as (ms, −3), else (µs, −6).
-  const long period_us = std::lround(cycle_period_s * 1e6);
-  if (period_us % 1000 == 0) {
-    add_write(cia402::kInterpolationTimePeriod, 1, static_cast<std::uint32_t>(period_us / 1000), 1);
-    add_write(cia402::kInterpolationTimePeriod, 2, static_cast<std::uint8_t>(std::int8_t{-3}), 1);
-  } else {
-    add_write(cia402::kInterpolationTimePeriod, 1, static_cast<std::uint32_t>(period_us), 1);
-    add_write(cia402::kInterpolationTimePeriod, 2, static_cast<std::uint8_t>(std::int8_t{-6}), 1);
+  InterpolationPeriod ip;
+  if (!interpolation_period(cycle_period_s, ip)) {
+    throw std::invalid_argument(fmt::format(
+        "Cia402Drive: cycle period {} µs has no exact 0x60C2 form (UNSIGNED8 mantissa · 10^n s, "
+        "n in [-9, 0]); use a period such as 500 µs, 1 ms or 2 ms",
+        cycle_period_s * 1e6));
   }
+  add_write(cia402::kInterpolationTimePeriod, 1, ip.mantissa, 1);
+  add_write(cia402::kInterpolationTimePeriod, 2,
+            static_cast<std::uint8_t>(static_cast<std::uint32_t>(ip.exponent) & 0xFFU), 1);
   add_write(cia402::kModesOfOperation, 0,
             static_cast<std::uint8_t>(cia402::kModeCyclicSynchronousPosition), 1);
   steps_[step_count_++] = {Kind::check_mode, cia402::kModesOfOperationDisplay, 0, 1, 0};
+}
+
+bool Cia402Drive::interpolation_period(double period_s, InterpolationPeriod& out) noexcept {
+  if (!(period_s > 0.0) || !std::isfinite(period_s)) return false;
+  // Whole nanoseconds; then the exponent closest to 0 whose mantissa is exact and fits 0–255.
+  const long long period_ns = std::llround(period_s * 1e9);
+  if (period_ns <= 0) return false;
+  long long unit_ns = 1'000'000'000;  // 10^0 s
+  for (int exponent = 0; exponent >= -9; --exponent, unit_ns /= 10) {
+    if (period_ns % unit_ns == 0 && period_ns / unit_ns <= 255) {
+      out.mantissa = static_cast<std::uint8_t>(period_ns / unit_ns);
+      out.exponent = static_cast<std::int8_t>(exponent);
+      return true;
+    }
+  }
+  return false;
 }
 
 void Cia402Drive::add_write(std::uint16_t index, std::uint8_t sub, std::uint32_t value,
@@ -243,6 +261,12 @@ void Cia402Drive::on_tpdo1(const CanFrame& frame) noexcept {
   status_.statusword = static_cast<std::uint16_t>(canopen::read_le(p.first(2)));
   actual_counts_ = static_cast<std::int32_t>(canopen::read_le(p.subspan(2, 4)));
   status_.state = cia402::decode_statusword(status_.statusword);
+  // CSP (CiA 402 §6.4.2): bit 13 = following error, a reason to stop.
+  if (status_.state == cia402::State::operation_enabled &&
+      (status_.statusword & cia402::sw::kFollowingError) != 0 && !status_.following_error) {
+    status_.following_error = true;
+    disturbance();
+  }
   status_.cycles_since_tpdo = 0;
   status_.stale = false;
   ++tpdo_seq_;
@@ -251,11 +275,18 @@ void Cia402Drive::on_tpdo1(const CanFrame& frame) noexcept {
   const bool fault = status_.state == cia402::State::fault ||
                      status_.state == cia402::State::fault_reaction_active;
   if (fault && !status_.fault) disturbance();
-  status_.fault = fault;
-  if (status_.state != cia402::State::operation_enabled) {
+  // A following error stops like a drive fault (the controller stops on `fault`).
+  status_.fault = fault || status_.following_error;
+  // Not enabled, or (CSP bit 12 = 0) enabled but ignoring the target: no live targets; the
+  // first one after bit 12 is set is the actual position.
+  if (status_.state != cia402::State::operation_enabled || !follows_target()) {
     status_.live = false;
     resync_ = true;
   }
+}
+
+bool Cia402Drive::follows_target() const noexcept {
+  return (status_.statusword & cia402::sw::kFollowsCommand) != 0;
 }
 
 void Cia402Drive::on_tpdo2(const CanFrame& frame) noexcept {
@@ -275,6 +306,7 @@ void Cia402Drive::on_heartbeat(const CanFrame& frame, std::int64_t now_ns) noexc
   }
   ++status_.counters.heartbeats;
   status_.nmt_state = hb.state;
+  if (hb.state == canopen::NmtState::operational) seen_operational_ = true;
   last_heartbeat_ns_ = now_ns;
   if (hb.state == canopen::NmtState::boot_up) {
     if (status_.phase == DrivePhase::reset) {
@@ -294,9 +326,14 @@ void Cia402Drive::on_heartbeat(const CanFrame& frame, std::int64_t now_ns) noexc
     }
     return;
   }
+  // CiA 301 sets no limit on the transition after NMT start: a drive still pre-operational is
+  // latched only after nmt_start_timeout_s; stopped, or not operational once it was, at once
+  // (another master stopped it, or it dropped out on its own).
+  const bool still_starting = !seen_operational_ &&
+                              hb.state == canopen::NmtState::pre_operational &&
+                              now_ns - start_sent_ns_ <= nmt_start_timeout_ns_;
   if (status_.phase == DrivePhase::operational && !start_pending_ &&
-      hb.state != canopen::NmtState::operational &&
-      now_ns - start_sent_ns_ > to_ns(2.0 * cycle_period_s_)) {
+      hb.state != canopen::NmtState::operational && !status_.not_operational && !still_starting) {
     status_.not_operational = true;
     disturbance();
   }
@@ -348,7 +385,9 @@ void Cia402Drive::restart() noexcept {
 bool Cia402Drive::set_target(double position) noexcept {
   // The bus may have gone off since the last cycle: such a target could only be sent late.
   if (port_ != nullptr && port_->state() == CanBusState::bus_off) disturbance();
-  if (!status_.live || !std::isfinite(position)) {
+  // Stale (no TPDO in this cycle's receive for stale_cycles cycles): the actual position the
+  // target was computed from is old.
+  if (!status_.live || status_.stale || !std::isfinite(position)) {
     ++status_.counters.setpoints_dropped;
     return false;
   }
@@ -441,7 +480,8 @@ void Cia402Drive::start_step() noexcept {
     canopen::write_le(s.value, bytes);
     ok = sdo_.start_download(s.index, s.sub, std::span(bytes).first(s.size));
   } else {
-    ok = sdo_.start_upload(s.index, s.sub);
+    // 0x1008 is informative: a name longer than the buffer is kept truncated, not aborted.
+    ok = sdo_.start_upload(s.index, s.sub, s.kind == ConfigStep::Kind::read_name);
   }
   step_started_ = ok;
 }
@@ -465,6 +505,7 @@ bool Cia402Drive::finish_step() noexcept {
     case ConfigStep::Kind::write:
       break;
     case ConfigStep::Kind::check_profile:
+      // UNSIGNED32: 4 bytes, indicated or not.
       if (data.size() != 4 || (canopen::read_le(data) & 0xFFFFU) != cia402::kDeviceProfile402) {
         fail("device type 0x1000 is not a CiA 402 drive", s.index, s.sub);
         return false;
@@ -477,7 +518,9 @@ bool Cia402Drive::finish_step() noexcept {
       break;
     }
     case ConfigStep::Kind::check_mode:
-      if (data.size() != 1 ||
+      // INTEGER8: one byte, or the first of 4 when the size is not indicated (CiA 301
+      // §7.2.4.3.6 allows e = 1, s = 0).
+      if ((sdo_.size_indicated() ? data.size() != 1 : data.empty()) ||
           static_cast<std::int8_t>(data[0]) != cia402::kModeCyclicSynchronousPosition) {
         fail("mode of operation display 0x6061 is not 8 (CSP)", s.index, s.sub);
         return false;
@@ -534,6 +577,7 @@ std::uint16_t Cia402Drive::controlword_for_request() noexcept {
         status_.emcy = false;
         status_.heartbeat_lost = false;
         status_.not_operational = false;
+        status_.following_error = false;
         status_.rebooted = false;
         status_.request = Cia402Request::disable;
         return cia402::cw::kDisableVoltage;
@@ -558,6 +602,7 @@ void Cia402Drive::cycle_operational(std::int64_t now_ns, CanPort& tx) noexcept {
     }
     start_pending_ = false;
     start_sent_ns_ = now_ns;
+    seen_operational_ = false;
     last_heartbeat_ns_ = now_ns;  // the consumer timeout starts with the NMT start
     return;
   }
@@ -565,11 +610,14 @@ void Cia402Drive::cycle_operational(std::int64_t now_ns, CanPort& tx) noexcept {
     status_.heartbeat_lost = true;
     disturbance();
   }
-  // Count this cycle into the staleness of the actual values read by the next control step.
+  // Staleness as this cycle's control step saw it (0 after a TPDO read in this cycle's
+  // receive): only that may forget the target. Then count this cycle into what the next
+  // control step sees unless a TPDO arrives (status_.stale, reset by the TPDO).
+  const bool stale_now = status_.cycles_since_tpdo >= params_.stale_cycles;
+  if (stale_now && !stale_seen_) disturbance();  // resume only from a fresh actual position
+  stale_seen_ = stale_now;
   if (status_.cycles_since_tpdo < std::numeric_limits<int>::max()) ++status_.cycles_since_tpdo;
-  const bool was_stale = status_.stale;
   status_.stale = status_.cycles_since_tpdo >= params_.stale_cycles;
-  if (status_.stale && !was_stale) disturbance();  // resume only from a fresh actual position
   if (status_.bus_off) return;
 
   // No RPDO until the drive has reported its position after the last disturbance: the first
@@ -581,7 +629,7 @@ void Cia402Drive::cycle_operational(std::int64_t now_ns, CanPort& tx) noexcept {
   std::int32_t target = actual_counts_;
   if (status_.request == Cia402Request::hold && enabled) {
     target = hold_counts_;
-  } else if (status_.request == Cia402Request::enable && enabled && !resync_) {
+  } else if (status_.request == Cia402Request::enable && enabled && follows_target() && !resync_) {
     target = target_counts_;
   }
   std::array<std::uint8_t, 6> b{};
@@ -594,8 +642,8 @@ void Cia402Drive::cycle_operational(std::int64_t now_ns, CanPort& tx) noexcept {
   }
   status_.controlword = controlword;
   ++status_.counters.rpdo_sent;
-  if (status_.request == Cia402Request::enable && enabled && !status_.stale &&
-      !status_.heartbeat_lost) {
+  if (status_.request == Cia402Request::enable && enabled && follows_target() && !stale_now &&
+      !status_.heartbeat_lost && !status_.following_error) {
     if (resync_) {
       // This RPDO carried the actual position; live targets continue from it.
       target_counts_ = target;

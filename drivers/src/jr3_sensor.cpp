@@ -81,6 +81,7 @@ Jr3Sensor::Jr3Sensor(const config::Jr3Parameters& p, int ack_retries) {
   settle_ns_ = to_ns(p.settle_s);
   stale_cycles_ = static_cast<std::uint32_t>(p.stale_cycles);
   max_attempts_ = 1 + ack_retries;
+  sync_acquisition_ = p.acquisition == config::Jr3Acquisition::sync;
   status_.cutoff_centihz = jr3_cutoff_centihz(p.cutoff_hz);
   begin_startup();
 }
@@ -134,7 +135,9 @@ void Jr3Sensor::begin_startup() noexcept {
   moment_scales_known_ = false;
   pair_since_cycle_ = false;
   pair_since_running_ = false;
-  filter_requested_ = false;  // the next START_ASYNC carries the current cutoff
+  have_last_counter_ = false;
+  drop_after_zero_ = 0;
+  filter_requested_ = false;  // the next START carries the current cutoff
   zero_requested_ = false;    // start-up zeroes
   restart_requested_ = false;
 }
@@ -151,6 +154,7 @@ void Jr3Sensor::handle_ack(const Jr3Message& ack, std::int64_t now_ns) noexcept 
       accepted = true;
       status_.state = Jr3SensorState::start;
       break;
+    case Jr3Opcode::start_sync:
     case Jr3Opcode::start_async:
       accepted = ready;
       if (accepted) status_.state = Jr3SensorState::query_force_scales;
@@ -174,6 +178,8 @@ void Jr3Sensor::handle_ack(const Jr3Message& ack, std::int64_t now_ns) noexcept 
       break;
     case Jr3Opcode::zero_offsets:
       accepted = ready;
+      // The pairs right behind this ACK may have been sampled with the old offset.
+      if (accepted) drop_after_zero_ = kJr3PairsDroppedAfterZero;
       if (accepted && status_.state == Jr3SensorState::zero) {
         status_.state = Jr3SensorState::running;
         status_.cycles_since_pair = 0;
@@ -220,6 +226,19 @@ void Jr3Sensor::handle_data(const Jr3Message& m, std::int64_t timestamp_ns) noex
 }
 
 void Jr3Sensor::publish(const Half& f, const Half& m, std::int64_t timestamp_ns) noexcept {
+  if (drop_after_zero_ > 0) {
+    --drop_after_zero_;
+    ++status_.counters.dropped_after_zero;
+    return;
+  }
+  // The same counter again: the firmware repeats its last pair when the sensor's frame read
+  // blocks (cable or sensor power lost). Not a measurement; staleness counts on.
+  if (have_last_counter_ && f.counter == last_counter_) {
+    ++status_.counters.repeated_pairs;
+    return;
+  }
+  have_last_counter_ = true;
+  last_counter_ = f.counter;
   Jr3Wrench& w = status_.wrench;
   for (std::size_t i = 0; i < 3; ++i) {
     w.force_n[i] = jr3_force_n(f.raw[i], status_.force_full_scales[i]);
@@ -242,9 +261,12 @@ void Jr3Sensor::publish(const Half& f, const Half& m, std::int64_t timestamp_ns)
 void Jr3Sensor::send_command(Jr3Opcode opcode, std::int64_t now_ns, CanPort& tx,
                              bool retry) noexcept {
   Jr3Message m = jr3_command(opcode, node_id_);
-  if (opcode == Jr3Opcode::start_async) {
-    m = jr3_start_async(node_id_, status_.cutoff_centihz, period_us_);
+  if (opcode == Jr3Opcode::start_sync) {
+    m = jr3_start_sync(node_id_, status_.cutoff_centihz);
     filter_requested_ = false;  // this START carries the latest cutoff
+  } else if (opcode == Jr3Opcode::start_async) {
+    m = jr3_start_async(node_id_, status_.cutoff_centihz, period_us_);
+    filter_requested_ = false;
   } else if (opcode == Jr3Opcode::set_filter) {
     m = jr3_set_filter(node_id_, status_.cutoff_centihz);
   }
@@ -309,7 +331,8 @@ void Jr3Sensor::on_cycle(std::int64_t now_ns, CanPort& tx) noexcept {
       send_command(Jr3Opcode::get_state, now_ns, tx, false);
       break;
     case Jr3SensorState::start:
-      send_command(Jr3Opcode::start_async, now_ns, tx, false);
+      send_command(sync_acquisition_ ? Jr3Opcode::start_sync : Jr3Opcode::start_async, now_ns, tx,
+                   false);
       break;
     case Jr3SensorState::query_force_scales:
       send_command(Jr3Opcode::get_fs_forces, now_ns, tx, false);

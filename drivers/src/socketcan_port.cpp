@@ -7,11 +7,13 @@
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <sys/uio.h>
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
@@ -34,6 +36,9 @@ static_assert(kCanMaxClassicData == CAN_MAX_DLEN);
 static_assert(kCanMaxFdData == CANFD_MAX_DLEN);
 static_assert(kCanFdBrs == CANFD_BRS);
 static_assert(kCanFdEsi == CANFD_ESI);
+#ifdef CANFD_FDF
+static_assert(kCanFdFdf == CANFD_FDF);
+#endif
 static_assert(kCanErrDlc == CAN_ERR_DLC);
 static_assert(kCanErrTxTimeout == CAN_ERR_TX_TIMEOUT);
 static_assert(kCanErrLostArb == CAN_ERR_LOSTARB);
@@ -92,7 +97,10 @@ bool SocketCanPort::available(std::string* reason) {
 }
 
 SocketCanPort::SocketCanPort(std::string_view interface, const SocketCanOptions& options)
-    : uri_(fmt::format("socketcan:{}", interface)), options_(options) {
+    : uri_(fmt::format("socketcan:{}", interface)),
+      interface_(interface),
+      options_(options),
+      backlog_(options.tx_backlog_limit_frames) {
   if (interface.empty() || interface.size() >= IFNAMSIZ) {
     throw std::invalid_argument(fmt::format(
         "{}: expected a network interface name of 1 to {} characters", uri_, IFNAMSIZ - 1));
@@ -117,7 +125,7 @@ SocketCanPort::SocketCanPort(std::string_view interface, const SocketCanOptions&
     if (options_.fd && ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof(on)) != 0) {
       fail(uri_, "setsockopt(CAN_RAW_FD_FRAMES)", errno, " — kernel or interface without CAN FD");
     }
-    if (options_.receive_own &&
+    if ((options_.receive_own || backlog_.bounded()) &&
         ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &on, sizeof(on)) != 0) {
       fail(uri_, "setsockopt(CAN_RAW_RECV_OWN_MSGS)", errno);
     }
@@ -178,9 +186,31 @@ bool SocketCanPort::set_filters(std::span<const CanFilter> filters, std::uint32_
   return true;
 }
 
+void SocketCanPort::link_went_down() noexcept {
+  link_.link_down();
+  backlog_.on_link_down();  // the qdisc is purged when the link goes down
+  state_ = CanBusState::bus_off;
+}
+
+void SocketCanPort::read_link_flags() noexcept {
+  ifreq req{};
+  std::memcpy(req.ifr_name, interface_.data(),
+              std::min(interface_.size(), sizeof(req.ifr_name) - 1));
+  if (::ioctl(fd_, SIOCGIFFLAGS, &req) != 0) return;
+  const CanLinkFlags flags{.up = (req.ifr_flags & IFF_UP) != 0,
+                           .running = (req.ifr_flags & IFF_RUNNING) != 0};
+  if (!flags.up) backlog_.on_link_down();
+  state_ = link_.observe(state_, flags);
+}
+
 CanIo SocketCanPort::send(const CanFrame& frame) noexcept {
   if (frame.error()) return CanIo::invalid;
+  if (state_ == CanBusState::bus_off) read_link_flags();
   if (state_ == CanBusState::bus_off) return CanIo::bus_off;
+  if (!backlog_.may_send()) {  // earlier frames are not on the wire yet: this one would be late
+    ++counters_.tx_busy;
+    return CanIo::busy;
+  }
   ssize_t n = 0;
   std::size_t size = 0;
   if (frame.fd()) {
@@ -203,65 +233,81 @@ CanIo SocketCanPort::send(const CanFrame& frame) noexcept {
   }
   if (n == static_cast<ssize_t>(size)) {
     ++counters_.tx_frames;
+    backlog_.on_sent();
     return CanIo::ok;
   }
   if (n < 0 && (errno == ENOBUFS || errno == EAGAIN || errno == EINTR)) {
     ++counters_.tx_busy;
     return CanIo::busy;
   }
-  if (n < 0 && errno == ENETDOWN) return CanIo::bus_off;  // interface down (bus-off w/o restart)
+  if (n < 0 && errno == ENETDOWN) {  // interface down
+    link_went_down();
+    return CanIo::bus_off;
+  }
   return CanIo::error;
 }
 
 CanIo SocketCanPort::receive(CanFrame& frame) noexcept {
-  for (;;) {
-    canfd_frame raw{};
-    iovec iov{&raw, sizeof(raw)};
-    alignas(cmsghdr)
-        std::array<char, CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t))>
-            control{};
-    msghdr msg{};
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = control.data();
-    msg.msg_controllen = control.size();
-    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
-    if (n < 0) {
-      if (errno == EAGAIN || errno == EINTR) return CanIo::empty;
-      return CanIo::error;
+  // One frame per call: error frames and own echoes are `consumed`, so callers bound them.
+  canfd_frame raw{};
+  iovec iov{&raw, sizeof(raw)};
+  alignas(cmsghdr)
+      std::array<char, CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t))>
+          control{};
+  msghdr msg{};
+  msg.msg_iov = &iov;
+  msg.msg_iovlen = 1;
+  msg.msg_control = control.data();
+  msg.msg_controllen = control.size();
+  const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
+  if (n < 0) {
+    if (errno == EAGAIN || errno == EINTR) return CanIo::empty;
+    if (errno == ENETDOWN) {  // the link went down (reported once on the socket)
+      link_went_down();
+      return CanIo::empty;
     }
-    const bool is_fd = n == static_cast<ssize_t>(CANFD_MTU);
-    if (!is_fd && n != static_cast<ssize_t>(CAN_MTU)) return CanIo::error;
-    std::int64_t stamp = monotonic_now_ns();
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_TIMESTAMPNS) {
-        timespec ts{};
-        std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
-        stamp = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec +
-                realtime_to_monotonic_ns_;
-      } else if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
-        std::uint32_t dropped = 0;
-        std::memcpy(&dropped, CMSG_DATA(c), sizeof(dropped));
-        counters_.rx_dropped = dropped;
+    return CanIo::error;
+  }
+  const bool is_fd = n == static_cast<ssize_t>(CANFD_MTU);
+  if (!is_fd && n != static_cast<ssize_t>(CAN_MTU)) return CanIo::error;
+  std::int64_t stamp = monotonic_now_ns();
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_TIMESTAMPNS) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+      stamp = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec +
+              realtime_to_monotonic_ns_;
+    } else if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
+      std::uint32_t dropped = 0;
+      std::memcpy(&dropped, CMSG_DATA(c), sizeof(dropped));
+      counters_.rx_dropped = dropped;
+      if (dropped != rx_overflows_seen_) {  // echoes may be among the lost frames
+        rx_overflows_seen_ = dropped;
+        backlog_.on_rx_overflow();
       }
     }
-    CanFrame f;
-    f.id = raw.can_id;
-    f.length = raw.len > (is_fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN)
-                   ? static_cast<std::uint8_t>(is_fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN)
-                   : raw.len;
-    f.flags = is_fd ? static_cast<std::uint8_t>(kCanFdFrame | (raw.flags & (CANFD_BRS | CANFD_ESI)))
-                    : std::uint8_t{0};
-    f.timestamp_ns = stamp;
-    std::memcpy(f.data.data(), raw.data, f.length);
-    if (f.error()) {
-      apply_can_error_frame(f, state_, counters_);
-      continue;
-    }
-    frame = f;
-    ++counters_.rx_frames;
-    return CanIo::ok;
   }
+  CanFrame f;
+  f.id = raw.can_id;
+  f.length = raw.len > (is_fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN)
+                 ? static_cast<std::uint8_t>(is_fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN)
+                 : raw.len;
+  f.flags = is_fd ? static_cast<std::uint8_t>(kCanFdFrame | (raw.flags & (CANFD_BRS | CANFD_ESI)))
+                  : std::uint8_t{0};
+  f.timestamp_ns = stamp;
+  std::memcpy(f.data.data(), raw.data, f.length);
+  if (f.error()) {
+    apply_can_error_frame(f, state_, counters_);
+    return CanIo::consumed;
+  }
+  // MSG_CONFIRM: the echo of a frame this socket sent, now on the wire.
+  if ((msg.msg_flags & MSG_CONFIRM) != 0) {
+    backlog_.on_confirmed();
+    if (!options_.receive_own) return CanIo::consumed;
+  }
+  frame = f;
+  ++counters_.rx_frames;
+  return CanIo::ok;
 }
 
 }  // namespace teleassist::drivers

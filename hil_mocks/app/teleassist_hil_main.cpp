@@ -352,9 +352,9 @@ int main(int argc, char** argv) {
       ->default_val(1);
   app.add_option("--candump", a.candump_dir, "record every bus to DIR/<bus>.log (candump -L)");
   app.add_option("--inject", a.inject,
-                 "test hook: fault KIND[:BUS]@SECONDS (drive-fault, heartbeat-loss, "
-                 "drive-silence, jr3-silence, jr3-reboot, bus-off, bus-restart, error-passive, "
-                 "malformed); repeatable");
+                 "test hook: fault KIND[:BUS]@SECONDS (drive-fault, following-error, "
+                 "heartbeat-loss, drive-silence, jr3-silence, jr3-reboot, jr3-frozen, bus-off, "
+                 "bus-restart, error-passive, malformed); repeatable");
   auto* amplitude = app.add_option("--push-amplitude", a.push_amplitude_n,
                                    "scripted plant: peak operator push on the master sensor, N "
                                    "[0, 1000]")

@@ -13,12 +13,14 @@
 namespace teleassist::hil_mocks {
 namespace {
 
-constexpr std::array<std::pair<HilFaultKind, std::string_view>, 9> kNames{{
+constexpr std::array<std::pair<HilFaultKind, std::string_view>, 11> kNames{{
     {HilFaultKind::drive_fault, "drive-fault"},
+    {HilFaultKind::following_error, "following-error"},
     {HilFaultKind::heartbeat_loss, "heartbeat-loss"},
     {HilFaultKind::drive_silence, "drive-silence"},
     {HilFaultKind::jr3_silence, "jr3-silence"},
     {HilFaultKind::jr3_reboot, "jr3-reboot"},
+    {HilFaultKind::jr3_frozen, "jr3-frozen"},
     {HilFaultKind::bus_off, "bus-off"},
     {HilFaultKind::bus_restart, "bus-restart"},
     {HilFaultKind::error_passive, "error-passive"},
@@ -89,21 +91,25 @@ std::size_t apply_hil_fault(HilNodeHost& host, const HilFault& fault) noexcept {
     case HilFaultKind::drive_fault:
     case HilFaultKind::heartbeat_loss:
     case HilFaultKind::drive_silence:
+    case HilFaultKind::following_error:
       for (std::size_t i = 0; i < host.drive_count(); ++i) {
         if (!on_bus(host.drive_bus(i))) continue;
         auto& d = host.drive(i);
         if (fault.kind == HilFaultKind::drive_fault) d.inject_fault();
         if (fault.kind == HilFaultKind::heartbeat_loss) d.set_heartbeat_enabled(false);
         if (fault.kind == HilFaultKind::drive_silence) d.set_silent(true);
+        if (fault.kind == HilFaultKind::following_error) d.inject_following_error();
         ++n;
       }
       break;
     case HilFaultKind::jr3_silence:
     case HilFaultKind::jr3_reboot:
+    case HilFaultKind::jr3_frozen:
       for (std::size_t i = 0; i < host.jr3_count(); ++i) {
         if (!on_bus(host.jr3_bus(i))) continue;
         if (fault.kind == HilFaultKind::jr3_silence) host.jr3(i).set_silent(true);
         if (fault.kind == HilFaultKind::jr3_reboot) host.jr3(i).reboot();
+        if (fault.kind == HilFaultKind::jr3_frozen) host.jr3(i).set_frozen(true);
         ++n;
       }
       break;

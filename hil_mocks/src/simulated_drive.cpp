@@ -36,8 +36,11 @@ SimulatedDrive::SimulatedDrive(const SimulatedDriveParameters& parameters) : par
       !(p.quick_stop_deceleration > 0.0) || !(p.fault_reaction_s >= 0.0)) {
     throw std::invalid_argument("SimulatedDrive: parameters out of range");
   }
-  if (p.device_name.size() > kMaxSdoData) {
-    throw std::invalid_argument("SimulatedDrive: device_name longer than 64 bytes");
+  if (p.device_name.size() > kMaxDeviceNameBytes) {
+    throw std::invalid_argument("SimulatedDrive: device_name longer than 255 bytes");
+  }
+  if (p.follow_delay_syncs < 0 || p.follow_delay_syncs > 1000) {
+    throw std::invalid_argument("SimulatedDrive: follow_delay_syncs outside [0, 1000]");
   }
   build_dictionary();
   position_ = std::clamp(p.initial_position, p.min_position, p.max_position);
@@ -461,10 +464,15 @@ void SimulatedDrive::on_sdo(const CanFrame& frame) noexcept {
         sdo_abort(m.index, m.sub_index, code);
         return;
       }
-      send(co::encode_sdo_response(
-          n, co::sdo_initiate_upload_response(m.index, m.sub_index,
-                                              std::span(sdo_buffer_).first(length),
-                                              static_cast<std::uint32_t>(length))));
+      co::SdoMessage response = co::sdo_initiate_upload_response(
+          m.index, m.sub_index, std::span(sdo_buffer_).first(length),
+          static_cast<std::uint32_t>(length));
+      if (response.expedited && !params_.expedited_size_indicated) {
+        // CiA 301 §7.2.4.3.6: e = 1, s = 0, the 4 data bytes carry the value, zero-padded.
+        response.size_indicated = false;
+        response.data_length = static_cast<std::uint8_t>(co::kSdoExpeditedBytes);
+      }
+      send(co::encode_sdo_response(n, response));
       if (length > co::kSdoExpeditedBytes) {
         sdo_step_ = SdoStep::upload;
         sdo_index_ = m.index;
@@ -576,6 +584,11 @@ void SimulatedDrive::send_tpdo(int pdo) noexcept {
 void SimulatedDrive::on_sync() noexcept {
   ++counters_.syncs;
   if (nmt_ != co::NmtState::operational) return;
+  if (state_ == c402::State::operation_enabled &&
+      syncs_since_enabled_ < params_.follow_delay_syncs) {
+    ++syncs_since_enabled_;
+    update_statusword();
+  }
   for (int k = 1; k <= co::kPdoCount; ++k) {
     const auto i = static_cast<std::size_t>(k - 1);
     if (rpdo_pending_[i] && pdo_valid(pdo_cob_id(false, k))) apply_rpdo(k);
@@ -643,9 +656,13 @@ void SimulatedDrive::apply_controlword(std::uint16_t controlword) noexcept {
   const c402::State next = c402::transition(state_, c402::decode_controlword(controlword));
   if (next == c402::State::quick_stop_active && state_ != next) hold_position_ = position_;
   if (next == c402::State::operation_enabled && state_ != next) {
-    // CSP: the drive takes the current position as its setpoint when it is enabled.
+    // CSP: the drive takes the current position as its setpoint when it is enabled and ignores
+    // the target (statusword bit 12 = 0) until its position loop runs.
     velocity_ = 0.0;
+    hold_position_ = position_;
+    syncs_since_enabled_ = 0;
   }
+  if (next != c402::State::operation_enabled) following_error_ = false;
   state_ = next;
   update_statusword();
 }
@@ -653,8 +670,9 @@ void SimulatedDrive::apply_controlword(std::uint16_t controlword) noexcept {
 void SimulatedDrive::update_statusword() noexcept {
   std::uint16_t s = c402::statusword_bits(state_);
   s |= c402::sw::kRemote;
-  if (state_ == c402::State::operation_enabled &&
-      mode_of_operation() == c402::kModeCyclicSynchronousPosition) {
+  if (state_ != c402::State::operation_enabled) following_error_ = false;
+  if (following_error_) s |= c402::sw::kFollowingError;
+  if (following_target()) {
     s |= c402::sw::kFollowsCommand;
     const double target = static_cast<double>(target_counts()) / params_.counts_per_unit;
     if (target < params_.min_position || target > params_.max_position) {
@@ -702,6 +720,18 @@ void SimulatedDrive::inject_fault(std::uint16_t error_code, bool persistent) noe
   }
 }
 
+bool SimulatedDrive::following_target() const noexcept {
+  return state_ == c402::State::operation_enabled &&
+         mode_of_operation() == c402::kModeCyclicSynchronousPosition &&
+         syncs_since_enabled_ >= params_.follow_delay_syncs;
+}
+
+void SimulatedDrive::inject_following_error() noexcept {
+  if (state_ != c402::State::operation_enabled) return;
+  following_error_ = true;
+  update_statusword();
+}
+
 void SimulatedDrive::inject_malformed(MalformedFrame kind) noexcept {
   const int n = params_.node_id;
   const std::array<std::uint8_t, 8> junk{0x12, 0x34, 0x56, 0x78, 0x9A, 0xBC, 0xDE, 0xF0};
@@ -729,8 +759,11 @@ void SimulatedDrive::step_servo(double dt) noexcept {
   // Semi-implicit Euler in sub-steps well below 1/ω_n, so the servo is stable at any host rate.
   const int steps = std::max(1, static_cast<int>(std::ceil(dt * wn / 0.05)));
   const double h = dt / steps;
-  const double target = std::clamp(static_cast<double>(target_counts()) / params_.counts_per_unit,
-                                   params_.min_position, params_.max_position);
+  // While bit 12 is clear the target is ignored: the drive holds the position it was enabled at.
+  const double commanded = following_target()
+                               ? static_cast<double>(target_counts()) / params_.counts_per_unit
+                               : hold_position_;
+  const double target = std::clamp(commanded, params_.min_position, params_.max_position);
   for (int i = 0; i < steps; ++i) {
     switch (state_) {
       case c402::State::operation_enabled: {

@@ -74,13 +74,19 @@ SimulatedJr3::SimulatedJr3(const SimulatedJr3Parameters& p) : rng_(p.seed) {
     bad_parameter("boot_time_s", "a time in [0, 60] s", p.boot_time_s);
   }
   boot_time_ns_ = static_cast<std::int64_t>(std::llround(p.boot_time_s * kNsPerS));
+  if (!(p.sensor_frame_rate_hz > 0.0 && p.sensor_frame_rate_hz <= 1e6)) {
+    bad_parameter("sensor_frame_rate_hz", "a rate in (0, 1e6] Hz", p.sensor_frame_rate_hz);
+  }
+  sensor_frame_rate_hz_ = p.sensor_frame_rate_hz;
   reboot();
 }
 
 bool SimulatedJr3::accepts(const CanFrame& frame) const noexcept {
   if (frame.extended() || frame.error()) return false;
   const std::uint32_t id = frame.identifier();
-  if (id == static_cast<std::uint32_t>(Jr3Opcode::sync)) return mode_ == SimulatedJr3Mode::sync;
+  if (id == static_cast<std::uint32_t>(Jr3Opcode::sync)) {
+    return mode_ == SimulatedJr3Mode::sync || mode_ == SimulatedJr3Mode::async;
+  }
   if ((id & drivers::kJr3NodeIdMask) != node_id_) return false;
   Jr3Opcode op{};
   return drivers::jr3_opcode_from_base(id & drivers::kJr3OpcodeMask, op) &&
@@ -91,9 +97,9 @@ void SimulatedJr3::reboot() noexcept {
   mode_ = SimulatedJr3Mode::booting;
   boot_clock_armed_ = false;
   initialised_ = false;
-  reset_after_acks_ = false;
   sample_scheduled_ = false;
-  sync_samples_due_ = 0;
+  sync_received_ = false;
+  zero_pending_ = false;
   queue_head_ = 0;
   queue_size_ = 0;
 }
@@ -104,8 +110,10 @@ void SimulatedJr3::power_up_state() noexcept {
   cutoff_centihz_ = 0;
   period_us_ = 0;
   sample_scheduled_ = false;
-  sync_samples_due_ = 0;
+  sync_received_ = false;
   counter_ = 0;
+  sensor_frames_ = 0.0;
+  zero_pending_ = false;
   zero_offset_ = {};
   filter_primed_ = false;
 }
@@ -144,8 +152,9 @@ void SimulatedJr3::on_frame(const CanFrame& frame, std::int64_t now_ns) noexcept
   }
   const Jr3Message& m = d.message;
   if (m.opcode == Jr3Opcode::sync) {
-    if (mode_ == SimulatedJr3Mode::sync && sync_samples_due_ < kMaxCatchUpSamples) {
-      ++sync_samples_due_;
+    // main.cpp: the CAN ISR sets a flag; the loop sends one pair when acquisition runs.
+    if (mode_ == SimulatedJr3Mode::sync || mode_ == SimulatedJr3Mode::async) {
+      sync_received_ = true;
     }
     return;
   }
@@ -164,22 +173,23 @@ void SimulatedJr3::on_frame(const CanFrame& frame, std::int64_t now_ns) noexcept
       mode_ = SimulatedJr3Mode::async;
       next_sample_ns_ = now_ns + static_cast<std::int64_t>(period_us_) * 1000;
       sample_scheduled_ = true;
-      sync_samples_due_ = 0;
       break;
     case Jr3Opcode::stop:
       mode_ = SimulatedJr3Mode::stopped;
       sample_scheduled_ = false;
-      sync_samples_due_ = 0;
+      sync_received_ = false;
       break;
     case Jr3Opcode::zero_offsets:
-      // The firmware subtracts the current filtered reading from every later one.
-      zero_offset_ = filtered_;
+      // The firmware sets a flag that its sensor thread applies at the next sensor frame; the
+      // ACK is sent at once, and the pair read before the offset applied follows it.
+      zero_pending_ = true;
       break;
     case Jr3Opcode::set_filter:
       cutoff_centihz_ = m.cutoff_centihz;
       break;
     case Jr3Opcode::reset:
-      reset_after_acks_ = true;
+      // main.cpp: re-reads the calibration (blocking) and answers with an ACK; no BOOTUP, and
+      // streaming, filter and offsets stay as they were.
       break;
     default:  // GET_STATE, GET_FS_*: answered below
       break;
@@ -196,6 +206,11 @@ void SimulatedJr3::on_frame(const CanFrame& frame, std::int64_t now_ns) noexcept
 void SimulatedJr3::update_filter(std::int64_t now_ns) noexcept {
   const double dt_s = static_cast<double>(now_ns - last_cycle_ns_) / kNsPerS;
   last_cycle_ns_ = now_ns;
+  // A frozen sensor delivers no frames: the firmware's shared reading and counter stay.
+  if (frozen_) return;
+  sensor_frames_ += dt_s * sensor_frame_rate_hz_;
+  if (sensor_frames_ >= 65536.0) sensor_frames_ -= 65536.0 * std::floor(sensor_frames_ / 65536.0);
+  counter_ = static_cast<std::uint16_t>(sensor_frames_);
   const double cutoff_hz = drivers::jr3_cutoff_hz(cutoff_centihz_);
   // First-order IIR low-pass (exponential moving average) as in the firmware; cutoff 0 = off.
   const double alpha =
@@ -220,7 +235,7 @@ void SimulatedJr3::send(const CanFrame& frame, CanPort& tx) noexcept {
 
 void SimulatedJr3::send_sample(CanPort& tx) noexcept {
   ++counters_.samples;
-  const std::uint16_t counter = counter_++;
+  const std::uint16_t counter = counter_;
   std::array<std::int16_t, 3> f{};
   std::array<std::int16_t, 3> m{};
   bool saturated = false;
@@ -288,25 +303,33 @@ void SimulatedJr3::on_cycle(std::int64_t now_ns, CanPort& tx) noexcept {
     ++counters_.acks;
     send(drivers::encode_jr3(ack), tx);
   }
-  if (reset_after_acks_) {  // RESET: acknowledged first, then the firmware re-initialises
-    reboot();
-    boot_clock_armed_ = true;
-    boot_done_ns_ = now_ns + boot_time_ns_;
-    return;
+  const bool zero_acknowledged = zero_pending_;
+  bool sampled = false;
+  if (sync_received_) {  // main.cpp answers a SYNC whenever acquisition runs, async too
+    sync_received_ = false;
+    if (mode_ == SimulatedJr3Mode::sync || mode_ == SimulatedJr3Mode::async) {
+      ++counters_.sync_answers;
+      send_sample(tx);
+      sampled = true;
+    }
   }
-
   if (mode_ == SimulatedJr3Mode::async && sample_scheduled_) {
     const std::int64_t period_ns = static_cast<std::int64_t>(period_us_) * 1000;
     int sent = 0;
     while (now_ns >= next_sample_ns_ && sent < kMaxCatchUpSamples) {
       send_sample(tx);
+      sampled = true;
       next_sample_ns_ += period_ns;
       ++sent;
     }
     // Far behind (a long simulation step): resynchronise instead of bursting.
     if (now_ns >= next_sample_ns_) next_sample_ns_ = now_ns + period_ns;
-  } else if (mode_ == SimulatedJr3Mode::sync) {
-    for (; sync_samples_due_ > 0; --sync_samples_due_) send_sample(tx);
+  }
+  // The offset of a ZERO_OFFS acknowledged this loop applies after the pair read before it.
+  if (zero_acknowledged && (sampled || mode_ == SimulatedJr3Mode::stopped) && !frozen_) {
+    zero_pending_ = false;
+    zero_offset_ = filtered_;
+    for (std::size_t i = 0; i < 6; ++i) output_[i] = filtered_[i] - zero_offset_[i];
   }
 }
 

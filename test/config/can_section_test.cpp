@@ -210,12 +210,49 @@ TEST(CanSection, Jr3Errors) {
   EXPECT_THAT(errors_of(buses + "  jr3:\n" + jr3(", full_scale_forces_n: [200, 200]")),
               ElementsAre(HasSubstr("can.jr3[0].full_scale_forces_n: expected a sequence of 3 "
                                     "integers each in [1, 65535], got a sequence of 2 elements")));
-  EXPECT_THAT(errors_of(buses + "  jr3:\n" + jr3(", full_scale_moments_nm: [20, 0, 70000]")),
+  // N·m, kept by the firmware in 0.1 N·m as a uint16 (issue 16 item 11).
+  EXPECT_THAT(errors_of(buses + "  jr3:\n" + jr3(", full_scale_moments_nm: [20, 0, 7000]")),
               ElementsAre(HasSubstr("can.jr3[0].full_scale_moments_nm[1]: expected an integer in "
-                                    "[1, 65535]"),
+                                    "[1, 6553]"),
                           HasSubstr("can.jr3[0].full_scale_moments_nm[2]")));
   EXPECT_THAT(errors_of(buses + "  jr3:\n    - [1, 2]\n"),
               ElementsAre(HasSubstr("can.jr3[0]: expected a map")));
+}
+
+// Issue 16 item 9: the NMT start timeout is a drive key.
+TEST(CanSection, NmtStartTimeout) {
+  const std::string buses = kBuses;
+  const Configuration c = load_configuration_from_string(
+      std::string(kHead) + buses + "  drives:\n" + drive(", nmt_start_timeout_s: 2.5"), "can.yaml");
+  ASSERT_EQ(c.can.drives.size(), 1u);
+  EXPECT_EQ(c.can.drives[0].nmt_start_timeout_s, 2.5);
+  EXPECT_THAT(errors_of(buses + "  drives:\n" + drive(", nmt_start_timeout_s: 0")),
+              ElementsAre(HasSubstr("can.drives[0].nmt_start_timeout_s: expected a number in (0, "
+                                    "60]")));
+  EXPECT_THAT(errors_of(buses + "  drives:\n" + drive(", nmt_start_timeout_s: 61")),
+              ElementsAre(HasSubstr("can.drives[0].nmt_start_timeout_s")));
+}
+
+// Issue 16 item 2: sync acquisition on a bus with drives (their SYNC producer), async without.
+TEST(CanSection, Jr3AcquisitionFollowsTheSyncOfTheBus) {
+  const std::string buses = kBuses;
+  const Configuration with_drive = load_configuration_from_string(
+      std::string(kHead) + buses + "  drives:\n" + drive("") + "  jr3:\n" + jr3(""), "can.yaml");
+  EXPECT_EQ(with_drive.can.jr3[0].acquisition, Jr3Acquisition::sync);
+  const Configuration alone =
+      load_configuration_from_string(std::string(kHead) + buses + "  jr3:\n" + jr3(""), "can.yaml");
+  EXPECT_EQ(alone.can.jr3[0].acquisition, Jr3Acquisition::async);
+  EXPECT_THAT(
+      errors_of(buses + "  drives:\n" + drive("") + "  jr3:\n" + jr3(", acquisition: async")),
+      ElementsAre(HasSubstr("can.jr3[0].acquisition: expected sync (bus 'a' has drives "
+                            "and so a SYNC producer; the firmware answers every SYNC in "
+                            "async mode too, which doubles the JR3 traffic), got async")));
+  EXPECT_THAT(errors_of(buses + "  jr3:\n" + jr3(", acquisition: sync")),
+              ElementsAre(HasSubstr("can.jr3[0].acquisition: expected async (bus 'a' has no "
+                                    "drive and so no SYNC producer), got sync")));
+  EXPECT_THAT(
+      errors_of(buses + "  jr3:\n" + jr3(", acquisition: sometimes")),
+      ElementsAre(HasSubstr("can.jr3[0].acquisition: expected sync or async, got 'sometimes'")));
 }
 
 }  // namespace

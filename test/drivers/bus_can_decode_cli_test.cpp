@@ -253,8 +253,9 @@ TEST_F(CanDecodeCli, FullScalesFromTheConfigurationScaleForcesBeforeAnyAck) {
   ASSERT_EQ(l.size(), 2U);
   EXPECT_NE(l[0].find("FORCES fx=0.781 N fy=-0.781 N fz=200.000 N counter=5"), std::string::npos)
       << l[0];
-  // 160·20/163840 = 0.0195 N·m, 2560·20/163840 = 0.3125 N·m.
-  EXPECT_NE(l[1].find("MOMENTS mx=0.0195 Nm my=0.0000 Nm mz=0.3125 Nm counter=5"),
+  // Issue 16 item 11: full_scale_moments_nm is in N·m, the firmware's unit 0.1 N·m, so the
+  // full scale is 200: 160·200/163840 = 0.1953 N·m, 2560·200/163840 = 3.1250 N·m.
+  EXPECT_NE(l[1].find("MOMENTS mx=0.1953 Nm my=0.0000 Nm mz=3.1250 Nm counter=5"),
             std::string::npos)
       << l[1];
 }

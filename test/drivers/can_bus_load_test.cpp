@@ -26,8 +26,9 @@ TEST(CanBusLoad, TheModelOfOneDriveAndOneJr3) {
   ASSERT_EQ(load.size(), 1u);
   // SYNC 55 + RPDO1 115 + TPDO1 115 + TPDO2 95 bits + heartbeat 65 bits / 100 cycles.
   EXPECT_NEAR(load[0].wire_time_per_cycle_s, (55 + 115 + 115 + 95 + 0.65) * 1e-6, 1e-12);
-  can.jr3.push_back({.bus = "a", .node_id = 16});
+  can.jr3.push_back({.bus = "a", .node_id = 16, .acquisition = config::Jr3Acquisition::sync});
   load = estimate_can_bus_load(can, 1000.0);
+  // In sync mode one FORCES + MOMENTS pair (2 × 135 bits) per SYNC.
   EXPECT_NEAR(load[0].load, (380.65 + 270) / 1000.0, 1e-9);
   EXPECT_EQ(load[0].drives, 1);
   EXPECT_EQ(load[0].jr3, 1);
@@ -40,6 +41,26 @@ TEST(CanBusLoad, TheModelOfOneDriveAndOneJr3) {
   const double full = estimate_can_bus_load(can, 1000.0)[0].load;
   can.buses[0].bitrate_bps = 500'000;
   EXPECT_NEAR(estimate_can_bus_load(can, 1000.0)[0].load, 2 * full, 1e-9);
+}
+
+// Issue 16 item 2: the firmware answers every SYNC while acquisition runs, in START_ASYNC mode
+// too, so an async JR3 on a bus with a SYNC producer sends its periodic pairs and one pair per
+// SYNC: 92 % on a drive bus, over the 70 % rule. Without a SYNC on the bus it is the period only.
+TEST(CanBusLoad, AnAsyncJr3OnASyncBusAlsoAnswersEverySync) {
+  config::CanParameters can;
+  can.buses.push_back({.name = "a", .uri = "mem:a"});
+  can.drives.push_back({.bus = "a", .node_id = 1});
+  can.jr3.push_back({.bus = "a", .node_id = 16, .acquisition = config::Jr3Acquisition::async});
+  auto load = estimate_can_bus_load(can, 1000.0);
+  EXPECT_NEAR(load[0].load, (380.65 + 270 + 270) / 1000.0, 1e-9);
+  EXPECT_GT(load[0].load, kCanLoadLimit);
+  // At 500 Hz sampling: 0.5 periodic pairs + 1 SYNC answer per cycle.
+  can.jr3[0].sample_period_s = 0.002;
+  EXPECT_NEAR(estimate_can_bus_load(can, 1000.0)[0].load, (380.65 + 135 + 270) / 1000.0, 1e-9);
+  // The JR3 alone on a bus: no SYNC producer, the periodic pairs only.
+  can.drives.clear();
+  can.jr3[0].sample_period_s = 0.001;
+  EXPECT_NEAR(estimate_can_bus_load(can, 1000.0)[0].load, 270 / 1000.0, 1e-9);
 }
 
 TEST(CanBusLoad, ShippedConfigsStayUnderSeventyPercent) {

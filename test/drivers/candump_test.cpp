@@ -104,6 +104,24 @@ TEST(Candump, ReaderAcceptsCanUtilsVariants) {
   EXPECT_EQ(reader.line(), 4u);
 }
 
+// Issue 16 item 11: Linux 6.x sets CANFD_FDF (0x04) on every received FD frame, so candump -L
+// of a real FD bus writes "##5" (FDF | BRS) or "##4"; such logs parse.
+TEST(Candump, ReaderAcceptsTheFdfFlagOfLinux6Logs) {
+  CandumpRecord r;
+  std::string why;
+  ASSERT_TRUE(parse_candump_line("(1.000001) can0 123##5112233445566778899AABBCC", r, why)) << why;
+  EXPECT_TRUE(r.frame.fd());
+  EXPECT_EQ(r.frame.length, 12);
+  EXPECT_EQ(r.frame.flags & kCanFdBrs, kCanFdBrs);
+  ASSERT_TRUE(parse_candump_line("(1.000001) can0 123##4AA", r, why)) << why;
+  EXPECT_TRUE(r.frame.fd());
+  EXPECT_EQ(r.frame.flags & (kCanFdBrs | kCanFdEsi), 0);
+  ASSERT_TRUE(parse_candump_line("(1.000001) can0 123##7AA", r, why)) << why;
+  EXPECT_EQ(r.frame.flags & (kCanFdBrs | kCanFdEsi), kCanFdBrs | kCanFdEsi);
+  EXPECT_FALSE(parse_candump_line("(1.000001) can0 123##8AA", r, why));
+  EXPECT_THAT(why, HasSubstr("CAN FD flags 0-7"));
+}
+
 struct Malformed {
   const char* line;
   const char* message;
@@ -147,7 +165,7 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"(1.000000) can0 20000040##0", "expected a classic error frame"},
         Malformed{"(1.000000) can0 20000040#R", "expected data bytes in an error frame"},
         Malformed{"(1.000000) can0 123##", "expected one hex digit of CAN FD flags"},
-        Malformed{"(1.000000) can0 123##400", "expected CAN FD flags 0-3"},
+        Malformed{"(1.000000) can0 123##800", "expected CAN FD flags 0-7"},
         Malformed{"(1.000000) can0 123#R9", "expected nothing or one DLC digit 0-8 after 'R'"},
         Malformed{"(1.000000) can0 123#R12", "expected nothing or one DLC digit 0-8 after 'R'"},
         Malformed{"(1.000000) can0 123#0", "expected data as pairs of hex digits, got '0'"},

@@ -83,12 +83,20 @@ struct Bench {
         break;
     }
   }
-  // Answers every command until the driver runs; returns the cycles it took.
-  int start_up(int max_cycles = 1000) {
+  // Answers every command until the driver runs; returns the cycles it took. With
+  // `past_zero_drops`, also sends the pairs the driver drops after the ZERO_OFFS ACK (counters
+  // 60000, 60008, …, so tests start from a clean slate).
+  int start_up(int max_cycles = 1000, bool past_zero_drops = true) {
     for (int i = 1; i <= max_cycles; ++i) {
       cycle();
       for (const Jr3Message& c : commands()) answer(c);
-      if (sensor.state() == Jr3SensorState::running) return i;
+      if (sensor.state() == Jr3SensorState::running) {
+        for (int k = 0; past_zero_drops && k < kJr3PairsDroppedAfterZero; ++k) {
+          send_pair(static_cast<std::uint16_t>(60000 + 8 * k), {0, 0, 0}, {0, 0, 0});
+        }
+        if (past_zero_drops) cycle();
+        return i;
+      }
     }
     ADD_FAILURE() << "never running; state " << to_string(sensor.state());
     return -1;
@@ -541,6 +549,89 @@ TEST(Jr3Sensor, ASetFilterAfterTheStartIsSentOnceRunning) {
   b.cycle();
   EXPECT_TRUE(b.commands().empty());
   EXPECT_EQ(b.sensor.status().counters.acks, 6U);
+}
+
+// Issue 16 item 1: with the sensor cable or power lost the firmware's frame read blocks and its
+// async thread repeats the last pair with the same frame counter. A counter that does not
+// advance is no fresh measurement: stale after stale_cycles cycles, like silence.
+TEST(Jr3Sensor, ACounterThatDoesNotAdvanceGoesStaleLikeSilence) {
+  Bench b;
+  b.start_up();
+  std::uint16_t counter = 1000;
+  for (int i = 0; i < 10; ++i) {  // the counter rises by about 8 per 1 ms sample
+    counter = static_cast<std::uint16_t>(counter + 8);
+    b.send_pair(counter, {10, 0, 0}, {0, 0, 0});
+    b.cycle();
+  }
+  ASSERT_TRUE(b.sensor.wrench_valid());
+  for (int i = 1; i <= 5; ++i) {  // frozen: the same pair every sample
+    b.send_pair(counter, {10, 0, 0}, {0, 0, 0});
+    b.cycle();
+    EXPECT_EQ(b.sensor.status().cycles_since_pair, static_cast<std::uint32_t>(i));
+    EXPECT_EQ(b.sensor.status().stale, i >= 5) << i;
+    EXPECT_EQ(b.sensor.wrench_valid(), i < 5) << i;
+  }
+  EXPECT_EQ(b.sensor.status().counters.stale_events, 1U);
+  EXPECT_EQ(b.sensor.status().counters.repeated_pairs, 5U);
+  // The sensor back: the counter advances again and the data is fresh.
+  b.send_pair(static_cast<std::uint16_t>(counter + 8), {10, 0, 0}, {0, 0, 0});
+  b.cycle();
+  EXPECT_TRUE(b.sensor.wrench_valid());
+}
+
+// Issue 16 item 6: the ACK of ZERO_OFFS (0x100 + n) wins arbitration over FORCES/MOMENTS, and
+// the firmware may have sampled in the ≤ 125 µs before the new offset applied, so the pairs of
+// the first sample periods after the ACK are dropped, at start-up and at run time.
+TEST(Jr3Sensor, ThePairsJustAfterTheZeroAckAreDropped) {
+  Bench b;
+  b.start_up(1000, false);                   // running from the ACK of ZERO_OFFS on
+  b.send_pair(100, {500, 0, 0}, {0, 0, 0});  // sampled with the old offset
+  b.cycle();
+  EXPECT_FALSE(b.sensor.wrench_valid());
+  b.send_pair(108, {500, 0, 0}, {0, 0, 0});
+  b.cycle();
+  EXPECT_FALSE(b.sensor.wrench_valid());
+  b.send_pair(116, {1, 0, 0}, {0, 0, 0});
+  b.cycle();
+  ASSERT_TRUE(b.sensor.wrench_valid());
+  EXPECT_EQ(b.sensor.wrench().counter, 116);
+  EXPECT_EQ(b.sensor.status().counters.dropped_after_zero, 2U);
+
+  ASSERT_TRUE(b.sensor.zero());
+  b.cycle();
+  for (const Jr3Message& c : b.commands()) b.answer(c);
+  b.send_pair(124, {500, 0, 0}, {0, 0, 0});  // behind the ACK in the same cycle
+  b.cycle();
+  EXPECT_EQ(b.sensor.wrench().counter, 116);
+  b.send_pair(132, {500, 0, 0}, {0, 0, 0});
+  b.cycle();
+  b.send_pair(140, {2, 0, 0}, {0, 0, 0});
+  b.cycle();
+  EXPECT_EQ(b.sensor.wrench().counter, 140);
+  EXPECT_DOUBLE_EQ(b.sensor.wrench().force_n[0], 2.0 * 200.0 / 16384.0);
+  EXPECT_EQ(b.sensor.status().counters.dropped_after_zero, 4U);
+}
+
+// Issue 16 item 2: on a bus with a SYNC producer the sensor is started with START_SYNC (the
+// firmware answers every SYNC, in async mode as well, so START_ASYNC would double the traffic).
+TEST(Jr3Sensor, SyncAcquisitionStartsWithStartSync) {
+  config::Jr3Parameters p = test_params();
+  p.acquisition = config::Jr3Acquisition::sync;
+  Bench b(p);
+  bool start_seen = false;
+  for (int i = 0; i < 300 && b.sensor.state() != Jr3SensorState::running; ++i) {
+    b.cycle();
+    for (const Jr3Message& c : b.commands()) {
+      EXPECT_NE(c.opcode, Jr3Opcode::start_async);
+      if (c.opcode == Jr3Opcode::start_sync) {
+        EXPECT_EQ(c, jr3_start_sync(kNode, 10000));
+        start_seen = true;
+      }
+      b.answer(c);
+    }
+  }
+  EXPECT_TRUE(start_seen);
+  EXPECT_EQ(b.sensor.state(), Jr3SensorState::running);
 }
 
 TEST(Jr3Sensor, BusOffDuringStartupEndsInFault) {

@@ -64,8 +64,9 @@ struct DriveBench {
   static constexpr std::int64_t kPeriodNs = 1000000;
 
   explicit DriveBench(const config::DriveParameters& dp = bench_drive_parameters(),
-                      const hil_mocks::SimulatedDriveParameters& sp = bench_sim_parameters())
-      : drive(dp), sim(sp) {
+                      const hil_mocks::SimulatedDriveParameters& sp = bench_sim_parameters(),
+                      double cycle_period_s = 0.001)
+      : drive(dp, cycle_period_s), sim(sp) {
     LoopbackCanPort::connect(master_port, drive_port);
     master.attach(drive);
     master.attach(sync);  // after the drive: RPDOs, then SYNC

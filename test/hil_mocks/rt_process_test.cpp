@@ -89,6 +89,29 @@ TEST_F(RtProcess, RunsAgainstTheHilProcessEnablesTheDrivesAndWritesStatistics) {
   EXPECT_EQ(wait_child(), 0);
 }
 
+// Issue 16 item 1: `teleassist-hil --inject jr3-frozen@5` (the JR3s repeat their last pair with
+// the same counter) ends in a stale-sensor stop of the RT process that began after the freeze
+// (stale_sensor_cycles is 500 here for the shared machine; the cycle-exact bound is
+// Jr3FrozenHil.LockstepStopsWithinStaleSensorCyclesOfTheInjection).
+TEST_F(RtProcess, AnInjectedJr3FreezeEndsInAStaleSensorStop) {
+  spawn_hil({"--duration", "20", "--push-amplitude", "0", "--inject", "jr3-frozen@5"});
+  const fs::path stats = dir_ / "stats.json";
+  const Result r = run_rt("--config " + config_.string() + " --rt-policy warn --duration 9 " +
+                          "--stats-json " + stats.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string json = slurp(stats);
+  EXPECT_EQ(json_value(json, "cycle_started"), "true") << json;
+  EXPECT_EQ(json_value(json, "safe_stop_cause"), "\"stale_sensor\"") << json;
+  const auto cycles = json_value(json, "cycles");
+  const auto stopped = json_value(json, "safe_stop_cycles");
+  ASSERT_TRUE(cycles && stopped) << json;
+  EXPECT_GT(std::stoull(*stopped), 0U) << json;
+  // Running for seconds before the stop: it came with the freeze, not at start-up.
+  EXPECT_GT(std::stoull(*cycles) - std::stoull(*stopped), 2000U) << json;
+  ::kill(child_, SIGTERM);
+  EXPECT_EQ(wait_child(), 0);
+}
+
 TEST_F(RtProcess, SigtermStopsTheControllerWithExitZero) {
   spawn_hil({"--duration", "12"});
   const fs::path stats = dir_ / "stats.json";

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "alloc_counter.hpp"
@@ -31,7 +33,9 @@ TEST(SimulatedDriveCia402Drive, ConfiguresTheDriveAndEnablesOperation) {
   EXPECT_EQ(st.phase, DrivePhase::operational);
   EXPECT_EQ(st.state, State::operation_enabled);
   EXPECT_FALSE(st.configuration_failed);
-  EXPECT_STREQ(st.device_name.data(), "teleassist simulated CiA 402 drive");  // segmented upload
+  // Segmented upload of a name longer than the client's buffer, kept truncated.
+  EXPECT_EQ(std::string(st.device_name.data()),
+            hil_mocks::SimulatedDriveParameters{}.device_name.substr(0, st.device_name.size() - 1));
   EXPECT_EQ(b.sim.nmt_state(), co::NmtState::operational);
   EXPECT_EQ(b.sim.state(), State::operation_enabled);
   // The object dictionary of the drive holds the driver's configuration.
@@ -397,6 +401,153 @@ TEST(SimulatedDriveCia402Drive, UnexpectedRebootIsFlaggedAndReconfigured) {
   EXPECT_EQ(b.sim.mode_of_operation(), 8);
   for (int i = 0; i < 20; ++i) b.cycle();
   EXPECT_EQ(b.sim.state(), State::switch_on_disabled);  // not re-enabled on its own
+}
+
+// ---- issue 16: what real drives do ---------------------------------------------------------
+
+// Item 3: 0x60C2 sub 1 is UNSIGNED8, so a period that is not whole milliseconds needs an
+// exponent that makes the mantissa fit (500 µs = 5 · 10⁻⁴, not 500 · 10⁻⁶ truncated to 244).
+TEST(SimulatedDriveCia402Drive, InterpolationPeriodFitsTheUnsigned8Mantissa) {
+  for (const double period_s : {0.0005, 0.0015, 0.000125, 0.002, 0.25}) {
+    DriveBench b(bench_drive_parameters(), bench_sim_parameters(), period_s);
+    ASSERT_GT(b.run_until([&] { return b.drive.status().phase == DrivePhase::operational; }, 500),
+              0)
+        << b.drive.describe_failure();
+    std::array<std::uint8_t, 4> out{};
+    std::size_t n = 0;
+    ASSERT_EQ(b.sim.od_read(0x60C2, 1, out, n), 0U);
+    const int mantissa = out[0];
+    ASSERT_EQ(b.sim.od_read(0x60C2, 2, out, n), 0U);
+    const int exponent = static_cast<std::int8_t>(out[0]);
+    EXPECT_NEAR(mantissa * std::pow(10.0, exponent), period_s, 1e-12)
+        << period_s << " s written as " << mantissa << " · 10^" << exponent;
+  }
+}
+
+TEST(Cia402InterpolationPeriod, PeriodsWithoutAnExactUnsigned8MantissaAreRejected) {
+  try {
+    drivers::Cia402Drive drive(bench_drive_parameters(), 0.000333);
+    ADD_FAILURE() << "333 µs accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("0x60C2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("333"), std::string::npos) << e.what();
+  }
+}
+
+// Item 5: in CSP a drive ignores the target while statusword bit 12 is 0, which lasts a few
+// cycles after the enable. Targets advanced meanwhile would be a step when it starts following:
+// the driver holds the target at the actual position until bit 12 is set.
+TEST(SimulatedDriveCia402Drive, TargetsWaitForStatuswordBit12AfterTheEnable) {
+  hil_mocks::SimulatedDriveParameters sp = bench_sim_parameters();
+  sp.follow_delay_syncs = 4;
+  DriveBench b(bench_drive_parameters(), sp);
+  ASSERT_GT(b.run_until([&] { return b.drive.status().phase == DrivePhase::operational; }, 500), 0);
+  b.drive.command(Cia402Request::enable);
+  double ramp = b.drive.joint_state().position;
+  bool followed = false;
+  int live_while_ignored = 0;
+  for (int i = 0; i < 40 && !followed; ++i) {
+    b.cycle([&] {
+      ramp += 1e-3;  // 100 counts per cycle
+      (void)b.drive.set_target(ramp);
+    });
+    const std::uint16_t sw = b.sim.statusword();
+    if (b.sim.state() == State::operation_enabled &&
+        (sw & drivers::cia402::sw::kFollowsCommand) == 0 && b.drive.status().live) {
+      ++live_while_ignored;
+    }
+    if ((sw & drivers::cia402::sw::kFollowsCommand) != 0) {
+      followed = true;
+      // The target the drive takes up is where it stands, not where the ramp got to.
+      EXPECT_LE(std::abs(b.sim.target_counts() - b.sim.position_counts()), 2)
+          << "step of " << b.sim.target_counts() - b.sim.position_counts() << " counts";
+    }
+  }
+  ASSERT_TRUE(followed);
+  EXPECT_EQ(live_while_ignored, 0);
+  // Once following, live targets continue from there.
+  EXPECT_GT(b.run_until([&] { return b.drive.status().live; }, 10), 0);
+}
+
+// Item 5: statusword bit 13 in CSP is a following error, a reason to stop.
+TEST(SimulatedDriveCia402Drive, FollowingErrorIsAStopCause) {
+  DriveBench b;
+  ASSERT_GT(b.configure_and_enable(), 0);
+  EXPECT_FALSE(b.drive.status().needs_stop());
+  b.sim.inject_following_error();
+  b.cycle();
+  b.cycle();
+  EXPECT_TRUE(b.drive.status().needs_stop());
+  EXPECT_FALSE(b.drive.status().live);
+  EXPECT_FALSE(b.drive.set_target(b.drive.joint_state().position));
+}
+
+// Item 7: CiA 301 allows an expedited upload without size indication (e = 1, s = 0: 4 bytes of
+// unspecified length); 0x6061 (INTEGER8) answered that way is still mode 8.
+TEST(SimulatedDriveCia402Drive, ConfiguresADriveThatUploadsWithoutSizeIndication) {
+  hil_mocks::SimulatedDriveParameters sp = bench_sim_parameters();
+  sp.expedited_size_indicated = false;
+  DriveBench b(bench_drive_parameters(), sp);
+  EXPECT_GT(b.configure_and_enable(), 0) << b.drive.describe_failure();
+  EXPECT_FALSE(b.drive.status().configuration_failed);
+}
+
+// Item 7: a 0x1008 device name longer than the client's buffer is truncated, not aborted (the
+// object is optional and only informative).
+TEST(SimulatedDriveCia402Drive, ALongDeviceNameIsTruncatedNotAFailure) {
+  hil_mocks::SimulatedDriveParameters sp = bench_sim_parameters();
+  sp.device_name = std::string(200, 'x') + " drive";
+  DriveBench b(bench_drive_parameters(), sp);
+  ASSERT_GT(b.configure_and_enable(), 0) << b.drive.describe_failure();
+  const auto& name = b.drive.status().device_name;
+  EXPECT_EQ(std::string(name.data()), std::string(name.size() - 1, 'x'));
+  EXPECT_EQ(b.drive.status().last_sdo_abort, 0U);
+}
+
+// Item 9: CiA 301 sets no limit on pre-operational → operational after NMT start; a drive whose
+// heartbeat still says pre-operational a few cycles after the start is not latched.
+TEST(SimulatedDriveCia402Drive, APreOperationalHeartbeatSoonAfterTheStartIsNotALatch) {
+  DriveBench b;
+  ASSERT_GT(b.run_until([&] { return b.drive.status().phase == DrivePhase::operational; }, 500), 0);
+  for (int i = 0; i < 5; ++i) {  // the drive is slow to leave pre-operational
+    b.master_port.inject(co::encode_heartbeat(5, co::NmtState::pre_operational));
+    b.cycle();
+  }
+  EXPECT_FALSE(b.drive.status().not_operational);
+  EXPECT_FALSE(b.drive.status().needs_stop());
+}
+
+TEST(SimulatedDriveCia402Drive, StillPreOperationalAfterTheNmtStartTimeoutLatches) {
+  config::DriveParameters dp = bench_drive_parameters();
+  dp.nmt_start_timeout_s = 0.02;
+  DriveBench b(dp);
+  ASSERT_GT(b.run_until([&] { return b.drive.status().phase == DrivePhase::operational; }, 500), 0);
+  for (int i = 0; i < 30; ++i) {
+    b.master_port.inject(co::encode_heartbeat(5, co::NmtState::pre_operational));
+    b.cycle();
+    EXPECT_EQ(b.drive.status().not_operational, i >= 20) << i;
+  }
+}
+
+// Item 10: stale_cycles 1 (accepted by the config) means "a TPDO every cycle", not "always stale".
+TEST(SimulatedDriveCia402Drive, StaleCyclesOfOneFollowsTargetsWhileTpdosArriveEveryCycle) {
+  config::DriveParameters dp = bench_drive_parameters();
+  dp.stale_cycles = 1;
+  DriveBench b(dp);
+  ASSERT_GT(b.configure_and_enable(), 0);
+  int accepted = 0;
+  for (int i = 0; i < 100; ++i) {
+    b.cycle([&] {
+      EXPECT_FALSE(b.drive.joint_state().stale);
+      if (b.drive.set_target(b.drive.joint_state().position)) ++accepted;
+    });
+  }
+  EXPECT_EQ(accepted, 100);
+  b.sim.set_silent(true);
+  b.cycle();
+  b.cycle();
+  EXPECT_TRUE(b.drive.joint_state().stale);
+  EXPECT_TRUE(b.drive.status().needs_stop());
 }
 
 TEST(SimulatedDriveCia402Drive, CyclicPartIsAllocationFree) {

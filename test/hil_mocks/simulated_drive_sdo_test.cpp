@@ -22,6 +22,7 @@ struct SdoBench {
     LoopbackCanPort::connect(client_port, drive_port);
     hil_mocks::SimulatedDriveParameters p;
     p.node_id = 7;
+    p.device_name = "teleassist simulated CiA 402 drive";  // fits the client's 64-byte buffer
     sim = std::make_unique<hil_mocks::SimulatedDrive>(p);
     tick();  // boot-up
     drivers::CanFrame f;
@@ -70,8 +71,10 @@ TEST(SimulatedDriveSdo, ExpeditedUploadAndDownload) {
   EXPECT_EQ(b.value() & 0xFFFFU, 402U);
   ASSERT_EQ(b.write(0x1017, 0, {0x64, 0x00}), SdoTransferState::done);
   EXPECT_EQ(b.sim->heartbeat_ms(), 100);
+  // Like many drives, without size indication (e = 1, s = 0): 4 bytes, zero-padded.
   ASSERT_EQ(b.read(0x1017, 0), SdoTransferState::done);
-  EXPECT_EQ(b.client.data().size(), 2U);
+  EXPECT_FALSE(b.client.size_indicated());
+  EXPECT_EQ(b.client.data().size(), 4U);
   EXPECT_EQ(b.value(), 100U);
   ASSERT_EQ(b.write(0x6060, 0, {0x08}), SdoTransferState::done);
   ASSERT_EQ(b.read(0x6061, 0), SdoTransferState::done);

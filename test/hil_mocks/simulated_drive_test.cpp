@@ -219,6 +219,7 @@ TEST(SimulatedDrive, ServoIsSecondOrderWithLimitsAndQuantisation) {
   p.natural_frequency_hz = 10.0;
   p.damping_ratio = 0.5;
   p.max_velocity = 100.0;
+  p.follow_delay_syncs = 0;  // targets by event-driven RPDO, no SYNC: follow at once
   p.max_position = 0.5;
   Bench b(p);
   b.tick();
@@ -259,6 +260,7 @@ TEST(SimulatedDrive, ServoIsSecondOrderWithLimitsAndQuantisation) {
 TEST(SimulatedDrive, VelocityLimit) {
   hil_mocks::SimulatedDriveParameters p;
   p.max_velocity = 0.5;
+  p.follow_delay_syncs = 0;  // no SYNC in this bench
   Bench b(p);
   b.tick();
   b.sdo_write(0x1400, 1, 0x80000000U | co::cob_rpdo(1, kNode), 4);
@@ -285,6 +287,49 @@ TEST(SimulatedDrive, VelocityLimit) {
   EXPECT_DOUBLE_EQ(vmax, 0.5);
 }
 
+// Like real drives in CSP: statusword bit 12 only some SYNCs after the enable, the target
+// ignored (position held) until then.
+TEST(SimulatedDrive, FollowsTheCspTargetOnlyAfterTheFollowDelay) {
+  hil_mocks::SimulatedDriveParameters p;
+  p.follow_delay_syncs = 3;
+  Bench b(p);
+  b.tick();
+  b.sdo_write(0x1400, 1, 0x80000000U | co::cob_rpdo(1, kNode), 4);
+  b.sdo_write(0x1600, 0, 0, 1);
+  b.sdo_write(0x1600, 1, 0x60400010U, 4);
+  b.sdo_write(0x1600, 2, 0x607A0020U, 4);
+  b.sdo_write(0x1600, 0, 2, 1);
+  b.sdo_write(0x1400, 2, 1, 1);  // synchronous: applied at the SYNC
+  b.sdo_write(0x1400, 1, co::cob_rpdo(1, kNode), 4);
+  b.sdo_write(0x6060, 0, 8, 1);
+  b.tick({co::encode_nmt(co::NmtCommand::start, kNode)});
+  const auto rpdo_sync = [&](std::uint16_t cw, std::int32_t t) {
+    std::array<std::uint8_t, 6> d{};
+    co::write_le(cw, std::span(d).first(2));
+    co::write_le(static_cast<std::uint32_t>(t), std::span(d).subspan(2, 4));
+    b.tick({drivers::make_can_frame(co::cob_rpdo(1, kNode), d), co::encode_sync()});
+  };
+  for (const std::uint16_t cw : std::array<std::uint16_t, 3>{0x0006, 0x0007, 0x000F}) {
+    rpdo_sync(cw, 0);
+  }
+  ASSERT_EQ(b.sim->state(), State::operation_enabled);
+  const double start = b.sim->position();
+  for (int i = 1; i < 3; ++i) {
+    EXPECT_EQ(b.sim->statusword() & drivers::cia402::sw::kFollowsCommand, 0) << i;
+    rpdo_sync(0x000F, 50000);  // ignored
+    EXPECT_DOUBLE_EQ(b.sim->position(), start);
+  }
+  rpdo_sync(0x000F, 50000);
+  EXPECT_NE(b.sim->statusword() & drivers::cia402::sw::kFollowsCommand, 0);
+  for (int i = 0; i < 50; ++i) rpdo_sync(0x000F, 50000);
+  EXPECT_GT(b.sim->position(), start + 0.1);
+  // Following error (fault injection): bit 13 while enabled, gone with the disable.
+  b.sim->inject_following_error();
+  EXPECT_NE(b.sim->statusword() & drivers::cia402::sw::kFollowingError, 0);
+  rpdo_sync(0x0006, 50000);
+  EXPECT_EQ(b.sim->statusword() & drivers::cia402::sw::kFollowingError, 0);
+}
+
 TEST(SimulatedDrive, RejectsBadParameters) {
   hil_mocks::SimulatedDriveParameters p;
   p.node_id = 0;
@@ -293,7 +338,10 @@ TEST(SimulatedDrive, RejectsBadParameters) {
   p.natural_frequency_hz = 0.0;
   EXPECT_THROW(hil_mocks::SimulatedDrive{p}, std::invalid_argument);
   p.natural_frequency_hz = 10.0;
-  p.device_name.assign(100, 'x');
+  p.device_name.assign(300, 'x');  // more than 255 bytes
+  EXPECT_THROW(hil_mocks::SimulatedDrive{p}, std::invalid_argument);
+  p.device_name = "x";
+  p.follow_delay_syncs = -1;
   EXPECT_THROW(hil_mocks::SimulatedDrive{p}, std::invalid_argument);
 }
 

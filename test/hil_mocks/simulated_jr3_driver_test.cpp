@@ -15,6 +15,7 @@
 #include "fixed_can_port.hpp"
 #include "loopback_can_port.hpp"
 #include "teleassist/drivers/can_node.hpp"
+#include "teleassist/drivers/cia402_drive.hpp"
 #include "teleassist/drivers/jr3_sensor.hpp"
 #include "teleassist/hil_mocks/simulated_jr3.hpp"
 
@@ -129,8 +130,10 @@ TEST(SimulatedJr3Driver, StartsUpAndMeasuresTheSetWrenchForThousandsOfCycles) {
   EXPECT_EQ(b.sensor.status().moment_full_scales, (std::array<std::uint16_t, 3>{200, 200, 200}));
   EXPECT_EQ(b.node.period_us(), 1000U);
   EXPECT_EQ(b.node.cutoff_centihz(), 10000);
-  b.cycle();
-  ASSERT_TRUE(b.sensor.wrench_valid());
+  // The pairs right after the ZERO_OFFS ACK are dropped (they may carry the old offset).
+  ASSERT_GT(b.run_until_valid(drivers::kJr3PairsDroppedAfterZero + 1), 0);
+  EXPECT_EQ(b.counters().dropped_after_zero,
+            static_cast<std::uint64_t>(drivers::kJr3PairsDroppedAfterZero));
   b.expect_measured_equals_set();  // the sensor offsets are zeroed away
 
   // Piecewise-constant wrenches, each held 500 cycles; checked once the filter has settled.
@@ -148,8 +151,8 @@ TEST(SimulatedJr3Driver, StartsUpAndMeasuresTheSetWrenchForThousandsOfCycles) {
     for (int i = 0; i < kHold; ++i) {
       b.cycle();
       ASSERT_TRUE(b.sensor.wrench_valid());
-      // A fresh pair every cycle.
-      EXPECT_EQ(b.sensor.wrench().counter, static_cast<std::uint16_t>(last_counter + 1));
+      // A fresh pair every cycle; the counter counts sensor frames, 8 per 1 ms sample.
+      EXPECT_EQ(b.sensor.wrench().counter, static_cast<std::uint16_t>(last_counter + 8));
       last_counter = b.sensor.wrench().counter;
       if (i < 20) continue;
       b.expect_measured_equals_set();
@@ -193,6 +196,59 @@ TEST(SimulatedJr3Driver, SilenceIsStaleAfterStaleCyclesAndRecovers) {
   EXPECT_EQ(b.run_until_valid(5), 1);
   b.run(20);
   b.expect_measured_equals_set();
+}
+
+// Issue 16 item 1: a frozen sensor keeps streaming the last pair with the same counter; the
+// driver calls it stale after stale_cycles, exactly like silence.
+TEST(SimulatedJr3Driver, AFrozenSensorIsStaleAfterStaleCyclesAndRecovers) {
+  Bench b;
+  start(b);
+  b.run(10);
+  b.node.set_frozen(true);
+  const int detected = b.run_until([&] { return b.sensor.status().stale; }, 100);
+  EXPECT_EQ(detected, kStaleCycles);
+  EXPECT_FALSE(b.sensor.wrench_valid());
+  EXPECT_GT(b.counters().repeated_pairs, 0U);
+  b.node.set_frozen(false);
+  EXPECT_EQ(b.run_until_valid(5), 1);
+}
+
+// Issue 16 items 2 and 6 end to end: START_SYNC on a bus with a SYNC producer gives one pair
+// per SYNC, and a run-time zero does not publish the pair sampled with the old offset.
+TEST(SimulatedJr3Driver, SyncAcquisitionStreamsOnePairPerSyncAndZeroesCleanly) {
+  config::Jr3Parameters p = driver_params();
+  p.acquisition = config::Jr3Acquisition::sync;
+  SimulatedJr3Parameters np = node_params();
+  np.force_noise_n = 0.0;
+  np.moment_noise_nm = 0.0;
+  Bench b(p, np);
+  drivers::SyncProducer sync;
+  b.host_router.attach(sync);
+  start(b);
+  EXPECT_EQ(b.node.mode(), SimulatedJr3Mode::sync);
+  const auto pairs = b.counters().pairs;
+  b.run(100);
+  EXPECT_EQ(b.counters().pairs - pairs, 100U);
+  // A load appears, then a run-time zero: no published wrench after the zero shows the old load.
+  b.force_n = {30.0, 0.0, 0.0};
+  b.run(200);
+  ASSERT_TRUE(b.sensor.zero());
+  const auto acks = b.counters().acks;
+  bool acked = false;
+  int published = 0;
+  for (int i = 0; i < 20; ++i) {
+    const auto before = b.counters().pairs;
+    b.cycle();
+    acked = acked || b.counters().acks > acks;
+    if (acked && b.counters().pairs > before) {
+      ++published;
+      EXPECT_NEAR(b.sensor.wrench().force_n[0], 0.0, kForceTolN) << "pair " << published;
+    }
+  }
+  EXPECT_GT(published, 0);
+  b.run(100);
+  EXPECT_NEAR(b.sensor.wrench().force_n[0], 0.0, kForceTolN);
+  EXPECT_GE(b.counters().dropped_after_zero, 2U);
 }
 
 TEST(SimulatedJr3Driver, RebootMidRunReinitialisesAndRunsAgain) {

@@ -198,7 +198,8 @@ TEST(SimulatedJr3, AcceptsOnlyCommandsForItsNode) {
   EXPECT_FALSE(n.accepts(drivers::encode_jr3(drivers::jr3_sync())));  // not in sync mode
 }
 
-TEST(SimulatedJr3, StreamsAtThePeriodWithAnIncrementingCounter) {
+// The frame counter counts the sensor's frames (8 kHz), not the samples sent.
+TEST(SimulatedJr3, StreamsAtThePeriodWithTheSensorFrameCounter) {
   NodeBench b;
   b.boot_and_start(0, 2000);  // every 2 ms
   std::vector<Jr3Decoded> all;
@@ -211,8 +212,11 @@ TEST(SimulatedJr3, StreamsAtThePeriodWithAnIncrementingCounter) {
     ASSERT_TRUE(all[i].ok());
     EXPECT_EQ(all[i].message.opcode, Jr3Opcode::forces);
     EXPECT_EQ(all[i + 1].message.opcode, Jr3Opcode::moments);
-    EXPECT_EQ(all[i].message.counter, i / 2);
-    EXPECT_EQ(all[i + 1].message.counter, i / 2);
+    EXPECT_EQ(all[i + 1].message.counter, all[i].message.counter);
+    if (i >= 2) {  // 2 ms × 8 kHz
+      EXPECT_EQ(static_cast<std::uint16_t>(all[i].message.counter - all[i - 2].message.counter),
+                16);
+    }
   }
   b.command(drivers::jr3_command(Jr3Opcode::stop, kNode));
   b.cycle();
@@ -235,7 +239,53 @@ TEST(SimulatedJr3, SynchronousModeAnswersEverySync) {
   ASSERT_EQ(r.size(), 2U);
   EXPECT_EQ(r[0].message.opcode, Jr3Opcode::forces);
   EXPECT_EQ(r[1].message.opcode, Jr3Opcode::moments);
-  EXPECT_EQ(r[0].message.counter, 0);
+  EXPECT_EQ(r[0].message.counter, b.node.frame_counter());
+  // SYNCs within one firmware loop set one flag: one pair.
+  b.command(drivers::jr3_sync());
+  b.command(drivers::jr3_sync());
+  b.cycle();
+  EXPECT_EQ(b.received().size(), 2U);
+}
+
+// main.cpp answers a SYNC whenever acquisition runs, in START_ASYNC mode too: on a bus with a
+// SYNC producer an async JR3 sends its periodic pairs and one more per SYNC.
+TEST(SimulatedJr3, AsyncModeAnswersEverySyncToo) {
+  NodeBench b;
+  b.boot_and_start(0, 1000);
+  EXPECT_EQ(b.received().size(), 0U);
+  b.cycle();
+  EXPECT_EQ(b.received().size(), 2U);  // the periodic pair
+  b.command(drivers::jr3_sync());
+  b.cycle();
+  EXPECT_EQ(b.received().size(), 4U);  // and the SYNC's
+  EXPECT_EQ(b.node.counters().sync_answers, 1U);
+  b.command(drivers::jr3_command(Jr3Opcode::stop, kNode));
+  b.cycle();
+  (void)b.received();
+  b.command(drivers::jr3_sync());
+  b.cycle();
+  EXPECT_TRUE(b.received().empty());  // stopped: no acquisition, no answer
+}
+
+// Cable or sensor power lost: the frame read blocks, the async thread keeps sending the last
+// values with the same counter.
+TEST(SimulatedJr3, AFrozenSensorRepeatsTheLastPairWithTheSameCounter) {
+  NodeBench b;
+  b.boot_and_start();
+  b.node.set_wrench({10.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
+  const auto [f0, m0] = b.sample();
+  b.node.set_frozen(true);
+  b.node.set_wrench({50.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
+  for (int i = 0; i < 20; ++i) {
+    const auto [f, m] = b.sample();
+    EXPECT_EQ(f.counter, f0.counter);
+    EXPECT_EQ(m.counter, f0.counter);
+    EXPECT_EQ(f.values, f0.values);
+  }
+  b.node.set_frozen(false);
+  const auto [f1, m1] = b.sample();
+  EXPECT_NE(f1.counter, f0.counter);
+  EXPECT_EQ(f1.values[0], std::lround(50.0 * 16384 / 200));
 }
 
 TEST(SimulatedJr3, QuantisesToCountsAndSaturatesAtFullScale) {
@@ -263,6 +313,13 @@ TEST(SimulatedJr3, ZeroOffsetsRemovesTheReadingAtThatMoment) {
   EXPECT_EQ(f.values[2], std::lround(-8.0 * 16384 / 400));
   EXPECT_EQ(m.values[0], std::lround(0.5 * 163840 / 200));
   b.command(drivers::jr3_command(Jr3Opcode::zero_offsets, kNode));
+  // The ACK goes out first, then the pair read before the offset applied: still offset.
+  b.cycle();
+  const std::vector<Jr3Decoded> r = b.received();
+  ASSERT_EQ(r.size(), 3U);
+  EXPECT_EQ(r[0].message.opcode, Jr3Opcode::ack);
+  EXPECT_EQ(r[1].message.opcode, Jr3Opcode::forces);
+  EXPECT_EQ(r[1].message.values[0], std::lround(3.0 * 16384 / 200));
   std::tie(f, m) = b.sample();
   EXPECT_EQ(f.values, (std::array<std::int16_t, 3>{0, 0, 0}));
   EXPECT_EQ(m.values, (std::array<std::int16_t, 3>{0, 0, 0}));
@@ -290,21 +347,21 @@ TEST(SimulatedJr3, FilterIsFirstOrderAtTheCommandedCutoff) {
   EXPECT_EQ(b.node.cutoff_centihz(), 10000);
 }
 
-TEST(SimulatedJr3, ResetAcknowledgesThenBootsUpWithStateLost) {
+// main.cpp: RESET re-reads the calibration and is answered by an ACK only; no BOOTUP follows
+// and acquisition goes on.
+TEST(SimulatedJr3, ResetIsAnsweredByAnAckOnly) {
   NodeBench b;
   b.boot_and_start();
   b.command(drivers::jr3_command(Jr3Opcode::reset, kNode));
   b.cycle();
   std::vector<Jr3Decoded> r = b.received();
-  ASSERT_EQ(r.size(), 1U);  // the ACK; streaming stopped
+  ASSERT_EQ(r.size(), 3U);  // the ACK, then this cycle's pair
   EXPECT_EQ(r[0].message, drivers::jr3_ack(kNode, Jr3AckState::ready));
-  b.cycle();
-  r = b.received();
-  ASSERT_EQ(r.size(), 1U);
-  EXPECT_EQ(r[0].message.opcode, Jr3Opcode::bootup);
-  EXPECT_FALSE(b.node.initialised());
-  EXPECT_EQ(b.node.mode(), SimulatedJr3Mode::stopped);
-  EXPECT_EQ(b.node.frame_counter(), 0);
+  for (int i = 0; i < 5; ++i) b.cycle();
+  for (const Jr3Decoded& d : b.received()) EXPECT_NE(d.message.opcode, Jr3Opcode::bootup);
+  EXPECT_EQ(b.node.counters().bootups, 1U);
+  EXPECT_TRUE(b.node.initialised());
+  EXPECT_EQ(b.node.mode(), SimulatedJr3Mode::async);
 }
 
 TEST(SimulatedJr3, NoiseIsGaussianWithTheConfiguredDeviationAndSeeded) {
@@ -342,14 +399,15 @@ TEST(SimulatedJr3, NoiseIsGaussianWithTheConfiguredDeviationAndSeeded) {
 TEST(SimulatedJr3, SilenceStopsEverythingButTheCounterRuns) {
   NodeBench b;
   b.boot_and_start();
-  (void)b.sample();
+  const auto [f0, m0] = b.sample();
   b.node.set_silent(true);
   b.command(drivers::jr3_command(Jr3Opcode::get_state, kNode));
   for (int i = 0; i < 10; ++i) b.cycle();
   EXPECT_TRUE(b.received().empty());
   b.node.set_silent(false);
   const auto [f, m] = b.sample();
-  EXPECT_EQ(f.counter, 11);  // samples 1–10 were taken but not sent
+  // 11 ms of sensor frames at 8 kHz; samples 1–10 were taken but not sent.
+  EXPECT_EQ(static_cast<std::uint16_t>(f.counter - f0.counter), 88);
 }
 
 TEST(SimulatedJr3, SuppressedAcksStillExecuteTheCommand) {

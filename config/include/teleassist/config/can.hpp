@@ -29,13 +29,24 @@ struct CanBusParameters {
   friend bool operator==(const CanBusParameters&, const CanBusParameters&) = default;
 };
 
+// How a JR3 streams (docs/jr3.md): START_SYNC (a pair per SYNC of the bus) or START_ASYNC (a
+// pair every sample_period_s). The firmware answers every SYNC while acquisition runs, in async
+// mode too, so a JR3 on a bus with a SYNC producer (drives) must use sync.
+enum class Jr3Acquisition { sync, async };
+inline constexpr EnumName<Jr3Acquisition> kJr3AcquisitionNames[] = {
+    {Jr3Acquisition::sync, "sync"},
+    {Jr3Acquisition::async, "async"},
+};
+
 // A JR3 force/torque sensor on the JR3 Mbed CAN firmware protocol (DESIGN §5 table).
 struct Jr3Parameters {
   DeviceRole device = DeviceRole::master;
   std::string bus;
-  int node_id = 0;                 // 1–127, different from every drive on the same bus
+  int node_id = 0;  // 1–127, different from every drive on the same bus
+  // The loader's default is sync on a bus with drives (their SYNC producer), async otherwise.
+  Jr3Acquisition acquisition = Jr3Acquisition::async;
   double cutoff_hz = 100.0;        // firmware low-pass (sent in 0.01 Hz); (0, 655.35]
-  double sample_period_s = 0.001;  // START_ASYNC period; 1 kHz default
+  double sample_period_s = 0.001;  // START_ASYNC period (sync: the SYNC period); 1 kHz default
   double ack_timeout_s = 0.1;      // per command during start-up
   double settle_s = 0.5;           // wait after start before zeroing
   int stale_cycles = 5;            // no fresh force/moment pair for this many cycles = stale
@@ -57,7 +68,10 @@ struct DriveParameters {
   double heartbeat_period_s = 0.1;    // 0x1017 producer time the drive is configured with
   double heartbeat_timeout_s = 0.25;  // consumer: no heartbeat for this long = heartbeat loss
   double sdo_timeout_s = 0.1;         // per SDO transfer during configuration
-  int stale_cycles = 5;               // no TPDO for this many cycles = stale
+  // NMT start → heartbeat "operational": CiA 301 sets no limit; a heartbeat still saying
+  // otherwise this long after the start latches not_operational.
+  double nmt_start_timeout_s = 1.0;
+  int stale_cycles = 5;  // no TPDO for this many cycles = stale
   friend bool operator==(const DriveParameters&, const DriveParameters&) = default;
 };
 
@@ -70,6 +84,9 @@ struct CanParameters {
 
 [[nodiscard]] constexpr std::string_view to_string(DeviceRole v) noexcept {
   return enum_name<DeviceRole>(kDeviceRoleNames, v);
+}
+[[nodiscard]] constexpr std::string_view to_string(Jr3Acquisition v) noexcept {
+  return enum_name<Jr3Acquisition>(kJr3AcquisitionNames, v);
 }
 
 }  // namespace teleassist::config

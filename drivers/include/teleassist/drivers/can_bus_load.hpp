@@ -5,8 +5,11 @@
 //  - per CiA 402 drive and cycle: RPDO1 = controlword + target position (6 bytes), TPDO1 =
 //    statusword + position actual value (6 bytes), TPDO2 = velocity actual value (4 bytes);
 //    plus its heartbeat (1 byte) every heartbeat_period_s;
-//  - per JR3 in START_ASYNC mode: FORCES and MOMENTS (8 bytes each) every sample_period_s
-//    (no SYNC needed).
+//  - per JR3, FORCES and MOMENTS (8 bytes each): the firmware answers every SYNC with a pair
+//    while acquisition runs, in START_ASYNC mode too (main.cpp keeps a "SYNC received" flag and
+//    serves it in its loop), so on a bus with a SYNC producer there is one pair per cycle in
+//    either mode, and in async mode one more every sample_period_s. The loader therefore makes
+//    a JR3 on a drive bus synchronous (docs/jr3.md, docs/decisions.md).
 // SDO, NMT and EMCY traffic is event-driven (start-up, faults) and not part of the cyclic load.
 
 #include <cstdint>

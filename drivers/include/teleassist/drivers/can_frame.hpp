@@ -24,8 +24,10 @@ inline constexpr std::uint8_t kCanMaxClassicData = 8;
 inline constexpr std::uint8_t kCanMaxFdData = 64;
 
 // CAN FD flags (linux/can.h canfd_frame.flags).
-inline constexpr std::uint8_t kCanFdBrs = 0x01;    // bit-rate switch
-inline constexpr std::uint8_t kCanFdEsi = 0x02;    // error state indicator
+inline constexpr std::uint8_t kCanFdBrs = 0x01;  // bit-rate switch
+inline constexpr std::uint8_t kCanFdEsi = 0x02;  // error state indicator
+// CANFD_FDF: Linux 6.x sets it on every received FD frame (candump -L writes "##5" for BRS).
+inline constexpr std::uint8_t kCanFdFdf = 0x04;
 inline constexpr std::uint8_t kCanFdFrame = 0x80;  // not a kernel flag: this is an FD frame
 
 struct CanFrame {

@@ -38,6 +38,7 @@ class CanNode {
 struct CanRouterCounters {
   std::uint64_t frames = 0;
   std::uint64_t unclaimed = 0;
+  std::uint64_t consumed = 0;  // taken by the port itself (error frames, TX echoes)
 };
 
 template <std::size_t Capacity = 16>
@@ -52,11 +53,20 @@ class CanNodeRouter {
     return true;
   }
 
-  // RT-safe. Drains the port (at most max_frames, so a babbling bus cannot stall the cycle).
+  // RT-safe. Drains the port (at most max_frames, so a babbling bus cannot stall the cycle);
+  // frames the port consumed itself (error frames, TX echoes: CanIo::consumed) count too, so
+  // a bus-error storm is bounded here as well. Returns the frames taken, consumed included.
   std::size_t receive_all(std::int64_t now_ns, std::size_t max_frames = 1024) noexcept {
     std::size_t n = 0;
     CanFrame frame;
-    while (n < max_frames && port_->receive(frame) == CanIo::ok) {
+    while (n < max_frames) {
+      const CanIo io = port_->receive(frame);
+      if (io == CanIo::consumed) {
+        ++n;
+        ++counters_.consumed;
+        continue;
+      }
+      if (io != CanIo::ok) break;
       ++n;
       ++counters_.frames;
       bool claimed = false;

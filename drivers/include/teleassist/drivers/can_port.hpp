@@ -15,12 +15,14 @@
 namespace teleassist::drivers {
 
 enum class CanIo : std::uint8_t {
-  ok,       // one frame sent / received
-  empty,    // receive: nothing pending
-  busy,     // send: TX queue full (SocketCAN ENOBUFS/EAGAIN, userspace budget exhausted)
-  bus_off,  // the controller is bus-off; nothing is sent
-  invalid,  // send: the frame is malformed (length, FD on a classic port)
-  error,    // any other failure (the port is unusable until reopened)
+  ok,        // one frame sent / received
+  empty,     // receive: nothing pending
+  busy,      // send: TX queue full (SocketCAN ENOBUFS/EAGAIN, userspace budget exhausted)
+  bus_off,   // the controller is bus-off; nothing is sent
+  invalid,   // send: the frame is malformed (length, FD on a classic port)
+  error,     // any other failure (the port is unusable until reopened)
+  consumed,  // receive: the port consumed a frame itself (an error frame into state() and
+             // counters(), the echo of an own frame); more may be pending, call again
 };
 
 // ISO 11898 fault confinement states, as decoded from error frames / the controller.
@@ -57,7 +59,8 @@ class CanPort {
   // RT-safe. Queues one frame for transmission.
   virtual CanIo send(const CanFrame& frame) noexcept = 0;
   // RT-safe. Takes the oldest received data frame (with timestamp_ns set). Error frames are
-  // consumed by the port: they update state() and counters() and are not returned.
+  // consumed by the port: they update state() and counters() and are not returned; a port may
+  // report each as `consumed` (SocketCanPort does), so callers bound the work per cycle.
   virtual CanIo receive(CanFrame& frame) noexcept = 0;
   [[nodiscard]] virtual CanBusState state() const noexcept = 0;
   [[nodiscard]] virtual CanPortCounters counters() const noexcept = 0;

@@ -314,7 +314,10 @@ class SdoClient {
   // Start a transfer; false when one is busy or the data does not fit.
   bool start_download(std::uint16_t index, std::uint8_t sub,
                       std::span<const std::uint8_t> data) noexcept;
-  bool start_upload(std::uint16_t index, std::uint8_t sub) noexcept;
+  // With `truncate`, an upload longer than kSdoClientBuffer keeps its first bytes and completes
+  // (truncated() is set) instead of being aborted with 0x05040005 (for informative objects
+  // such as the 0x1008 device name, which real drives make longer than any fixed buffer).
+  bool start_upload(std::uint16_t index, std::uint8_t sub, bool truncate = false) noexcept;
   // A frame from COB-ID 0x580+node.
   void on_response(const CanFrame& frame, std::int64_t now_ns) noexcept;
   // Sends the pending request (if any) and enforces the timeout (abort 0x05040000 sent).
@@ -333,6 +336,12 @@ class SdoClient {
   [[nodiscard]] std::span<const std::uint8_t> data() const noexcept {
     return {buffer_.data(), length_};
   }
+  // Whether the server indicated the size of the upload. An expedited upload without it
+  // (e = 1, s = 0, CiA 301 §7.2.4.3.6) gives 4 data bytes of which the object's type says how
+  // many are the value.
+  [[nodiscard]] bool size_indicated() const noexcept { return size_indicated_; }
+  // Whether a truncating upload dropped bytes beyond the buffer.
+  [[nodiscard]] bool truncated() const noexcept { return truncated_; }
   [[nodiscard]] const SdoClientCounters& counters() const noexcept { return counters_; }
 
  private:
@@ -359,6 +368,10 @@ class SdoClient {
   std::size_t length_ = 0;    // download: total; upload: received so far
   std::size_t offset_ = 0;    // download: bytes already sent
   std::size_t expected_ = 0;  // upload: announced size (0 = not indicated)
+  std::size_t received_ = 0;  // upload: bytes received, kept or not
+  bool size_indicated_ = false;
+  bool truncate_ = false;
+  bool truncated_ = false;
   bool has_pending_ = false;
   bool started_ = false;  // timer runs from the first send
   CanFrame pending_{};

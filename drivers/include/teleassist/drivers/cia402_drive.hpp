@@ -18,9 +18,10 @@
 // every drive of the bus, so the bus sees RPDOs, then SYNC.
 //
 // Drop-not-replay: after a bus-off, heartbeat loss, reboot, fault, quick stop, hold or any
-// state other than "operation enabled with enable requested", set_target() is refused and
-// the stored target is forgotten. Live targets are accepted again only after one RPDO whose
-// target is the actual position from a TPDO received after the disturbance.
+// state other than "operation enabled with enable requested, statusword bit 12 set" (in CSP
+// bit 12 = 0 means the drive ignores the target, as it does for a few cycles after the enable),
+// set_target() is refused and the stored target is forgotten. Live targets are accepted again only
+// after one RPDO whose target is the actual position from a TPDO received after the disturbance.
 //
 // Everything except construction and describe_failure() is RT-safe: noexcept, no allocation.
 
@@ -80,10 +81,13 @@ struct Cia402DriveStatus {
   std::uint16_t statusword = 0;
   std::uint16_t controlword = 0;  // last sent
   Cia402Request request = Cia402Request::disable;
-  bool fault = false;            // the drive reports fault / fault reaction active (current)
+  bool fault = false;            // the drive reports fault / fault reaction active (current), or a
+                                 // following error (latched until a fault reset)
   bool emcy = false;             // latched: an EMCY with an error code ≠ 0 arrived
   bool heartbeat_lost = false;   // latched: no heartbeat for heartbeat_timeout_s
-  bool not_operational = false;  // latched: heartbeat says not operational after NMT start
+  bool not_operational = false;  // latched: heartbeat not operational after it was, or still
+                                 // not nmt_start_timeout_s after the NMT start
+  bool following_error = false;  // latched: CSP statusword bit 13 (CiA 402 §6.4.2)
   bool rebooted = false;         // latched: unexpected boot-up (the drive lost its configuration)
   bool bus_off = false;          // the port is bus-off (current)
   bool stale = false;            // no TPDO1 for stale_cycles cycles
@@ -100,14 +104,15 @@ struct Cia402DriveStatus {
 
   // A condition the safety supervisor stops on (DESIGN §4).
   [[nodiscard]] bool needs_stop() const noexcept {
-    return fault || emcy || heartbeat_lost || not_operational || rebooted || bus_off || stale ||
-           configuration_failed;
+    return fault || emcy || heartbeat_lost || not_operational || following_error || rebooted ||
+           bus_off || stale || configuration_failed;
   }
 };
 
 class Cia402Drive final : public CanNode {
  public:
-  // Non-RT. `cycle_period_s` is written to 0x60C2 (interpolation time period).
+  // Non-RT. `cycle_period_s` is written to 0x60C2 (interpolation time period); throws
+  // std::invalid_argument when it is not an UNSIGNED8 mantissa · 10^exponent exactly.
   explicit Cia402Drive(const config::DriveParameters& parameters, double cycle_period_s = 0.001);
 
   [[nodiscard]] bool accepts(const CanFrame& frame) const noexcept override;
@@ -127,6 +132,16 @@ class Cia402Drive final : public CanNode {
   [[nodiscard]] const config::DriveParameters& parameters() const noexcept { return params_; }
   // Non-RT: one line naming the node, the failed step and the abort text.
   [[nodiscard]] std::string describe_failure() const;
+
+  // 0x60C2 for a period: sub 1 UNSIGNED8 mantissa, sub 2 INTEGER8 exponent (period =
+  // mantissa · 10^exponent s, CiA 402 §6.7.4.3), the exponent closest to 0 that represents the
+  // period exactly; false when none does (e.g. 333 µs).
+  struct InterpolationPeriod {
+    std::uint8_t mantissa = 0;
+    std::int8_t exponent = 0;
+  };
+  [[nodiscard]] static bool interpolation_period(double period_s,
+                                                 InterpolationPeriod& out) noexcept;
 
   // The PDO mapping this driver writes (for the frame decoder and the simulated drive).
   [[nodiscard]] static canopen::PdoMapping rpdo1_mapping() noexcept;
@@ -158,12 +173,14 @@ class Cia402Drive final : public CanNode {
   void on_tpdo2(const CanFrame& frame) noexcept;
   void on_heartbeat(const CanFrame& frame, std::int64_t now_ns) noexcept;
   void on_emcy(const CanFrame& frame) noexcept;
+  [[nodiscard]] bool follows_target() const noexcept;  // statusword bit 12
 
   config::DriveParameters params_;
   int node_;
   double cycle_period_s_;
   std::int64_t heartbeat_timeout_ns_;
   std::int64_t boot_timeout_ns_;
+  std::int64_t nmt_start_timeout_ns_;
   canopen::SdoClient sdo_;
   std::array<ConfigStep, kMaxSteps> steps_{};
   std::size_t step_count_ = 0;
@@ -177,10 +194,12 @@ class Cia402Drive final : public CanNode {
   // operational phase
   bool start_pending_ = true;
   std::int64_t start_sent_ns_ = 0;
+  bool seen_operational_ = false;  // a heartbeat said operational since the NMT start
   std::int64_t last_heartbeat_ns_ = 0;
   std::uint64_t tpdo_seq_ = 0;     // TPDO1s since construction
   std::uint64_t resync_mark_ = 0;  // tpdo_seq_ at the last disturbance
   bool resync_ = true;
+  bool stale_seen_ = false;  // staleness as the last control step saw it
   std::int32_t actual_counts_ = 0;
   std::int32_t velocity_counts_ = 0;
   std::int32_t target_counts_ = 0;

@@ -147,6 +147,10 @@ struct Jr3Decoded {
 [[nodiscard]] constexpr double jr3_moment_full_scale_nm(std::uint16_t fs) noexcept {
   return static_cast<double>(fs) * kJr3ForceCountsPerFullScale / kJr3MomentCountsPerFullScale;
 }
+// A moment full scale given in N·m (configuration) in the firmware's unit, 0.1 N·m.
+[[nodiscard]] constexpr std::uint16_t jr3_moment_full_scale_units(int full_scale_nm) noexcept {
+  return static_cast<std::uint16_t>(full_scale_nm * 10);
+}
 // Cutoff in 0.01 Hz, rounded; values outside [0, 655.35] Hz (and NaN) are clamped into it
 // (the config validates the range before anything runs).
 [[nodiscard]] std::uint16_t jr3_cutoff_centihz(double cutoff_hz) noexcept;

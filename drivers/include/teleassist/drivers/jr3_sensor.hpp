@@ -2,16 +2,22 @@
 // Jr3Sensor: the host side of one JR3 force/torque sensor on the JR3 Mbed CAN firmware protocol
 // [DESIGN §5], as a CanNode driven by the control cycle (docs/jr3.md).
 //
-// Start-up runs cycle by cycle, never blocking: ping (GET_STATE) → start (START_ASYNC with the
-// configured cutoff and period) → query full scales (GET_FS_FORCES, GET_FS_MOMENTS) → settle
-// (configured time) → zero (ZERO_OFFS) → running. One command is outstanding at a time (the ACK
-// does not say which command it answers); each waits `ack_timeout_s` for its ACK and is sent
-// again up to `ack_retries` times, then the driver latches `fault`. A BOOTUP at any time drops the
-// wrench and reruns start-up; so does restart() (the way out of `fault`).
+// Start-up runs cycle by cycle, never blocking: ping (GET_STATE) → start (START_SYNC with the
+// configured cutoff on a bus with a SYNC producer, else START_ASYNC with cutoff and period; the
+// firmware answers every SYNC in either mode, docs/jr3.md) → query full scales (GET_FS_FORCES,
+// GET_FS_MOMENTS) → settle (configured time) → zero (ZERO_OFFS) → running. One command is
+// outstanding at a time (the ACK does not say which command it answers); each waits `ack_timeout_s`
+// for its ACK and is sent again up to `ack_retries` times, then the driver latches `fault`. A
+// BOOTUP at any time drops the wrench and reruns start-up; so does restart() (the way out of
+// `fault`).
 //
 // While running, FORCES and MOMENTS are paired by their frame counter; a wrench is published
-// only for a complete pair, scaled with the queried full scales. No fresh pair for
-// `stale_cycles` on_cycle calls marks the data stale.
+// only for a complete pair, scaled with the queried full scales. A pair is fresh only when its
+// counter differs from the last one: the firmware repeats the last pair with the same counter
+// when the sensor cable or power is lost (its frame read blocks). No fresh pair for
+// `stale_cycles` on_cycle calls marks the data stale. The first kJr3PairsDroppedAfterZero
+// pairs after a ZERO_OFFS ACK are dropped: the ACK wins arbitration over FORCES/MOMENTS and the
+// firmware may have sampled before the new offset applied.
 //
 // RT contract: accepts(), on_frame(), on_cycle() and every request/accessor are noexcept and
 // allocation-free (proven by the malloc-counting tests). Only the constructor may throw.
@@ -28,10 +34,12 @@ namespace teleassist::drivers {
 // Retries per command after the first attempt before the driver gives up (not in the config:
 // the firmware either answers within a few ms or is not there; see docs/jr3.md).
 inline constexpr int kJr3DefaultAckRetries = 3;
+// Pairs dropped after the ACK of ZERO_OFFS (a sample may predate the new offset; docs/jr3.md).
+inline constexpr int kJr3PairsDroppedAfterZero = 2;
 
 enum class Jr3SensorState : std::uint8_t {
   ping,                 // GET_STATE until the node answers
-  start,                // START_ASYNC (cutoff, period)
+  start,                // START_SYNC (cutoff) or START_ASYNC (cutoff, period)
   query_force_scales,   // GET_FS_FORCES
   query_moment_scales,  // GET_FS_MOMENTS
   settle,               // waiting `settle_s` for the filter to settle before zeroing
@@ -51,15 +59,17 @@ struct Jr3Wrench {
 };
 
 struct Jr3SensorCounters {
-  std::uint64_t frames = 0;           // frames accepted (addressed to this node)
-  std::uint64_t pairs = 0;            // complete FORCES + MOMENTS pairs
-  std::uint64_t unpaired = 0;         // halves dropped without their partner
-  std::uint64_t saturated = 0;        // pairs with a saturated channel
-  std::uint64_t early_data = 0;       // data halves before the full scales were known (ignored)
-  std::uint64_t malformed = 0;        // frames for this node that failed decoding (ignored)
-  std::uint64_t acks = 0;             // ACKs that completed a command
-  std::uint64_t rejected_acks = 0;    // "not initialised", or no full scales where asked
-  std::uint64_t unexpected_acks = 0;  // ACKs when none was awaited (e.g. late after a retry)
+  std::uint64_t frames = 0;              // frames accepted (addressed to this node)
+  std::uint64_t pairs = 0;               // complete FORCES + MOMENTS pairs
+  std::uint64_t repeated_pairs = 0;      // pairs with the counter of the last one (not fresh)
+  std::uint64_t dropped_after_zero = 0;  // pairs dropped just after a ZERO_OFFS ACK
+  std::uint64_t unpaired = 0;            // halves dropped without their partner
+  std::uint64_t saturated = 0;           // pairs with a saturated channel
+  std::uint64_t early_data = 0;          // data halves before the full scales were known (ignored)
+  std::uint64_t malformed = 0;           // frames for this node that failed decoding (ignored)
+  std::uint64_t acks = 0;                // ACKs that completed a command
+  std::uint64_t rejected_acks = 0;       // "not initialised", or no full scales where asked
+  std::uint64_t unexpected_acks = 0;     // ACKs when none was awaited (e.g. late after a retry)
   std::uint64_t ack_timeouts = 0;
   std::uint64_t retries = 0;      // commands sent again
   std::uint64_t tx_failures = 0;  // send() did not return ok (treated like a lost frame)
@@ -146,8 +156,12 @@ class Jr3Sensor final : public CanNode {
   Half moments_;
   bool force_scales_known_ = false;
   bool moment_scales_known_ = false;
-  bool pair_since_cycle_ = false;     // a pair arrived since the last on_cycle
-  bool pair_since_running_ = false;   // a pair arrived since running began
+  bool pair_since_cycle_ = false;    // a pair arrived since the last on_cycle
+  bool pair_since_running_ = false;  // a pair arrived since running began
+  bool have_last_counter_ = false;   // last_counter_ holds the counter of a published pair
+  std::uint16_t last_counter_ = 0;
+  int drop_after_zero_ = 0;  // pairs still to drop after a ZERO_OFFS ACK
+  bool sync_acquisition_ = false;
   std::int64_t settle_until_ns_ = 0;  // set when the ACK of GET_FS_MOMENTS arrives
   bool filter_requested_ = false;
   bool zero_requested_ = false;

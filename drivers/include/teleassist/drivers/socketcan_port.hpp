@@ -4,7 +4,17 @@
 // CAN_RAW_FILTER, the error subscription to CAN_RAW_ERR_FILTER; error frames are decoded into
 // state() and counters() (apply_can_error_frame). CAN FD frames are enabled with
 // CAN_RAW_FD_FRAMES when the bus has a data bit rate. ENOBUFS/EAGAIN on send (the interface's TX
-// queue, txqueuelen, is full) is `busy`, never a wait. RX timestamps come from SO_TIMESTAMPNS
+// queue, txqueuelen, is full) is `busy`, never a wait.
+//
+// Drop, never replay (docs/can.md): send() == ok only means "queued". With a TX backlog limit,
+// the port receives the echo of its own frames (CAN_RAW_RECV_OWN_MSGS; MSG_CONFIRM marks them)
+// and refuses (busy) a frame when `limit` frames are queued but not yet confirmed on the wire,
+// so under congestion or a missing ACK frames are dropped now instead of going out late.
+// receive() returns `consumed` for every error frame and echo it took, so the router's
+// max_frames bounds them. In bus-off the interface flags are re-read (SIOCGIFFLAGS) on each
+// send(): a link seen down and then up again (ip link set down/up, which restarts the
+// controller and purges the qdisc without an error frame) ends bus-off; ENETDOWN from the
+// kernel counts as "seen down". RX timestamps come from SO_TIMESTAMPNS
 // (CLOCK_REALTIME in the kernel) and are converted to CLOCK_MONOTONIC with an offset measured
 // when the port is opened (docs/can.md).
 
@@ -15,13 +25,16 @@
 
 #include "teleassist/drivers/can_filter.hpp"
 #include "teleassist/drivers/can_port.hpp"
+#include "teleassist/drivers/can_tx_backlog.hpp"
 
 namespace teleassist::drivers {
 
 struct SocketCanOptions {
   bool fd = false;           // CAN_RAW_FD_FRAMES
   int rcvbuf_bytes = 0;      // SO_RCVBUF; 0 = kernel default
-  bool receive_own = false;  // CAN_RAW_RECV_OWN_MSGS
+  bool receive_own = false;  // CAN_RAW_RECV_OWN_MSGS; own frames are returned by receive()
+  // Frames queued but not yet echoed before send() is busy; 0 = no bound (no echo needed).
+  std::uint32_t tx_backlog_limit_frames = 0;
 };
 
 class SocketCanPort final : public CanPort {
@@ -45,17 +58,28 @@ class SocketCanPort final : public CanPort {
   [[nodiscard]] CanPortCounters counters() const noexcept override { return counters_; }
   [[nodiscard]] bool fd_enabled() const noexcept override { return options_.fd; }
   [[nodiscard]] std::string_view uri() const noexcept override { return uri_; }
+  // With a TX backlog limit the filters must pass this port's own identifiers too: their
+  // echoes are what confirms a frame on the wire.
   bool set_filters(std::span<const CanFilter> filters,
                    std::uint32_t error_mask = kCanErrAllClasses) override;
 
   [[nodiscard]] int native_handle() const noexcept { return fd_; }
+  // Frames sent whose echo has not come back (0 without a backlog limit).
+  [[nodiscard]] std::uint64_t tx_in_flight() const noexcept { return backlog_.in_flight(); }
 
   // Non-RT. Whether socket(PF_CAN, SOCK_RAW, CAN_RAW) works here; the reason when not.
   [[nodiscard]] static bool available(std::string* reason = nullptr);
 
  private:
+  void read_link_flags() noexcept;  // bus-off: SIOCGIFFLAGS → link_
+  void link_went_down() noexcept;
+
   std::string uri_;
+  std::string interface_;
   SocketCanOptions options_;
+  CanTxBacklog backlog_;
+  CanLinkRecovery link_;
+  std::uint32_t rx_overflows_seen_ = 0;
   int fd_ = -1;
   std::int64_t realtime_to_monotonic_ns_ = 0;
   CanBusState state_ = CanBusState::error_active;

@@ -12,15 +12,17 @@
 namespace teleassist::hil_mocks {
 
 enum class HilFaultKind : std::uint8_t {
-  drive_fault,     // SimulatedDrive::inject_fault (EMCY 0x2310, fault until a fault reset)
-  heartbeat_loss,  // SimulatedDrive::set_heartbeat_enabled(false)
-  drive_silence,   // SimulatedDrive::set_silent(true)
-  jr3_silence,     // SimulatedJr3::set_silent(true)
-  jr3_reboot,      // SimulatedJr3::reboot()
-  bus_off,         // the bus goes bus-off (every endpoint)
-  bus_restart,     // the bus is error-active again
-  error_passive,   // an error-passive error frame to every endpoint
-  malformed,       // each drive sends a TPDO1 of 3 bytes, each JR3 a FORCES of 5 bytes
+  drive_fault,      // SimulatedDrive::inject_fault (EMCY 0x2310, fault until a fault reset)
+  following_error,  // SimulatedDrive::inject_following_error (statusword bit 13)
+  heartbeat_loss,   // SimulatedDrive::set_heartbeat_enabled(false)
+  drive_silence,    // SimulatedDrive::set_silent(true)
+  jr3_silence,      // SimulatedJr3::set_silent(true)
+  jr3_reboot,       // SimulatedJr3::reboot()
+  jr3_frozen,       // SimulatedJr3::set_frozen(true): same values and counter from then on
+  bus_off,          // the bus goes bus-off (every endpoint)
+  bus_restart,      // the bus is error-active again
+  error_passive,    // an error-passive error frame to every endpoint
+  malformed,        // each drive sends a TPDO1 of 3 bytes, each JR3 a FORCES of 5 bytes
 };
 
 struct HilFault {

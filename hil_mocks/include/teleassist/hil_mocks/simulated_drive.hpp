@@ -40,7 +40,19 @@ struct SimulatedDriveParameters {
   double initial_position = 0.0;
   double quick_stop_deceleration = 50.0;  // rad/s² or m/s²
   double fault_reaction_s = 0.002;        // fault reaction active before fault
-  std::string device_name = "teleassist simulated CiA 402 drive";  // 0x1008 (segmented)
+  // 0x1008 (segmented upload). Real drives often have names longer than a client's buffer
+  // (up to kMaxDeviceNameBytes here), so the default is long.
+  std::string device_name =
+      "teleassist simulated CiA 402 drive, cyclic synchronous position servo, second-order "
+      "position loop, firmware 1.0";
+  // CSP (CiA 402 §6.4.2, statusword bit 12 "target position ignored/followed"): after entering
+  // operation enabled the drive ignores the target for this many SYNCs and holds the position
+  // it was enabled at, as real drives do while their position loop starts; then bit 12 is set
+  // and the target is followed. [0, 1000]
+  int follow_delay_syncs = 3;
+  // Expedited upload responses without size indication (e = 1, s = 0, all 4 data bytes sent),
+  // which CiA 301 §7.2.4.3.6 allows and many drives use. false: with size indication.
+  bool expedited_size_indicated = false;
 };
 
 // Malformed frames the drive can be told to send once (fault injection).
@@ -82,6 +94,9 @@ class SimulatedDrive final : public drivers::CanNode {
   void set_heartbeat_enabled(bool on) noexcept { heartbeat_enabled_ = on; }
   void set_silent(bool on) noexcept { silent_ = on; }  // sends nothing at all
   void inject_malformed(MalformedFrame kind) noexcept;
+  // Following error (CiA 402 statusword bit 13 in CSP): set while operation is enabled, until
+  // the drive leaves operation enabled (disable, quick stop, fault).
+  void inject_following_error() noexcept;
   // A power cycle: everything back to defaults, boot-up message.
   void power_cycle() noexcept;
 
@@ -121,8 +136,12 @@ class SimulatedDrive final : public drivers::CanNode {
   };
   static constexpr std::size_t kMaxEntries = 128;
   static constexpr std::size_t kTxQueue = 32;
-  static constexpr std::size_t kMaxSdoData = 64;
+  static constexpr std::size_t kMaxSdoData = 255;
 
+ public:
+  static constexpr std::size_t kMaxDeviceNameBytes = kMaxSdoData;
+
+ private:
   void build_dictionary();
   void add(std::uint16_t index, std::uint8_t sub, Type type, Access access, std::uint32_t value,
            bool mappable = false);
@@ -148,6 +167,7 @@ class SimulatedDrive final : public drivers::CanNode {
   void send_tpdo(int pdo) noexcept;
   void apply_controlword(std::uint16_t controlword) noexcept;
   void update_statusword() noexcept;
+  [[nodiscard]] bool following_target() const noexcept;  // CSP and statusword bit 12 set
   void step_servo(double dt) noexcept;
   void sdo_abort(std::uint16_t index, std::uint8_t sub, std::uint32_t code) noexcept;
 
@@ -168,6 +188,8 @@ class SimulatedDrive final : public drivers::CanNode {
   bool fault_persistent_ = false;
   std::uint16_t pending_fault_code_ = 0;
   std::uint16_t last_controlword_ = 0;
+  int syncs_since_enabled_ = 0;  // CSP: SYNCs since entering operation enabled (bit 12 delay)
+  bool following_error_ = false;
 
   // Servo
   double position_ = 0.0;
