@@ -31,6 +31,7 @@ add_subdirectory(ipc)
 add_subdirectory(drivers)
 add_subdirectory(rt_core)
 add_subdirectory(hil_mocks)
+add_subdirectory(tools)
 
 if(TELEASSIST_BUILD_TESTS)
   enable_testing()

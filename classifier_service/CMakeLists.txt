@@ -11,14 +11,6 @@ target_compile_features(teleassist_feature_extraction PUBLIC cxx_std_20)
 teleassist_module(classifier_service DEPS teleassist::config teleassist::feature_extraction
   teleassist::ipc Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt EXCLUDE feature_extraction.cpp)
 
-add_executable(teleassist app/teleassist_main.cpp app/hmm_commands.cpp app/can_commands.cpp
-  app/train_command.cpp app/report_command.cpp app/simulate_command.cpp
-  app/eval_command.cpp)
-# teleassist simulate runs the lock-step runner of hil_mocks (DESIGN §8).
-target_link_libraries(teleassist PRIVATE teleassist::classifier_service teleassist::config
-  teleassist::drivers teleassist::hil_mocks
-  teleassist_warnings CLI11::CLI11 fmt::fmt)
-
 # The classifier process [DESIGN §7]: event stream in, TaskLabel / ThresholdUpdate out over DDS.
 add_executable(teleassist-classifier app/teleassist_classifier_main.cpp)
 target_link_libraries(teleassist-classifier PRIVATE teleassist::classifier_service

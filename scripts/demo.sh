@@ -75,7 +75,7 @@ if s["safe_stop_cause"] in ("stale_sensor", "stale_drive", "heartbeat"):
           " its sensors fall silent and the supervisor stops, as it must)")
 PY
 echo "== classification of this trial (teleassist report)"
-"$bin/classifier_service/teleassist" report --correction "$out/trial" --assisted "$out/trial" \
+"$bin/tools/teleassist/teleassist" report --correction "$out/trial" --assisted "$out/trial" \
   --timeline "$out/trial/hil_trial.csv" --out "$out/report"
 echo
 echo "report: $out/report/report.md ($out/report/report.json)"

@@ -9,11 +9,11 @@
 #
 #   config/models/make_models.sh [TELEASSIST_BINARY] [TRIALS_PER_ASSISTANCE]
 #
-# Defaults: build/default/classifier_service/teleassist, 6 trials per assistance. Deterministic:
+# Defaults: build/default/tools/teleassist/teleassist, 6 trials per assistance. Deterministic:
 # the same binary and arguments give the same files (the seeds are fixed below).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-tool=${1:-build/default/classifier_service/teleassist}
+tool=${1:-build/default/tools/teleassist/teleassist}
 trials=${2:-6}
 work=${WORK:-build/models}
 rm -rf "$work"

@@ -1,11 +1,10 @@
-#include "train_command.hpp"
-
 #include <fmt/format.h>
 
 #include <iostream>
 #include <memory>
 #include <string>
 
+#include "commands.hpp"
 #include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/classifier_service/training_pipeline.hpp"
 #include "teleassist/config/loader.hpp"

@@ -1,7 +1,5 @@
 // `teleassist can decode`: a candump capture decoded per protocol with the node map of a
 // configuration (or of --jr3 options), one line per frame (docs/cli.md).
-#include "can_commands.hpp"
-
 #include <fmt/format.h>
 
 #include <array>
@@ -15,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "commands.hpp"
 #include "teleassist/config/loader.hpp"
 #include "teleassist/drivers/can_error.hpp"
 #include "teleassist/drivers/can_port_factory.hpp"

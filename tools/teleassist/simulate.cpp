@@ -1,8 +1,6 @@
 // `teleassist simulate`: N lock-step trials of a configuration (hil_mocks/lockstep.hpp), one
 // recording per trial (trial_000.csv, …), progress on stderr, a summary on stdout
 // (docs/simulation.md, docs/cli.md).
-#include "simulate_command.hpp"
-
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -13,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "commands.hpp"
 #include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/config/loader.hpp"
 #include "teleassist/hil_mocks/lockstep.hpp"

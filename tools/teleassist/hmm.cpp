@@ -1,5 +1,3 @@
-#include "hmm_commands.hpp"
-
 #include <fmt/format.h>
 #include <fmt/ostream.h>
 
@@ -15,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "commands.hpp"
 #include "teleassist/classifier_service/classifier.hpp"
 #include "teleassist/classifier_service/hmm_sampling.hpp"
 #include "teleassist/classifier_service/model_file.hpp"

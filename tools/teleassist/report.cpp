@@ -1,7 +1,7 @@
 // `teleassist report --classical DIR --correction DIR [--assisted DIR --unassisted DIR]
 // --out DIR [--timeline FILE.csv]`: reads the recordings (sorted *.csv, one trial each), writes
 // report.json, report.md and the plots and prints the rates table (docs/cli.md).
-#include "report_command.hpp"
+#include "teleassist/hil_mocks/report.hpp"
 
 #include <fmt/format.h>
 
@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "commands.hpp"
 #include "teleassist/hil_mocks/evaluation.hpp"
-#include "teleassist/hil_mocks/report.hpp"
 #include "teleassist/ipc/recording.hpp"
 
 namespace teleassist::app {

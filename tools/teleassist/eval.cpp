@@ -5,8 +5,6 @@
 // any assistance (unassisted), all on the seeds S … S+N−1, so the groups meet the same
 // operators and phase timings. Writes the recordings to DIR/recordings/<group>/, then
 // report.json, report.md and the plots to DIR.
-#include "eval_command.hpp"
-
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -25,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "commands.hpp"
 #include "teleassist/classifier_service/classifier_service.hpp"
 #include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/config/loader.hpp"

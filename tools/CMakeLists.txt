@@ -1,0 +1,2 @@
+# Programs that use several modules; each has a folder of its own.
+add_subdirectory(teleassist)

@@ -1,0 +1,26 @@
+#pragma once
+// The commands of the `teleassist` tool, one source file each (DESIGN §10, formats and exit
+// codes in docs/cli.md). Each add_* registers its subcommand(s) on `app`; the chosen command's
+// action is stored in `run` and returns the process exit code.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace teleassist::app {
+
+// `check-config CONFIG` (check_config.cpp).
+void add_check_config_command(CLI::App& app, std::function<int()>& run);
+// `hmm score|fit|classify|train|sample` (hmm.cpp).
+void add_hmm_commands(CLI::App& app, std::function<int()>& run);
+// `can decode` (can.cpp).
+void add_can_commands(CLI::App& app, std::function<int()>& run);
+// `train`: HMMs and thresholds from recordings (train.cpp, docs/training.md).
+void add_train_command(CLI::App& app, std::function<int()>& run);
+// `report`: the evaluation report of recorded trials (report.cpp, docs/evaluation.md).
+void add_report_command(CLI::App& app, std::function<int()>& run);
+// `eval`: lock-step trials (classical, correction, unassisted) and their report (eval.cpp).
+void add_eval_command(CLI::App& app, std::function<int()>& run);
+// `simulate`: lock-step trials to recordings (simulate.cpp, docs/simulation.md).
+void add_simulate_command(CLI::App& app, std::function<int()>& run);
+
+}  // namespace teleassist::app
