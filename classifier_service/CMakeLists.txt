@@ -9,9 +9,17 @@ target_link_libraries(teleassist_feature_extraction PUBLIC teleassist::config
 target_compile_features(teleassist_feature_extraction PUBLIC cxx_std_20)
 
 teleassist_module(classifier_service DEPS teleassist::config teleassist::feature_extraction
-  teleassist::ipc Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt EXCLUDE feature_extraction.cpp)
+  teleassist::ipc Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt
+  EXCLUDE feature_extraction.cpp classifier_process.cpp)
 
-# The classifier process [DESIGN §7]: event stream in, TaskLabel / ThresholdUpdate out over DDS.
+# The classifier process [DESIGN §7] as a library (config, scheduling, DDS source and output
+# around run_service_loop()); the one part of the module that needs Cyclone DDS.
+add_library(teleassist_classifier_process src/classifier_process.cpp)
+add_library(teleassist::classifier_process ALIAS teleassist_classifier_process)
+target_link_libraries(teleassist_classifier_process PUBLIC teleassist::classifier_service
+  PRIVATE teleassist::ipc_dds teleassist_warnings fmt::fmt)
+
+# The program: event stream in, TaskLabel / ThresholdUpdate out over DDS; main() parses options.
 add_executable(teleassist-classifier app/teleassist_classifier_main.cpp)
-target_link_libraries(teleassist-classifier PRIVATE teleassist::classifier_service
-  teleassist::config teleassist::ipc teleassist::ipc_dds teleassist_warnings CLI11::CLI11 fmt::fmt)
+target_link_libraries(teleassist-classifier PRIVATE teleassist::classifier_process
+  teleassist::config teleassist_warnings CLI11::CLI11)

@@ -3,8 +3,8 @@
 // It consumes the RT side's feature events in order, keeps the symbol history in a
 // ClassifierBank (incremental window scoring, THMS §IV-B2), answers every event with one
 // TaskLabel, and runs the online threshold adaptation (THMS eq. 7–8) on the 1 kHz signal
-// samples, producing ThresholdUpdate messages. No processes, shared memory or DDS here: the
-// app (teleassist_classifier_main.cpp) moves records in and messages out, the tests script them.
+// samples, producing ThresholdUpdate messages. No processes, shared memory or DDS here:
+// run_service_loop() (service_loop.hpp) moves records in and messages out, the tests script them.
 //
 // Scores on the wire must be finite (LabelGate rejects NaN/±∞), so (docs/classifier_service.md):
 //  - a task without a model in the classifier in use gets kUnmodelledScore and is ranked after
