@@ -3,7 +3,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -12,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_fixture.hpp"
 #include "teleassist/classifier_service/hmm.hpp"
 #include "teleassist/classifier_service/model_file.hpp"
 #include "text_files.hpp"
@@ -24,51 +24,15 @@ using ::testing::StartsWith;
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
+using Result = test::CliResult;
 
 using test::slurp;
 
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> v;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) {
-    v.push_back(l);
-  }
-  return v;
-}
+using test::lines_of;
 
-class Cli : public ::testing::Test {
+class Cli : public test::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("teleassist_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  fs::path write(const std::string& name, const std::string& text) const {
-    fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
-  }
-
-  Result run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt";
-    const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd = std::string(TELEASSIST_CLI) + " " + args + " >" + out.string() + " 2>" +
-                            err.string() + " </dev/null";
-    // Tests run one command at a time on the main thread.
-    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
-
-  fs::path dir_;
+  Cli() : CliTest(std::string(TELEASSIST_CLI)) {}
 };
 
 // Transportation never emits symbol 2: a sequence containing it is impossible (-inf).
@@ -107,7 +71,7 @@ TEST_F(Cli, ScoreWritesOneRowPerSequenceAndTask) {
   const auto seqs = write("s.txt", "0 1 0\n# comment\n0 2\n");
   const Result r = run("hmm score --models " + models.string() + " --sequences " + seqs.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto rows = lines(r.out);
+  const auto rows = lines_of(r.out);
   ASSERT_EQ(rows.size(), 5U);
   EXPECT_EQ(rows[0], "sequence,task,log_likelihood");
   EXPECT_THAT(rows[1], StartsWith("0,transportation,"));
@@ -127,7 +91,7 @@ TEST_F(Cli, FitWithToleranceZeroRunsExactlyKStepsAndWritesTheModel) {
   const Result r = run("hmm fit --models " + models.string() + " --task carrying --sequences " +
                        seqs.string() + " --iterations 7 --tolerance 0 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto rows = lines(r.out);
+  const auto rows = lines_of(r.out);
   ASSERT_EQ(rows.size(), 9U);  // header + iterations 0..7
   EXPECT_EQ(rows[0], "iteration,total_log_likelihood");
   EXPECT_THAT(rows[8], StartsWith("7,"));
@@ -150,7 +114,7 @@ TEST_F(Cli, ClassifyWritesOneRowPerSymbolWithRanking) {
   const auto stream = write("stream.txt", "0 0 0\n2 2\n");
   const Result r = run("hmm classify --models " + models.string() + " --stream " + stream.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto rows = lines(r.out);
+  const auto rows = lines_of(r.out);
   ASSERT_EQ(rows.size(), 6U);
   EXPECT_EQ(rows[0], "index,symbol,best,second,transportation,carrying");
   EXPECT_THAT(rows[1], StartsWith("0,0,transportation,carrying,"));
@@ -158,7 +122,7 @@ TEST_F(Cli, ClassifyWritesOneRowPerSymbolWithRanking) {
   const Result raw = run("hmm classify --score raw --models " + models.string() + " --stream " +
                          stream.string() + " --output " + (dir_ / "c.csv").string());
   ASSERT_EQ(raw.exit_code, 0) << raw.err;
-  EXPECT_EQ(lines(slurp(dir_ / "c.csv")).size(), 6U);
+  EXPECT_EQ(lines_of(slurp(dir_ / "c.csv")).size(), 6U);
 }
 
 TEST_F(Cli, ClassifyWithTruthPrintsRecognitionRates) {
@@ -185,7 +149,7 @@ TEST_F(Cli, TrainThenSampleRoundTrip) {
                        " --task carrying --count 20 --length-median 12 --length-stddev 3 --seed 4");
   ASSERT_EQ(a.exit_code, 0) << a.err;
   EXPECT_EQ(a.out, b.out);  // deterministic per seed
-  EXPECT_EQ(lines(a.out).size(), 20U);
+  EXPECT_EQ(lines_of(a.out).size(), 20U);
   const auto ca = write("ca.txt", a.out);
   const Result t = run("hmm sample --models " + models.string() +
                        " --task transportation --count 20 --length-median 12 --seed 5");
@@ -197,7 +161,7 @@ TEST_F(Cli, TrainThenSampleRoundTrip) {
           ca.string() + " --sequences transportation=" + ct.string() + " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.err, HasSubstr("train: chose states"));
-  EXPECT_EQ(lines(r.out).size(), 5U);  // header + 2^2 combinations
+  EXPECT_EQ(lines_of(r.out).size(), 5U);  // header + 2^2 combinations
   const ModelSet trained = read_model_file(out);
   ASSERT_EQ(trained.classifiers[0].models.size(), 2U);
   EXPECT_EQ(trained.classifiers[0].models[0].task, Task::carrying);
@@ -217,7 +181,7 @@ TEST_F(Cli, TrainTakesItsDefaultsFromTheConfiguration) {
                        " --symbols 3 --sequences carrying=" + ca.string() + " --out " +
                        (dir_ / "t.yaml").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(lines(r.out).size(), 4U);  // header + one combination per configured state count
+  EXPECT_EQ(lines_of(r.out).size(), 4U);  // header + one combination per configured state count
   const Result bad = run("hmm train --config " + (dir_ / "missing.yaml").string() +
                          " --symbols 3 --sequences carrying=" + ca.string() + " --out x.yaml");
   EXPECT_EQ(bad.exit_code, 2);

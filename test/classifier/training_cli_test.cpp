@@ -3,7 +3,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -11,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_fixture.hpp"
 #include "teleassist/classifier_service/model_file.hpp"
 #include "text_files.hpp"
 #include "training_synthetic.hpp"
@@ -23,11 +23,7 @@ using ::testing::HasSubstr;
 using AL = config::AssistanceLaw;
 using test::slurp;
 
-struct Result {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
+using Result = test::CliResult;
 
 void write_recording(const fs::path& file, const std::vector<ipc::RecordingRow>& rows) {
   std::ofstream out(file, std::ios::binary);
@@ -48,17 +44,14 @@ recognition:
     max_iterations: 30
 )";
 
-class TrainCli : public ::testing::Test {
+class TrainCli : public test::CliTest {
  protected:
+  TrainCli() : CliTest(std::string(TELEASSIST_CLI)) {}
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("teleassist_train_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
+    CliTest::SetUp();
     fs::create_directories(dir_ / "rec");
     std::ofstream(dir_ / "config.yaml") << kConfig;
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   void write_trials() const {
     write_recording(dir_ / "rec" / "a.csv",
@@ -69,21 +62,10 @@ class TrainCli : public ::testing::Test {
                                                                   false, AL::transportation, 3));
   }
 
-  Result run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt";
-    const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd = std::string(TELEASSIST_CLI) + " " + args + " >" + out.string() + " 2>" +
-                            err.string() + " </dev/null";
-    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
-
   std::string train_args(const std::string& out, const std::string& extra = "") const {
     return "train --config " + (dir_ / "config.yaml").string() + " --recordings " +
            (dir_ / "rec").string() + " --out " + (dir_ / out).string() + extra;
   }
-
-  fs::path dir_;
 };
 
 TEST_F(TrainCli, TrainsPooledByDefaultAndRerunsByteIdentically) {

@@ -4,7 +4,6 @@
 // configuration and other nodes are UNKNOWN; malformed frames are MALFORMED; bad arguments,
 // a missing log and a malformed log line (with its line number) exit 2 naming the problem.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -13,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_fixture.hpp"
 #include "text_files.hpp"
 
 namespace teleassist::drivers {
@@ -20,42 +20,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
+using Result = test::CliResult;
 
 using test::slurp;
 
 using test::lines_of;
 
-class CanDecodeCli : public ::testing::Test {
+class CanDecodeCli : public test::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("teleassist_can_decode_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  fs::path write(const std::string& name, const std::string& text) const {
-    fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
-  }
-  Result run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt";
-    const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd = std::string(TELEASSIST_CLI) + " can decode " + args + " >" +
-                            out.string() + " 2>" + err.string() + " </dev/null";
-    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
-
-  fs::path dir_;
+  CanDecodeCli() : CliTest(std::string(TELEASSIST_CLI) + " can decode") {}
 };
 
 // One frame of every kind; the JR3 is node 16, everything else a CiA 402 drive (node 5).

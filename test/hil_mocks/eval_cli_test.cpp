@@ -3,7 +3,6 @@
 // option or the file/key.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cstdlib>
@@ -11,6 +10,7 @@
 #include <fstream>
 #include <string>
 
+#include "cli_fixture.hpp"
 #include "teleassist/ipc/recording.hpp"
 #include "text_files.hpp"
 
@@ -20,31 +20,11 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct Result {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
+using Result = test::CliResult;
 
-class EvalCli : public ::testing::Test {
+class EvalCli : public test::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("teleassist_eval_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  Result run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt";
-    const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd = std::string(TELEASSIST_CLI) + " eval " + args + " >" + out.string() +
-                            " 2>" + err.string() + " </dev/null";
-    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::slurp(out), test::slurp(err)};
-  }
+  EvalCli() : CliTest(std::string(TELEASSIST_CLI) + " eval") {}
   static std::string shipped(const std::string& file) {
     return std::string(TELEASSIST_SOURCE_DIR) + "/config/" + file;
   }
@@ -54,8 +34,6 @@ class EvalCli : public ::testing::Test {
            shipped("models/sliding_object_1dof.yaml") + " --trials 2 --seed 3 --jobs 2" +
            " --max-duration 6 --no-plots --out " + (dir_ / "out").string() + " " + extra;
   }
-
-  fs::path dir_;
 };
 
 TEST_F(EvalCli, RunsTheThreeGroupsOnTheSameSeedsAndWritesTheReport) {

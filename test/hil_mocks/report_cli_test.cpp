@@ -3,7 +3,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cstdlib>
@@ -11,6 +10,7 @@
 #include <fstream>
 #include <string>
 
+#include "cli_fixture.hpp"
 #include "teleassist/hil_mocks/report.hpp"
 #include "text_files.hpp"
 #include "trial_builder.hpp"
@@ -23,32 +23,11 @@ using test::TrialBuilder;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
+using Result = test::CliResult;
 
-class ReportCli : public ::testing::Test {
+class ReportCli : public test::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("teleassist_report_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  Result run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt";
-    const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd = std::string(TELEASSIST_CLI) + " report " + args + " >" + out.string() +
-                            " 2>" + err.string() + " </dev/null";
-    // Tests run one command at a time on the main thread.
-    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::slurp(out), test::slurp(err)};
-  }
+  ReportCli() : CliTest(std::string(TELEASSIST_CLI) + " report") {}
 
   // A directory of `n` recordings: transportation 3 s, carrying 3 s, raw wrong for 0.5 s·k.
   fs::path recordings(const std::string& name, int n) const {
@@ -62,8 +41,6 @@ class ReportCli : public ::testing::Test {
     }
     return d;
   }
-
-  fs::path dir_;
 };
 
 TEST_F(ReportCli, WritesTheReportAndPrintsTheRatesTable) {

@@ -2,12 +2,12 @@
 // stdout; every bad option value exits 2 with a message naming the option.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
+#include "cli_fixture.hpp"
 #include "teleassist/ipc/recording.hpp"
 #include "text_files.hpp"
 
@@ -17,31 +17,11 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct Result {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
+using Result = test::CliResult;
 
-class SimulateCli : public ::testing::Test {
+class SimulateCli : public test::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("teleassist_simulate_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  Result run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt";
-    const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd = std::string(TELEASSIST_CLI) + " simulate " + args + " >" +
-                            out.string() + " 2>" + err.string() + " </dev/null";
-    const int status = std::system(cmd.c_str());  // NOLINT(concurrency-mt-unsafe)
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::slurp(out), test::slurp(err)};
-  }
+  SimulateCli() : CliTest(std::string(TELEASSIST_CLI) + " simulate") {}
   [[nodiscard]] std::string config() const {
     return std::string(TELEASSIST_SOURCE_DIR) + "/config/sliding_object_1dof.yaml";
   }
@@ -52,8 +32,6 @@ class SimulateCli : public ::testing::Test {
     return "--config " + config() + " --trials " + trials + " --seed " + seed + " --max-duration " +
            max_duration + " --out " + (dir_ / "out").string() + " " + extra;
   }
-
-  fs::path dir_;
 };
 
 TEST_F(SimulateCli, WritesOneReadableRecordingPerTrialAndASummary) {
