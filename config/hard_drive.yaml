@@ -50,7 +50,7 @@ recognition:
     mode: pooled                  # THMS: one HMM per task over data from every assistance
     score: per_symbol             # log P(O_L|λ)/L; `raw` reproduces THMS eq. 12 literally
     idle_from_grasp: true         # T1 idle from the grasp state, not from an HMM (DESIGN §3.1)
-    models: models/hard_drive.yaml  # PROVISIONAL (config/models/make_provisional_models.py); `teleassist train` writes real ones
+    models: models/hard_drive.yaml  # from `teleassist train` (config/models/make_models.sh, docs/training.md)
 
 agreement:                        # agreement criterion and correction, AGR §2.4–2.5
   enabled: true

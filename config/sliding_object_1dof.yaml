@@ -43,7 +43,7 @@ recognition:
     mode: per_assistance
     score: per_symbol
     idle_from_grasp: true         # no grasp in this scenario: idle never occurs
-    models: models/sliding_object_1dof.yaml  # PROVISIONAL (config/models/make_provisional_models.py)
+    models: models/sliding_object_1dof.yaml  # from `teleassist train` (config/models/make_models.sh)
 
 agreement:
   # OIR switches classifiers instead of correcting them; the AGR agreement criterion is off.

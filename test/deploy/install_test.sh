@@ -32,7 +32,7 @@ for f in hard_drive.yaml sliding_object_1dof.yaml dds/cyclonedds-loopback.xml \
          models/hard_drive.yaml models/sliding_object_1dof.yaml; do
   [[ -f $conf/$f ]] || fail "config etc/teleassist/$f missing"
 done
-[[ ! -e $conf/models/make_provisional_models.py ]] || fail "generator script installed with the models"
+[[ ! -e $conf/models/make_models.sh ]] || fail "generator script installed with the models"
 for f in README.md deploy.md realtime.md safety.md hil.md can.md configuration.md; do
   [[ -f $prefix/share/doc/teleassist/$f ]] || fail "doc share/doc/teleassist/$f missing"
 done
