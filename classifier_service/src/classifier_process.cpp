@@ -40,8 +40,8 @@ class DdsEventSource final : public EventSource {
   explicit DdsEventSource(const ipc::dds::Participant& participant) : reader_(participant) {}
   // No segment to attach to: ready at once (the thresholds go out now, transient-local, so an
   // RT process that starts later gets them at once; its feature extraction waits for them).
-  bool attach() override { return true; }
-  [[nodiscard]] bool attached() const override { return true; }
+  bool attach() override { return attached_ = true; }
+  [[nodiscard]] bool attached() const override { return attached_; }
   bool pop_event(ipc::FeatureEventRecord& out) override { return reader_.pop_event(out); }
   bool pop_sample(ipc::SignalSampleRecord& out) override { return reader_.pop_sample(out); }
   [[nodiscard]] std::uint64_t epoch() const override { return reader_.epoch(); }
@@ -57,6 +57,7 @@ class DdsEventSource final : public EventSource {
 
  private:
   ipc::dds::RemoteEventStreamReader reader_;
+  bool attached_ = false;
 };
 
 class DdsOutput final : public ServiceOutput {
