@@ -14,6 +14,9 @@ packages=(
   iceoryx libiceoryx-posh-dev libiceoryx-binding-c-dev   # bench_ipc only; optional in CMake
   clang-format clang-tidy
   python3 python3-matplotlib
+  # scripts/kernel_test.sh (the PREEMPT_RT VM; the kernel package itself is fetched with
+  # apt-get download and cached under build/) and scripts/netns_test.sh:
+  qemu-system-x86 busybox-static cpio kmod xz-utils iproute2
 )
 
 missing=()

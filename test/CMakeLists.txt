@@ -78,3 +78,23 @@ if(CLANG_FORMAT)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(lint.clang_format PROPERTIES LABELS lint)
 endif()
+
+# The PREEMPT_RT VM (scripts/kernel_test.sh) and the classifier in a second network namespace
+# (scripts/netns_test.sh): docs/deploy.md "Before first use". Both find the programs through
+# programs.env, both exit 77 (skipped, with the reason) where they cannot run at all. They load
+# both cores (qemu TCG; three processes at 1 kHz), so they run alone.
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/programs.env CONTENT
+"TELEASSIST_RT=$<TARGET_FILE:teleassist-rt>
+TELEASSIST_HIL=$<TARGET_FILE:teleassist-hil>
+TELEASSIST_CLASSIFIER=$<TARGET_FILE:teleassist-classifier>
+TELEASSIST_CLI=$<TARGET_FILE:teleassist>
+TELEASSIST_TEST_DRIVERS=$<TARGET_FILE:test_drivers>
+")
+add_test(NAME kernel.preempt_rt_vm COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/kernel_test.sh
+         --programs ${CMAKE_CURRENT_BINARY_DIR}/programs.env)
+set_tests_properties(kernel.preempt_rt_vm PROPERTIES LABELS kernel SKIP_RETURN_CODE 77
+                     TIMEOUT 900 RUN_SERIAL TRUE)
+add_test(NAME netns.remote_classifier COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/netns_test.sh
+         --programs ${CMAKE_CURRENT_BINARY_DIR}/programs.env)
+set_tests_properties(netns.remote_classifier PROPERTIES LABELS netns SKIP_RETURN_CODE 77
+                     TIMEOUT 300 RUN_SERIAL TRUE)
