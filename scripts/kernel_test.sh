@@ -57,7 +57,7 @@ done
 package=${TELEASSIST_KERNEL_PACKAGE:-linux-image-rt-amd64}
 cache=$root/build/kernel-cache
 mkdir -p "$cache"
-depends() { apt-cache depends "$package" 2>/dev/null | awk '/Depends: linux-image-/{print $2; exit}' || true; }
+depends() { apt-cache depends "$package" 2>/dev/null | awk '/Depends: linux-image-/ && !found {print $2; found = 1}' || true; }
 versioned=$(depends)
 if [[ -z $versioned && $(id -u) -eq 0 ]]; then
   apt-get update -qq >/dev/null 2>&1 || true  # a fresh container has no package lists
@@ -75,7 +75,7 @@ if [[ ! -e $kdir/.unpacked ]]; then
   mkdir -p "$kdir"
   echo "kernel_test.sh: downloading $versioned (cached in build/kernel-cache)"
   (cd "$kdir" && apt-get download -q "$versioned" 2>&1 | grep -v '^W: Download is performed unsandboxed' || true)
-  deb=$(find "$kdir" -maxdepth 1 -name "${versioned}_*.deb" | head -n 1)
+  deb=$(find "$kdir" -maxdepth 1 -name "${versioned}_*.deb" -print -quit)
   [[ -n $deb ]] || fail "apt-get download $versioned failed"
   dpkg-deb -x "$deb" "$kdir/root"
   rm -f "$deb"
@@ -148,7 +148,7 @@ for tool in ip tc chrt candump cyclictest; do
   add_libs "$path"
 done
 # libgcc_s is dlopen()ed by glibc for thread cancellation (not in ldd's list).
-gcc_s=$(ldconfig -p | awk '/libgcc_s.so.1 .*x86-64/{print $NF; exit}')
+gcc_s=$(ldconfig -p | awk '/libgcc_s.so.1 .*x86-64/ && !found {print $NF; found = 1}')
 [[ -n $gcc_s ]] && { mkdir -p "$ir$(dirname "$gcc_s")"; cp -L "$gcc_s" "$ir$gcc_s"; }
 
 # The trial's configuration: the shipped 1-DOF file with every bus on socketcan:vcanN and the
@@ -187,19 +187,12 @@ echo "kernel_test.sh: initramfs $(du -m "$work/initramfs.cpio" | cut -f1) MiB, k
 
 # --- Boot ----------------------------------------------------------------------------------
 accel=${TELEASSIST_VM_ACCEL:-tcg}
-icount=${TELEASSIST_VM_ICOUNT-shift=0,sleep=off}
+timeout_s=${TELEASSIST_VM_TIMEOUT_S:-900}
 if [[ $accel == kvm ]]; then
   accel_args=(-accel kvm -cpu host)
-elif [[ -n $icount ]]; then
-  # Instruction-counted time (docs/deploy.md): the guest's clock advances with the
-  # instructions it executes (2^shift ns each), not with the host's wall clock, so a loaded
-  # host makes the run slower but not the 1 kHz loop late; idle time is skipped.
-  accel_args=(-accel tcg -cpu max -icount "$icount")
-  accel="tcg icount $icount"
 else
   accel_args=(-accel tcg -cpu max)
 fi
-timeout_s=${TELEASSIST_VM_TIMEOUT_S:-900}
 echo "kernel_test.sh: booting ($accel, 2 vCPUs, 2 GiB); console in build/kernel/console.log"
 boot_start=$(date +%s)
 set +e

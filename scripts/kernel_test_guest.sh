@@ -69,21 +69,22 @@ classifier_pid=$!
   --record /out/rt.csv >/out/rt.out 2>/out/rt.err &
 rt_pid=$!
 # The simulated nodes stand in for hardware: SCHED_FIFO 70, below the RT loop (80) and above the
-# classifier (40), or the emulated CPU starves their 1 kHz tick.
-/usr/bin/chrt -f 70 /ta/bin/teleassist-hil --config "$TA_TRIAL_CONFIG" --until-finished --seed 1 --verbose \
-  >/out/hil.out 2>/out/hil.err &
+# classifier (40), or the emulated CPU starves their 1 kHz tick. The scenario plant, as
+# --until-finished would use it, but the process keeps hosting the nodes after the end.
+/usr/bin/chrt -f 70 /ta/bin/teleassist-hil --config "$TA_TRIAL_CONFIG" --seed 1 --verbose \
+  --duration "$TA_TRIAL_TIMEOUT_S" >/out/hil.out 2>/out/hil.err &
 hil_pid=$!
-# The trial ends when the scenario's last phase and rest are over (teleassist-hil exits 0);
-# a watchdog ends it after TA_TRIAL_TIMEOUT_S.
-(sleep "$TA_TRIAL_TIMEOUT_S" && kill -TERM "$hil_pid" 2>/dev/null && echo timeout >/out/trial_timeout.txt) &
-watchdog_pid=$!
-wait "$hil_pid"
-rc hil $?
-kill "$watchdog_pid" 2>/dev/null
-# Stop the controller right away, before the silent nodes count as stale sensors.
+# The trial is over when the scenario's last phase and rest are (the status line says
+# FINISHED). The controller is stopped first, while the nodes still answer, so its end is a
+# clean quick stop and not a stale sensor; the nodes keep running until --duration, the
+# watchdog, otherwise.
+while kill -0 "$hil_pid" 2>/dev/null && ! grep -q FINISHED /out/hil.out; do sleep 0.5; done
 kill -TERM "$rt_pid"
 wait "$rt_pid"
 rc rt $?
+kill -TERM "$hil_pid" 2>/dev/null
+wait "$hil_pid"
+rc hil $?
 sleep 1  # the classifier answers the last events
 kill -TERM "$classifier_pid"
 wait "$classifier_pid"

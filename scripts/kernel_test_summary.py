@@ -92,9 +92,9 @@ def main() -> int:
     classifier = load_json(out, "classifier.json") or {}
     hil_out = read(out, "hil.out")
     rt_err = read(out, "rt.err")
-    finished = "scenario sliding_object_1dof, finished" in hil_out
-    check(exit_code(out, "hil") == 0 and finished and not (out / "trial_timeout.txt").exists(),
-          "the HIL trial did not finish (hil.out, hil.err)")
+    finished = "FINISHED" in hil_out and "scenario sliding_object_1dof, finished" in hil_out
+    check(exit_code(out, "hil") == 0 and finished,
+          "the HIL trial did not finish within its time-out (hil.out, hil.err)")
     rt_rc = exit_code(out, "rt")
     refused = "RT set-up failed" in rt_err
     check(rt_rc == 0 and not refused and "warning" not in rt_err,
