@@ -30,8 +30,9 @@ fail() { echo "kernel_test.sh: $*" >&2; exit 1; }
 
 command -v qemu-system-x86_64 >/dev/null || skip "qemu-system-x86_64 not installed (bash scripts/setup.sh)"
 qemu-system-x86_64 -version >/dev/null 2>&1 || skip "qemu-system-x86_64 does not run here"
-[[ -x /bin/busybox ]] && ! ldd /bin/busybox >/dev/null 2>&1 ||
+if [[ ! -x /bin/busybox ]] || ldd /bin/busybox >/dev/null 2>&1; then
   skip "no static /bin/busybox for the initramfs (bash scripts/setup.sh installs busybox-static)"
+fi
 for tool in cpio ip tc candump cyclictest python3 dpkg-deb depmod objcopy; do
   command -v "$tool" >/dev/null || fail "'$tool' not found (bash scripts/setup.sh installs it)"
 done
@@ -74,7 +75,11 @@ if [[ ! -e $kdir/.unpacked ]]; then
   rm -rf "$kdir"
   mkdir -p "$kdir"
   echo "kernel_test.sh: downloading $versioned (cached in build/kernel-cache)"
-  (cd "$kdir" && apt-get download -q "$versioned" 2>&1 | grep -v '^W: Download is performed unsandboxed' || true)
+  # (As root apt warns that it downloads unsandboxed: expected here, not shown.)
+  (
+    cd "$kdir"
+    { apt-get download -q "$versioned" 2>&1 || true; } | { grep -v '^W: Download is performed unsandboxed' || true; }
+  )
   deb=$(find "$kdir" -maxdepth 1 -name "${versioned}_*.deb" -print -quit)
   [[ -n $deb ]] || fail "apt-get download $versioned failed"
   dpkg-deb -x "$deb" "$kdir/root"

@@ -4,9 +4,10 @@
 # the steps of docs/deploy.md "Kernel test"; every step leaves its raw output and exit code in
 # /out, and the host script checks them and writes build/kernel/summary.json. Never exits early:
 # a failed step is recorded and the next one still runs, then the VM powers off.
-# shellcheck shell=busybox
+# shellcheck shell=sh
 set -u
 export PATH=/bin:/sbin:/usr/bin:/usr/sbin HOME=/tmp TMPDIR=/tmp
+# shellcheck source=/dev/null
 . /ta/guest.env  # TA_TRIAL_CONFIG, TA_MODELS, TA_TEST_FILTER, TA_CYCLICTEST_LOOPS, TA_TRIAL_TIMEOUT_S
 
 mount -t proc proc /proc
@@ -101,7 +102,7 @@ cyclictest -m -p 80 -t 2 -i 1000 -l "$TA_CYCLICTEST_LOOPS" -q >/out/cyclictest.t
 rc cyclictest $?
 
 echo "guest: done at $(cut -d' ' -f1 /proc/uptime) s"
-echo done >/out/guest_done.txt
+echo "done" >/out/guest_done.txt
 sync
 umount /out
 poweroff -f
