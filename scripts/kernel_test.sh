@@ -119,15 +119,20 @@ load() {
 }
 for m in kernel/drivers/virtio/virtio_pci.ko kernel/net/9p/9pnet_virtio.ko kernel/fs/9p/9p.ko \
   kernel/drivers/net/can/vcan.ko kernel/net/can/can-raw.ko kernel/net/sched/sch_tbf.ko; do
-  [[ -e $moddir/$m || -e $moddir/$m.xz ]] || fail "module $m missing in $versioned"
-  load "$m"
+  for suffix in "" .xz .zst; do
+    [[ -e $moddir/$m$suffix ]] && break
+  done
+  [[ -e $moddir/$m$suffix ]] || fail "module $m missing in $versioned"
+  load "$m$suffix"  # modules.dep names the files as packaged (compressed or not)
 done
 : >"$ir/ta/modules.order"
 for rel in "${order[@]}"; do
   base=$(basename "$rel")
-  if [[ -e $moddir/$rel ]]; then cp "$moddir/$rel" "$ir/lib/modules/$base"; else
-    xz -dc "$moddir/$rel.xz" >"$ir/lib/modules/$base"
-  fi
+  case $rel in  # busybox insmod loads plain .ko files only
+    *.xz) base=${base%.xz}; xz -dc "$moddir/$rel" >"$ir/lib/modules/$base" ;;
+    *.zst) base=${base%.zst}; zstd -q -dc "$moddir/$rel" >"$ir/lib/modules/$base" ;;
+    *) cp "$moddir/$rel" "$ir/lib/modules/$base" ;;
+  esac
   echo "$base" >>"$ir/ta/modules.order"
 done
 

@@ -16,7 +16,7 @@ packages=(
   python3 python3-matplotlib
   # scripts/kernel_test.sh (the PREEMPT_RT VM; the kernel package itself is fetched with
   # apt-get download and cached under build/) and scripts/netns_test.sh:
-  qemu-system-x86 busybox-static cpio kmod xz-utils iproute2
+  qemu-system-x86 busybox-static cpio kmod xz-utils zstd iproute2
 )
 
 missing=()
