@@ -3,7 +3,6 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
-#include <signal.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -17,6 +16,7 @@
 #include "teleassist/drivers/can_bit_timing.hpp"
 #include "teleassist/drivers/can_error.hpp"
 #include "teleassist/drivers/shm_can_layout.hpp"
+#include "teleassist/ipc/segment_safety.hpp"
 
 namespace teleassist::drivers {
 
@@ -85,9 +85,10 @@ namespace {
 using shm_can::Header;
 using shm_can::Slot;
 
-bool process_alive(std::int32_t pid) noexcept {
-  if (pid <= 0) return false;
-  return ::kill(pid, 0) == 0 || errno == EPERM;
+// The frame number a slot's seq names (a published frame or a writing mark), comparable with
+// the reserved number s + 1 of a sender; 0 = never written.
+std::uint64_t slot_frame(std::uint64_t seq) noexcept {
+  return (seq & shm_can::kWriting) != 0 ? (seq & shm_can::kSeqMask) : seq;
 }
 
 bool valid_frame(const CanFrame& frame, bool fd) noexcept {
@@ -150,6 +151,22 @@ ShmCanPort::ShmCanPort(std::string_view name, const ShmCanOptions& options, CanC
   }
   struct stat st {};
   if (!created) {
+    // Another local user may have pre-created the name to inject frames (TPDOs the drivers
+    // would act on): attach only to a segment of this user that nobody else may open.
+    if (::fstat(fd, &st) != 0) {
+      const int e = errno;
+      ::close(fd);
+      throw std::runtime_error(
+          fmt::format("{}: fstat of /dev/shm{} failed: {}", uri_, path, errno_text(e)));
+    }
+    if (st.st_uid != ::geteuid() || (st.st_mode & 077) != 0) {
+      ::close(fd);
+      throw std::runtime_error(fmt::format(
+          "{}: /dev/shm{} is owned by uid {} with mode {:04o}; expected uid {} (this user) and "
+          "mode 0600 (no group or other access): another user could inject frames; remove it "
+          "and let teleassist create it",
+          uri_, path, st.st_uid, st.st_mode & 07777, ::geteuid()));
+    }
     // The creator may still be sizing and initialising the segment: wait for it (non-RT).
     for (int i = 0; i < 200; ++i) {
       if (::fstat(fd, &st) == 0 && static_cast<std::size_t>(st.st_size) >= sizeof(Header)) break;
@@ -165,12 +182,15 @@ ShmCanPort::ShmCanPort(std::string_view name, const ShmCanOptions& options, CanC
   }
   map_ = ::mmap(nullptr, map_bytes_, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
   const int map_errno = errno;
-  ::close(fd);
   if (map_ == MAP_FAILED) {
+    ::close(fd);
     map_ = nullptr;
     throw std::runtime_error(
         fmt::format("{}: mmap of {} bytes failed: {}", uri_, map_bytes_, errno_text(map_errno)));
   }
+  fd_ = fd;
+  // A peer that truncates the segment must not kill this process with SIGBUS.
+  guard_slot_ = ipc::guard_mapping(map_, map_bytes_);
   header_ = static_cast<Header*>(map_);
   try {
     if (created) {
@@ -205,30 +225,34 @@ ShmCanPort::ShmCanPort(std::string_view name, const ShmCanOptions& options, CanC
     mismatch("data_bitrate_bps", header_->data_bitrate_bps, options.bus.data_bitrate_bps);
     mismatch("budget_period_ns", header_->budget_period_ns, options.bus.budget_period_ns);
   } catch (...) {
+    ipc::unguard_mapping(guard_slot_);
     ::munmap(map_, map_bytes_);
+    ::close(fd_);
     map_ = nullptr;
     throw;
   }
   slots_ = reinterpret_cast<Slot*>(static_cast<char*>(map_) + sizeof(Header));
   mask_ = header_->capacity - 1U;
 
-  // Attach: a free entry, or one whose process has died (a crashed endpoint).
+  // Attach: the first entry whose lock is free — never used, detached, or left by a process
+  // that died (the kernel released its lock; its PID may have been reused since, which a PID
+  // test would take for alive).
   const std::int32_t me = ::getpid();
   bool attached = false;
   for (std::size_t i = 0; i < kMaxEndpoints && !attached; ++i) {
+    if (!ipc::try_lock_byte(fd_, static_cast<off_t>(i))) continue;
     shm_can::Endpoint& e = header_->endpoints[i];
-    std::int32_t pid = e.pid.load(std::memory_order_acquire);
-    if ((pid == 0 || !process_alive(pid)) &&
-        e.pid.compare_exchange_strong(pid, me, std::memory_order_acq_rel)) {
-      e.generation.fetch_add(1, std::memory_order_relaxed);
-      e.reserving.store(0, std::memory_order_relaxed);
-      e.heartbeat_ns.store(clock_->now_ns(), std::memory_order_relaxed);
-      index_ = i;
-      attached = true;
-    }
+    e.generation.fetch_add(1, std::memory_order_acq_rel);
+    e.reserving.store(0, std::memory_order_relaxed);
+    e.heartbeat_ns.store(clock_->now_ns(), std::memory_order_relaxed);
+    e.pid.store(me, std::memory_order_release);
+    index_ = i;
+    attached = true;
   }
   if (!attached) {
+    ipc::unguard_mapping(guard_slot_);
     ::munmap(map_, map_bytes_);
+    ::close(fd_);
     map_ = nullptr;
     throw std::runtime_error(
         fmt::format("{}: all {} endpoints of the bus are in use by live "
@@ -243,7 +267,17 @@ ShmCanPort::ShmCanPort(std::string_view name, const ShmCanOptions& options, CanC
 ShmCanPort::~ShmCanPort() {
   if (map_ == nullptr) return;
   header_->endpoints[index_].pid.store(0, std::memory_order_release);
+  ipc::unguard_mapping(guard_slot_);
   ::munmap(map_, map_bytes_);
+  ::close(fd_);  // releases the endpoint's lock
+}
+
+std::uint64_t ShmCanPort::segment_faults() const noexcept {
+  return ipc::mapping_faults(guard_slot_);
+}
+
+bool ShmCanPort::endpoint_alive(std::size_t index) const noexcept {
+  return index == index_ || ipc::byte_locked_by_other(fd_, static_cast<off_t>(index));
 }
 
 bool ShmCanPort::remove(std::string_view name) {
@@ -252,7 +286,9 @@ bool ShmCanPort::remove(std::string_view name) {
 }
 
 bool ShmCanPort::fd_enabled() const noexcept {
-  return header_->data_bitrate_bps > 0;
+  // The bus parameters are this endpoint's own copy (equal to the header's, checked at attach):
+  // a peer that rewrites or truncates the header cannot make the send path divide by zero.
+  return options_.bus.data_bitrate_bps > 0;
 }
 
 CanBusState ShmCanPort::state() const noexcept {
@@ -279,25 +315,44 @@ std::vector<ShmCanEndpointInfo> ShmCanPort::endpoints() const {
     const shm_can::Endpoint& e = header_->endpoints[i];
     const std::int32_t pid = e.pid.load(std::memory_order_acquire);
     if (pid == 0) continue;
-    out.push_back({i, pid, process_alive(pid), e.heartbeat_ns.load(std::memory_order_relaxed)});
+    out.push_back({i, pid, endpoint_alive(i), e.heartbeat_ns.load(std::memory_order_relaxed)});
   }
   return out;
 }
 
-void ShmCanPort::publish(const CanFrame& frame, std::uint64_t meta, std::int64_t visible_ns,
+bool ShmCanPort::publish(const CanFrame& frame, std::uint64_t meta, std::int64_t visible_ns,
                          std::int64_t now) noexcept {
   // `reserving` is up from before the reservation until the slot is marked (see receive()).
-  std::atomic<std::uint32_t>& reserving = header_->endpoints[index_].reserving;
+  shm_can::Endpoint& self = header_->endpoints[index_];
+  std::atomic<std::uint32_t>& reserving = self.reserving;
   reserving.store(1, std::memory_order_seq_cst);
   const std::uint64_t s = header_->head.fetch_add(1, std::memory_order_seq_cst);
   Slot& slot = slots_[s & mask_];
+  const std::uint64_t generation =
+      self.generation.load(std::memory_order_relaxed) & shm_can::kGenerationMask;
+  const std::uint64_t mark = shm_can::kWriting | (generation << shm_can::kGenerationShift) |
+                             (static_cast<std::uint64_t>(index_) << shm_can::kWriterShift) |
+                             ((s + 1) & shm_can::kSeqMask);
+  // Claim the slot with compare-and-swap, only over an older frame. A sender stalled for a lap
+  // between its fetch_add and here (SIGSTOP, or ~100 ms at the hard-drive frame rate) finds a
+  // newer frame or a newer sender's mark in the slot and abandons its frame instead of
+  // overwriting the newer one under a reader.
+  std::uint64_t current = slot.seq.load(std::memory_order_acquire);
+  for (;;) {
+    if (slot_frame(current) >= ((s + 1) & shm_can::kSeqMask)) {
+      reserving.store(0, std::memory_order_release);
+      ++tx_lapped_;
+      return false;
+    }
+    if (slot.seq.compare_exchange_weak(current, mark, std::memory_order_seq_cst,
+                                       std::memory_order_acquire)) {
+      break;
+    }
+  }
+  reserving.store(0, std::memory_order_release);
   // Seqlock write: mark, payload, publish. The payload stores are release stores, so a reader
   // that sees any of them (acquire) also sees the mark and detects the overwrite; no fences
   // (ThreadSanitizer does not model them). On x86-64 all of these are plain moves.
-  slot.seq.store(shm_can::kWriting | (static_cast<std::uint64_t>(index_) << shm_can::kWriterShift) |
-                     ((s + 1) & shm_can::kSeqMask),
-                 std::memory_order_seq_cst);
-  reserving.store(0, std::memory_order_release);
   std::uint64_t words[shm_can::kFrameWords];
   std::memcpy(words, &frame, sizeof(frame));
   for (std::size_t i = 0; i < shm_can::kFrameWords; ++i) {
@@ -306,7 +361,14 @@ void ShmCanPort::publish(const CanFrame& frame, std::uint64_t meta, std::int64_t
   slot.meta.store(meta, std::memory_order_release);
   slot.sent_ns.store(now, std::memory_order_release);
   slot.visible_ns.store(visible_ns, std::memory_order_release);
-  slot.seq.store(s + 1, std::memory_order_release);
+  // Publish only if the mark is still ours (a newer lap may have claimed the slot meanwhile).
+  std::uint64_t expected = mark;
+  if (!slot.seq.compare_exchange_strong(expected, s + 1, std::memory_order_release,
+                                        std::memory_order_relaxed)) {
+    ++tx_lapped_;
+    return false;
+  }
+  return true;
 }
 
 CanIo ShmCanPort::send(const CanFrame& frame) noexcept {
@@ -319,8 +381,9 @@ CanIo ShmCanPort::send(const CanFrame& frame) noexcept {
     --own_count_;
   }
   const std::int64_t wire =
-      can_wire_time_ns(can_frame_bits(frame), header_->bitrate_bps, header_->data_bitrate_bps);
-  const std::int64_t period = header_->budget_period_ns;
+      can_wire_time_ns(can_frame_bits(frame), options_.bus.bitrate_bps,
+                       options_.bus.data_bitrate_bps);  // own copy, see fd_enabled()
+  const std::int64_t period = options_.bus.budget_period_ns;
   std::int64_t visible = now;
   bool delayed = false;
   if (period > 0) {
@@ -337,7 +400,7 @@ CanIo ShmCanPort::send(const CanFrame& frame) noexcept {
     visible = place.visible_ns;
     delayed = place.delayed;
   }
-  publish(frame, index_, visible, now);
+  if (!publish(frame, index_, visible, now)) return CanIo::busy;  // lapped: counted, abandoned
   header_->wire_time_ns.fetch_add(wire, std::memory_order_relaxed);
   ++counters_.tx_frames;
   if (delayed) {
@@ -353,7 +416,7 @@ void ShmCanPort::inject_error_frame(const CanFrame& frame) noexcept {
   CanFrame f = frame;
   f.id |= kCanErrFlag;
   const std::int64_t now = clock_->now_ns();
-  publish(f, index_ | shm_can::kToAll, now, now);
+  (void)publish(f, index_ | shm_can::kToAll, now, now);
 }
 
 void ShmCanPort::set_bus_state(CanBusState state) noexcept {
@@ -363,14 +426,14 @@ void ShmCanPort::set_bus_state(CanBusState state) noexcept {
     header_->position_ns.store(0, std::memory_order_relaxed);
   }
   header_->state.store(static_cast<std::uint32_t>(state), std::memory_order_release);
-  publish(make_can_state_frame(state), index_ | shm_can::kToAll, now, now);
+  (void)publish(make_can_state_frame(state), index_ | shm_can::kToAll, now, now);
 }
 
 bool ShmCanPort::live_reserver() const noexcept {
   for (std::size_t i = 0; i < kMaxEndpoints; ++i) {
     const shm_can::Endpoint& e = header_->endpoints[i];
     if (e.reserving.load(std::memory_order_seq_cst) == 0) continue;
-    if (process_alive(e.pid.load(std::memory_order_acquire))) return true;
+    if (endpoint_alive(i)) return true;
   }
   return false;
 }
@@ -379,7 +442,14 @@ bool ShmCanPort::writer_dead(std::uint64_t marker) const noexcept {
   const auto writer =
       static_cast<std::size_t>((marker >> shm_can::kWriterShift) & shm_can::kWriterMask);
   if (writer >= kMaxEndpoints) return true;
-  return !process_alive(header_->endpoints[writer].pid.load(std::memory_order_acquire));
+  // The entry changed hands since the mark was written: its writer is gone, whoever holds the
+  // entry now (the generation is bumped at every attach).
+  const std::uint64_t generation = (marker >> shm_can::kGenerationShift) & shm_can::kGenerationMask;
+  const std::uint64_t current =
+      header_->endpoints[writer].generation.load(std::memory_order_acquire) &
+      shm_can::kGenerationMask;
+  if (generation != current) return true;
+  return !endpoint_alive(writer);
 }
 
 CanIo ShmCanPort::receive(CanFrame& frame) noexcept {

@@ -4,18 +4,21 @@
 
 #include <fcntl.h>
 #include <grp.h>
-#include <signal.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <ctime>
 #include <new>
 #include <string_view>
 #include <thread>
 #include <vector>
+
+#include "teleassist/ipc/segment_safety.hpp"
 
 namespace teleassist::ipc {
 
@@ -31,6 +34,23 @@ std::string errno_text(int error) {
 
 std::string describe(const std::string& name) {
   return "event stream segment " + name;
+}
+
+// Liveness by lock (segment_safety.hpp): the writer locks byte 0, the reader byte 1.
+constexpr off_t kWriterLockByte = 0;
+constexpr off_t kReaderLockByte = 1;
+
+// True when `name` still refers to the file open as `fd` (not unlinked, not replaced).
+bool still_named(int fd, const std::string& name) noexcept {
+  struct stat mine {};
+  if (fstat(fd, &mine) != 0 || mine.st_nlink == 0) return false;
+  const int other = shm_open(name.c_str(), O_RDONLY, 0);
+  if (other < 0) return false;
+  struct stat now {};
+  const bool same =
+      fstat(other, &now) == 0 && now.st_ino == mine.st_ino && now.st_dev == mine.st_dev;
+  close(other);
+  return same;
 }
 
 void check_options(const EventStreamOptions& options) {
@@ -95,13 +115,18 @@ void apply_access(int fd, const EventStreamOptions& options) {
   }
 }
 
-// A fresh segment under `name`; nullopt if the name exists (another writer raced us).
+// A fresh segment under `name`, locked for writing; nullopt if the name exists, or if another
+// writer opened our fresh file and locked it first (it then owns it; look again).
 std::optional<MappedSegment> create_segment(const EventStreamOptions& options) {
   const auto& g = options.geometry;
   const int fd = shm_open(options.name.c_str(), O_RDWR | O_CREAT | O_EXCL, 0600);
   if (fd < 0) {
     if (errno == EEXIST) return std::nullopt;
     throw IpcError(describe(options.name) + ": shm_open(O_CREAT) failed: " + errno_text(errno));
+  }
+  if (!try_lock_byte(fd, kWriterLockByte)) {
+    close(fd);
+    return std::nullopt;
   }
   try {
     apply_access(fd, options);
@@ -134,6 +159,41 @@ std::optional<MappedSegment> create_segment(const EventStreamOptions& options) {
   // A reader that sees the magic (acquire) sees every field above.
   header->magic.store(kSegmentMagic, std::memory_order_release);
   return segment;
+}
+
+// An existing segment opened for writing: with the writer lock held (`segment`), held by a live
+// writer (`live_writer`, its PID as far as the header tells), absent, or to be looked at again.
+struct WriterOpen {
+  enum class Status { absent, locked, live_writer, retry } status = Status::absent;
+  std::optional<MappedSegment> segment;
+  std::int32_t pid = 0;
+};
+
+WriterOpen open_for_writing(const std::string& name) {
+  WriterOpen result;
+  const int fd = shm_open(name.c_str(), O_RDWR, 0);
+  if (fd < 0) {
+    if (errno == ENOENT) return result;
+    throw IpcError(describe(name) + ": shm_open failed: " + errno_text(errno));
+  }
+  const bool locked = try_lock_byte(fd, kWriterLockByte);
+  if (locked && !still_named(fd, name)) {
+    // Unlinked (or replaced) between our open and our lock by the writer that held it.
+    close(fd);
+    result.status = WriterOpen::Status::retry;
+    return result;
+  }
+  MappedSegment segment = map_fd(fd, name);
+  if (!locked) {
+    result.status = WriterOpen::Status::live_writer;
+    if (segment.size() >= sizeof(SegmentHeader)) {
+      result.pid = segment.header().writer_pid.load(std::memory_order_relaxed);
+    }
+    return result;
+  }
+  result.status = WriterOpen::Status::locked;
+  result.segment.emplace(std::move(segment));
+  return result;
 }
 
 // Opens an existing segment; nullopt when it does not exist or is not initialised yet.
@@ -210,11 +270,6 @@ std::string check_segment_header(const SegmentHeader& header, std::size_t mapped
   return {};
 }
 
-bool process_alive(pid_t pid) noexcept {
-  if (pid <= 0) return false;
-  return kill(pid, 0) == 0 || errno == EPERM;
-}
-
 std::int64_t monotonic_now_ns() noexcept {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -239,17 +294,24 @@ std::string_view to_string(WriterState state) noexcept {
 // MappedSegment
 
 MappedSegment::MappedSegment(int fd, void* base, std::size_t bytes) noexcept
-    : fd_(fd), base_(base), bytes_(bytes) {}
+    : fd_(fd), base_(base), bytes_(bytes) {
+  if (base_ != nullptr) guard_slot_ = guard_mapping(base_, bytes_);
+}
+
+std::uint64_t MappedSegment::faults() const noexcept {
+  return mapping_faults(guard_slot_);
+}
 
 MappedSegment::~MappedSegment() {
   reset();
 }
 
 MappedSegment::MappedSegment(MappedSegment&& other) noexcept
-    : fd_(other.fd_), base_(other.base_), bytes_(other.bytes_) {
+    : fd_(other.fd_), base_(other.base_), bytes_(other.bytes_), guard_slot_(other.guard_slot_) {
   other.fd_ = -1;
   other.base_ = nullptr;
   other.bytes_ = 0;
+  other.guard_slot_ = -1;
 }
 
 MappedSegment& MappedSegment::operator=(MappedSegment&& other) noexcept {
@@ -258,14 +320,18 @@ MappedSegment& MappedSegment::operator=(MappedSegment&& other) noexcept {
     fd_ = other.fd_;
     base_ = other.base_;
     bytes_ = other.bytes_;
+    guard_slot_ = other.guard_slot_;
     other.fd_ = -1;
     other.base_ = nullptr;
     other.bytes_ = 0;
+    other.guard_slot_ = -1;
   }
   return *this;
 }
 
 void MappedSegment::reset() noexcept {
+  unguard_mapping(guard_slot_);
+  guard_slot_ = -1;
   if (base_ != nullptr) munmap(base_, bytes_);
   if (fd_ >= 0) close(fd_);
   fd_ = -1;
@@ -276,15 +342,24 @@ void MappedSegment::reset() noexcept {
 // ---------------------------------------------------------------------------------------------
 // Writer
 
-EventStreamWriter::EventStreamWriter(std::string name, MappedSegment segment)
+EventStreamWriter::EventStreamWriter(std::string name, MappedSegment segment,
+                                     const SegmentGeometry& geometry)
     : name_(std::move(name)), segment_(std::move(segment)) {
+  // The rings come from this writer's own geometry, never from the shared header: a peer can
+  // rewrite the header at any time, also between its validation and this line.
+  if (segment_.size() < geometry.segment_bytes()) {
+    throw IpcError(describe(name_) + ": mapped " + std::to_string(segment_.size()) +
+                   " bytes, the geometry needs " + std::to_string(geometry.segment_bytes()));
+  }
   SegmentHeader& h = segment_.header();
   events_ = SpscRingWriter<FeatureEventRecord>(
-      control_at(segment_, h.event_ring_offset),
-      slots_at<FeatureEventRecord>(segment_, h.event_ring_offset), h.event_capacity);
+      control_at(segment_, geometry.event_ring_offset()),
+      slots_at<FeatureEventRecord>(segment_, geometry.event_ring_offset()),
+      geometry.event_capacity);
   samples_ = SpscRingWriter<SignalSampleRecord>(
-      control_at(segment_, h.sample_ring_offset),
-      slots_at<SignalSampleRecord>(segment_, h.sample_ring_offset), h.sample_capacity);
+      control_at(segment_, geometry.sample_ring_offset()),
+      slots_at<SignalSampleRecord>(segment_, geometry.sample_ring_offset()),
+      geometry.sample_capacity);
   h.writer_heartbeat_ns.store(monotonic_now_ns(), std::memory_order_relaxed);
   h.writer_pid.store(static_cast<std::int32_t>(getpid()), std::memory_order_relaxed);
   // The indices carry on from the previous writer (a reader may be mid-pop); the new epoch tells
@@ -297,31 +372,38 @@ EventStreamWriter EventStreamWriter::create(const EventStreamOptions& options) {
   if (options.access == SegmentAccess::group && options.group.empty()) {
     throw IpcError(describe(options.name) + ": access 'group' needs a group name");
   }
-  for (int attempt = 0; attempt < 3; ++attempt) {
-    std::optional<MappedSegment> existing = open_existing(options.name);
-    if (!existing) {
-      // Absent, or a segment some earlier writer died while creating: start afresh.
-      shm_unlink(options.name.c_str());
-      if (auto created = create_segment(options)) {
-        return EventStreamWriter(options.name, std::move(*created));
-      }
-      continue;  // another writer raced us; look again (and refuse it if it is live)
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    WriterOpen existing = open_for_writing(options.name);
+    switch (existing.status) {
+      case WriterOpen::Status::absent:
+        if (auto created = create_segment(options)) {
+          return EventStreamWriter(options.name, std::move(*created), options.geometry);
+        }
+        continue;  // another writer raced us; look again (and refuse it if it is live)
+      case WriterOpen::Status::retry:
+        continue;
+      case WriterOpen::Status::live_writer:
+        // The kernel holds the lock for a live writer only: no PID test (PIDs are reused and
+        // mean nothing across PID namespaces).
+        throw IpcError(describe(options.name) + " already has a live writer (pid " +
+                       std::to_string(existing.pid) + ")");
+      case WriterOpen::Status::locked:
+        break;
     }
-    SegmentHeader& h = existing->header();
-    const pid_t other = h.writer_pid.load(std::memory_order_relaxed);
-    if (other != 0 && other != getpid() && process_alive(other)) {
-      throw IpcError(describe(options.name) + " already has a live writer (pid " +
-                     std::to_string(other) + ")");
+    MappedSegment& segment = *existing.segment;
+    const bool initialised = segment.size() >= sizeof(SegmentHeader) &&
+                             segment.header().magic.load(std::memory_order_acquire) != 0;
+    if (initialised &&
+        check_segment_header(segment.header(), segment.size(), options.geometry).empty()) {
+      apply_access(segment.fd(), options);
+      return EventStreamWriter(options.name, std::move(segment), options.geometry);
     }
-    if (check_segment_header(h, existing->size(), options.geometry).empty()) {
-      apply_access(existing->fd(), options);
-      return EventStreamWriter(options.name, std::move(*existing));
-    }
-    // Incompatible (older build, other capacities) and nobody writes it: replace it. Readers
-    // still mapping the old one see segment_replaced().
+    // Uninitialised (a writer died creating it) or incompatible (older build, other capacities),
+    // and we hold the writer lock: replace it. Readers still mapping the old one see
+    // segment_replaced().
     shm_unlink(options.name.c_str());
   }
-  throw IpcError(describe(options.name) + ": could not create the segment (raced 3 times)");
+  throw IpcError(describe(options.name) + ": could not create the segment (raced 5 times)");
 }
 
 void EventStreamWriter::remove(const std::string& name) noexcept {
@@ -338,15 +420,19 @@ EventStreamWriter::~EventStreamWriter() {
 // ---------------------------------------------------------------------------------------------
 // Reader
 
-EventStreamReader::EventStreamReader(std::string name, MappedSegment segment)
+EventStreamReader::EventStreamReader(std::string name, MappedSegment segment,
+                                     const SegmentGeometry& geometry)
     : name_(std::move(name)), segment_(std::move(segment)) {
+  // As the writer: the reader's own (validated) geometry, not the header a peer may rewrite.
   SegmentHeader& h = segment_.header();
   events_ = SpscRingReader<FeatureEventRecord>(
-      control_at(segment_, h.event_ring_offset),
-      slots_at<FeatureEventRecord>(segment_, h.event_ring_offset), h.event_capacity);
+      control_at(segment_, geometry.event_ring_offset()),
+      slots_at<FeatureEventRecord>(segment_, geometry.event_ring_offset()),
+      geometry.event_capacity);
   samples_ = SpscRingReader<SignalSampleRecord>(
-      control_at(segment_, h.sample_ring_offset),
-      slots_at<SignalSampleRecord>(segment_, h.sample_ring_offset), h.sample_capacity);
+      control_at(segment_, geometry.sample_ring_offset()),
+      slots_at<SignalSampleRecord>(segment_, geometry.sample_ring_offset()),
+      geometry.sample_capacity);
   // Start at the current write position (counted as missed, like every resync).
   resync(h.epoch.load(std::memory_order_acquire));
   resyncs_ = 0;
@@ -360,17 +446,16 @@ std::optional<EventStreamReader> EventStreamReader::try_open(const EventStreamOp
       check_segment_header(segment->header(), segment->size(), options.geometry);
   if (!problem.empty()) throw IpcError(describe(options.name) + ": " + problem);
 
+  // The reader lock, as the writer's: held while the reader has the segment open, released by
+  // the kernel when it dies; the PID in the header is only for messages.
   auto& reader_pid = segment->header().reader_pid;
-  const auto self = static_cast<std::int32_t>(getpid());
-  std::int32_t current = reader_pid.load(std::memory_order_relaxed);
-  for (;;) {
-    if (current != 0 && current != self && process_alive(current)) {
-      throw IpcError(describe(options.name) + " already has a live reader (pid " +
-                     std::to_string(current) + "); the rings are single-consumer");
-    }
-    if (reader_pid.compare_exchange_weak(current, self, std::memory_order_acq_rel)) break;
+  if (!try_lock_byte(segment->fd(), kReaderLockByte)) {
+    throw IpcError(describe(options.name) + " already has a live reader (pid " +
+                   std::to_string(reader_pid.load(std::memory_order_relaxed)) +
+                   "); the rings are single-consumer");
   }
-  return EventStreamReader(options.name, std::move(*segment));
+  reader_pid.store(static_cast<std::int32_t>(getpid()), std::memory_order_release);
+  return EventStreamReader(options.name, std::move(*segment), options.geometry);
 }
 
 std::optional<EventStreamReader> EventStreamReader::wait_for(const EventStreamOptions& options,
@@ -402,8 +487,10 @@ WriterState EventStreamReader::writer_state(std::int64_t now_ns,
                                             std::int64_t stale_after_ns) const noexcept {
   const SegmentHeader& h = segment_.header();
   const pid_t pid = h.writer_pid.load(std::memory_order_relaxed);
-  if (pid == 0) return WriterState::absent;
-  if (!process_alive(pid)) return WriterState::dead;
+  if (!byte_locked_by_other(segment_.fd(), kWriterLockByte)) {
+    // Nobody holds the writer lock: detached cleanly (PID cleared) or died (PID left behind).
+    return pid == 0 ? WriterState::absent : WriterState::dead;
+  }
   if (now_ns - h.writer_heartbeat_ns.load(std::memory_order_relaxed) > stale_after_ns) {
     return WriterState::stale;
   }
@@ -411,14 +498,7 @@ WriterState EventStreamReader::writer_state(std::int64_t now_ns,
 }
 
 bool EventStreamReader::segment_replaced() const noexcept {
-  struct stat mine {};
-  if (fstat(segment_.fd(), &mine) != 0 || mine.st_nlink == 0) return true;
-  const int fd = shm_open(name_.c_str(), O_RDONLY, 0);
-  if (fd < 0) return true;
-  struct stat now {};
-  const bool same = fstat(fd, &now) == 0 && now.st_ino == mine.st_ino && now.st_dev == mine.st_dev;
-  close(fd);
-  return !same;
+  return !still_named(segment_.fd(), name_);
 }
 
 }  // namespace teleassist::ipc

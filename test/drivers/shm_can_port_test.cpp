@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -431,7 +432,7 @@ TEST(ShmCanPort, BadHeadersAreNamed) {
   EXPECT_THAT(damaged([](shm_can::Header& h) { h.magic.store(0x1234); }),
               HasSubstr(uri + ": bad shared-memory header: magic is 0x0000000000001234, expected"));
   EXPECT_THAT(damaged([](shm_can::Header& h) { h.abi_version = 99; }),
-              HasSubstr("abi_version is 99, expected 1"));
+              HasSubstr("abi_version is 99, expected 2"));
   EXPECT_THAT(damaged([](shm_can::Header& h) { h.slot_bytes = 3; }), HasSubstr("slot_bytes is 3"));
   EXPECT_THAT(damaged([](shm_can::Header& h) { h.capacity = 1000; }),
               HasSubstr("capacity is 1000, expected a power of two"));
@@ -478,6 +479,165 @@ TEST(ShmCanPort, SegmentIsPrivateToTheUser) {
   struct stat st {};
   ASSERT_EQ(::stat(("/dev/shm/" + bus.str()).c_str(), &st), 0);
   EXPECT_EQ(st.st_mode & 0777, 0600u);
+}
+
+// ---- Broken or hostile peers (docs/can.md "Shared-memory buses and other local users") --------
+
+// Maps a bus segment raw, as another process would (to damage or inspect it).
+class RawBus {
+ public:
+  explicit RawBus(const std::string& name, std::size_t ring = 4096)
+      : bytes_(shm_can::segment_bytes(ring)) {
+    fd_ = ::shm_open(("/" + name).c_str(), O_RDWR, 0600);
+    map_ = ::mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_SHARED, fd_, 0);
+  }
+  ~RawBus() {
+    ::munmap(map_, bytes_);
+    ::close(fd_);
+  }
+  RawBus(const RawBus&) = delete;
+  RawBus& operator=(const RawBus&) = delete;
+  shm_can::Header& header() { return *static_cast<shm_can::Header*>(map_); }
+  shm_can::Slot& slot(std::size_t i) {
+    return reinterpret_cast<shm_can::Slot*>(static_cast<char*>(map_) + sizeof(shm_can::Header))[i];
+  }
+  [[nodiscard]] int fd() const { return fd_; }
+
+ private:
+  std::size_t bytes_;
+  int fd_ = -1;
+  void* map_ = nullptr;
+};
+
+// Endpoints that crashed long ago and whose PIDs now belong to live processes (PID 1 here:
+// kill(1, 0) says alive, or EPERM, which counted as alive): a PID test took the whole table for
+// live. Their locks are free, so a new endpoint attaches.
+TEST(ShmCanPort, EntriesLeftWithReusedPidsDoNotFillTheTable) {
+  BusName bus("reused");
+  std::optional<ShmCanPort> first(std::in_place, bus.str(), no_budget());
+  {
+    RawBus raw(bus.str());
+    for (auto& e : raw.header().endpoints) e.pid.store(1);
+  }
+  first.reset();
+  {
+    RawBus raw(bus.str());
+    for (auto& e : raw.header().endpoints) e.pid.store(1);  // the detach cleared one
+  }
+  std::optional<ShmCanPort> next;
+  EXPECT_NO_THROW(next.emplace(bus.str(), no_budget()));
+}
+
+// A dead writer's half-written slot whose table entry a live process has taken over since: the
+// generation in the mark tells the two apart, so the reader skips the slot at once instead of
+// waiting for the new (innocent) owner of the entry until the stall timeout.
+TEST(ShmCanPort, AHalfWrittenSlotOfADeadWriterIsNotBlamedOnTheEntrysNewOwner) {
+  BusName bus("generation");
+  ManualCanClock clock(0);
+  ShmCanOptions o = no_budget();
+  o.stall_timeout_ns = 1000 * kMs;
+  ShmCanPort reader(bus.str(), o, clock);
+  ShmCanPort sender(bus.str(), o, clock);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    auto* port = new ShmCanPort(bus.str(), o, clock);  // never destroyed: a crash
+    RawBus raw(bus.str());
+    const auto index = static_cast<std::uint64_t>(port->endpoint_index());
+    const std::uint64_t generation =
+        raw.header().endpoints[index].generation.load() & shm_can::kGenerationMask;
+    const std::uint64_t s = raw.header().head.fetch_add(1);
+    raw.slot(s & 4095).seq.store(shm_can::kWriting | (generation << shm_can::kGenerationShift) |
+                                 (index << shm_can::kWriterShift) | (s + 1));
+    ::_exit(static_cast<int>(index));
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  const auto crashed = static_cast<std::size_t>(WEXITSTATUS(status));
+  ShmCanPort successor(bus.str(), o, clock);  // takes the dead writer's entry
+  ASSERT_EQ(successor.endpoint_index(), crashed);
+  ASSERT_EQ(sender.send(counted(0x123, 1)), CanIo::ok);
+  CanFrame f;
+  ASSERT_EQ(reader.receive(f), CanIo::ok);  // no stall: the torn slot is skipped at once
+  EXPECT_EQ(f.id, 0x123u);
+  EXPECT_EQ(reader.counters().rx_dropped, 1u);
+}
+
+// A sender that reserved frame s and then stalled for a whole lap (the ring moved on by its
+// capacity) must not overwrite the newer frame now in its slot. Simulated by winding `head` back
+// a lap, as if the sender's fetch_add had happened a lap ago.
+TEST(ShmCanPort, ASenderLappedWhileStalledAbandonsItsFrame) {
+  BusName bus("lapped");
+  ShmCanOptions o = no_budget();
+  o.ring_frames = 4;
+  ShmCanPort stalled(bus.str(), o);
+  ShmCanPort other(bus.str(), o);
+  for (std::uint32_t n = 0; n < 8; ++n) ASSERT_EQ(other.send(counted(0x200 + n, n)), CanIo::ok);
+  RawBus raw(bus.str(), 4);
+  const std::uint64_t newer = raw.slot(0).seq.load();
+  ASSERT_EQ(newer, 5U);            // frame 4 of `other`
+  raw.header().head.fetch_sub(8);  // `stalled` reserved frame 0 two laps ago
+  EXPECT_EQ(stalled.send(counted(0x666, 99)), CanIo::busy);
+  EXPECT_EQ(stalled.tx_lapped(), 1U);
+  EXPECT_EQ(raw.slot(0).seq.load(), newer);  // the newer frame is intact
+  CanFrame kept;
+  std::uint64_t words[shm_can::kFrameWords];
+  for (std::size_t i = 0; i < shm_can::kFrameWords; ++i) words[i] = raw.slot(0).words[i].load();
+  std::memcpy(&kept, words, sizeof(kept));
+  EXPECT_EQ(kept.id, 0x204u);
+  raw.header().head.fetch_add(8);
+}
+
+// Another local user pre-creates the bus name with mode 0666 (to inject TPDOs): refused, naming
+// the owner and the mode.
+TEST(ShmCanPort, ASegmentOthersMayOpenIsRefused) {
+  BusName bus("hostile");
+  { ShmCanPort creator(bus.str()); }  // a valid segment...
+  {
+    RawBus raw(bus.str());
+    ASSERT_EQ(::fchmod(raw.fd(), 0666), 0);  // ...that everyone may write
+  }
+  EXPECT_THAT(open_error(bus.str()),
+              HasSubstr("with mode 0666; expected uid " + std::to_string(::geteuid())));
+  {
+    RawBus raw(bus.str());
+    ASSERT_EQ(::fchmod(raw.fd(), 0640), 0);
+  }
+  EXPECT_THAT(open_error(bus.str()), HasSubstr("mode 0640"));
+  if (::geteuid() == 0) {  // only root can give the segment to another user
+    RawBus raw(bus.str());
+    ASSERT_EQ(::fchmod(raw.fd(), 0600), 0);
+    ASSERT_EQ(::fchown(raw.fd(), 65534, 65534), 0);
+    EXPECT_THAT(open_error(bus.str()), HasSubstr("owned by uid 65534"));
+  }
+}
+
+// Another process truncates the bus segment under an attached endpoint: the SIGBUS is absorbed
+// (in a child, so a failure kills only the child).
+TEST(ShmCanPort, ATruncatedSegmentDoesNotKillTheEndpoint) {
+  BusName bus("truncated");
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ShmCanPort a(bus.str(), no_budget());
+    ShmCanPort b(bus.str(), no_budget());
+    {
+      RawBus raw(bus.str());
+      if (::ftruncate(raw.fd(), 4096) != 0) ::_exit(3);
+    }
+    CanFrame f;
+    for (std::uint32_t n = 0; n < 100; ++n) {
+      (void)a.send(counted(0x300, n));
+      (void)b.receive(f);
+    }
+    ::_exit(a.segment_faults() + b.segment_faults() > 0 ? 0 : 2);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << (WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
+                              : "exit " + std::to_string(WEXITSTATUS(status)));
 }
 
 }  // namespace

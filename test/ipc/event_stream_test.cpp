@@ -1,5 +1,6 @@
 // The shared-memory event stream: header validation, both start orders, reader and writer
-// restarts, liveness, two processes.
+// restarts, liveness (locks, not PIDs), two processes, and broken or hostile peers: a truncated
+// segment (SIGBUS guard), a garbled header and control block, two writers starting at once.
 #include "teleassist/ipc/event_stream.hpp"
 
 #include <fcntl.h>
@@ -8,8 +9,12 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
+#include <cstdlib>
 #include <future>
+#include <optional>
 #include <thread>
 
 #include "alloc_counter.hpp"
@@ -58,6 +63,9 @@ class RawSegment {
   RawSegment(RawSegment&&) = delete;
   RawSegment& operator=(RawSegment&&) = delete;
   SegmentHeader& header() { return *static_cast<SegmentHeader*>(base_); }
+  RingControl& control_at(std::uint64_t offset) {
+    return *reinterpret_cast<RingControl*>(static_cast<char*>(base_) + offset);
+  }
 
  private:
   int fd_ = -1;
@@ -448,6 +456,169 @@ TEST(IpcEventStream, TwoProcessesStreamInOrderWithoutLoss) {
   EXPECT_EQ(samples, kRecords);
   EXPECT_EQ(reader->events_missed(), 0U);
   EXPECT_EQ(reader->resyncs(), 0U);
+}
+
+// ---- Broken or hostile peers -----------------------------------------------------------------
+
+// A peer that may open the segment read-write (the classifier's user in group mode) truncates it
+// while the writer runs. Without the SIGBUS guard the writer's next push past the new end kills
+// its process (teleassist-rt died of signal 7). In a child: the guard absorbs the fault, counts
+// it, and the writer carries on.
+TEST(IpcEventStreamPeer, APeerTruncatingTheSegmentDoesNotKillTheWriter) {
+  ShmName name;
+  const auto options = test::options_for(name, 64, 1024);  // the sample ring lies past 4096 bytes
+  const pid_t child = test::fork_child([&] {
+    auto w = EventStreamWriter::create(options);
+    const int fd = shm_open(name.str().c_str(), O_RDWR, 0);
+    if (fd < 0 || ftruncate(fd, 4096) != 0) return 3;  // `truncate -s 4096` of the segment
+    close(fd);
+    for (std::uint64_t i = 0; i < 2000; ++i) {
+      (void)w.push_event(event(i));
+      (void)w.push_sample(sample(i));
+      w.heartbeat(static_cast<std::int64_t>(i));
+    }
+    return w.segment_faults() > 0 ? 0 : 2;
+  });
+  EXPECT_EQ(test::wait_child(child), 0) << "-1: the writer died (SIGBUS); 2: fault not counted";
+}
+
+// The same for the classifier: the RT side's segment shrinks under a reader.
+TEST(IpcEventStreamPeer, ATruncatedSegmentDoesNotKillTheReader) {
+  ShmName name;
+  const auto options = test::options_for(name, 64, 1024);
+  auto w = EventStreamWriter::create(options);
+  const pid_t child = test::fork_child([&] {
+    auto reader = EventStreamReader::try_open(options);
+    if (!reader) return 3;
+    // Records after the reader's start (the child's copy of the writer shares the mapping), in
+    // slots past the first 4096 bytes.
+    for (std::uint64_t i = 0; i < 100; ++i) (void)w.push_sample(sample(i));
+    const int fd = shm_open(name.str().c_str(), O_RDWR, 0);
+    if (fd < 0 || ftruncate(fd, 4096) != 0) return 4;
+    close(fd);
+    SignalSampleRecord s;
+    for (int i = 0; i < 100; ++i) (void)reader->pop_sample(s);
+    (void)reader->writer_state(monotonic_now_ns(), 1'000'000'000);
+    return 0;
+  });
+  EXPECT_EQ(test::wait_child(child), 0) << "-1: the reader died (SIGBUS)";
+}
+
+// A SIGBUS outside every guarded mapping still ends the process as before (the guard hides no
+// genuine fault).
+TEST(IpcEventStreamPeer, ASigbusElsewhereStillKillsTheProcess) {
+  ShmName name;
+  const auto options = test::options_for(name);
+  const pid_t child = fork();
+  if (child == 0) {
+    auto w = EventStreamWriter::create(options);  // installs the guard
+    char path[] = "/tmp/teleassist-sigbus-XXXXXX";
+    const int fd = mkstemp(path);
+    unlink(path);
+    if (fd < 0 || ftruncate(fd, 4096) != 0) _exit(3);
+    auto* p =
+        static_cast<volatile char*>(mmap(nullptr, 8192, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0));
+    p[4096] = 1;  // past the end of the file: SIGBUS
+    _exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  // Killed by SIGBUS (or, under ASan, ASan's own SIGBUS report and exit).
+  EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  if (WIFSIGNALED(status)) {
+    EXPECT_EQ(WTERMSIG(status), SIGBUS);
+  }
+}
+
+// A peer rewrites the header (capacities, offsets, sizes, magic) and the ring's write index
+// after the writer attached: the writer keeps its own geometry and index.
+TEST(IpcEventStreamPeer, AGarbledHeaderAndControlBlockDoNotMoveTheWriter) {
+  ShmName name;
+  const auto options = test::options_for(name, 64, 128);
+  auto w = EventStreamWriter::create(options);
+  for (std::uint64_t i = 0; i < 3; ++i) ASSERT_TRUE(w.push_event(event(i)));
+  {
+    RawSegment peer(name.str());
+    peer.header().event_capacity = std::uint64_t{1} << 40U;
+    peer.header().sample_capacity = 3;
+    peer.header().event_ring_offset = std::uint64_t{1} << 40U;
+    peer.header().sample_ring_offset = ~std::uint64_t{0};
+    peer.header().segment_bytes = 1;
+    peer.header().magic.store(0xBAD);
+    peer.control_at(options.geometry.event_ring_offset()).write.store(std::uint64_t{1} << 50U);
+  }
+  for (std::uint64_t i = 3; i < 40; ++i) (void)w.push_event(event(i));
+  for (std::uint64_t i = 0; i < 40; ++i) (void)w.push_sample(sample(i));
+  EXPECT_EQ(w.events_written(), 40U);  // its own index: 3 + 37, not the peer's 2^50 + 37
+  EXPECT_EQ(w.segment_faults(), 0U);
+}
+
+// ---- Liveness by lock, not by PID
+// ----------------------------------------------------------------
+
+// The writer crashed and its PID was reused (here: PID 1, alive for kill(pid, 0) — EPERM for a
+// user): a PID test refused every new writer for ever. The lock is free, so a new writer starts.
+TEST(IpcEventStreamLiveness, AReusedPidLeftBehindDoesNotBlockANewWriter) {
+  ShmName name;
+  const auto options = test::options_for(name);
+  { auto first = EventStreamWriter::create(options); }
+  RawSegment(name.str()).header().writer_pid.store(1);
+  EXPECT_NO_THROW({ auto next = EventStreamWriter::create(options); });
+}
+
+TEST(IpcEventStreamLiveness, AReusedPidLeftBehindDoesNotBlockANewReaderAndReadsAsDead) {
+  ShmName name;
+  const auto options = test::options_for(name);
+  std::optional<EventStreamWriter> w(EventStreamWriter::create(options));
+  RawSegment(name.str()).header().reader_pid.store(1);
+  auto reader = EventStreamReader::try_open(options);
+  ASSERT_TRUE(reader);
+  // The writer dies without detaching; its PID is reused by a live process.
+  w.reset();
+  RawSegment(name.str()).header().writer_pid.store(1);
+  EXPECT_EQ(reader->writer_state(monotonic_now_ns(), 1'000'000'000), WriterState::dead);
+}
+
+// Epoch 0 used to mean "absent": a second writer that looked while the first one was between
+// creating its segment and bumping the epoch unlinked the fresh segment and created its own, and
+// both ran. The first writer's lock now refuses the second.
+TEST(IpcEventStreamLiveness, ASecondWriterNeverTakesAFreshSegmentOfALiveOne) {
+  ShmName name;
+  const auto options = test::options_for(name);
+  auto first = EventStreamWriter::create(options);
+  RawSegment(name.str()).header().epoch.store(0);  // the first writer's state before its bump
+  EXPECT_THROW({ auto second = EventStreamWriter::create(options); }, IpcError);
+  RawSegment(name.str()).header().epoch.store(first.epoch());
+  auto reader = EventStreamReader::try_open(options);
+  ASSERT_TRUE(reader);
+  ASSERT_TRUE(first.push_event(event(7)));
+  FeatureEventRecord e;
+  ASSERT_TRUE(reader->pop_event(e));  // the name still leads to the first writer's segment
+  EXPECT_EQ(e.sequence, 7U);
+}
+
+TEST(IpcEventStreamLiveness, TwoWritersStartingAtOnceNeverBothRun) {
+  for (int round = 0; round < 50; ++round) {
+    ShmName name;
+    const auto options = test::options_for(name);
+    std::atomic<int> ready{0};
+    auto start = [&] {
+      ready.fetch_add(1);
+      while (ready.load() < 2) {
+      }
+      try {
+        return std::optional<EventStreamWriter>(EventStreamWriter::create(options));
+      } catch (const IpcError&) {
+        return std::optional<EventStreamWriter>();
+      }
+    };
+    auto a = std::async(std::launch::async, start);
+    auto b = std::async(std::launch::async, start);
+    auto wa = a.get();
+    auto wb = b.get();
+    ASSERT_EQ(static_cast<int>(wa.has_value()) + static_cast<int>(wb.has_value()), 1)
+        << "round " << round;
+  }
 }
 
 }  // namespace

@@ -21,16 +21,22 @@ static_assert(std::atomic<std::uint64_t>::is_always_lock_free);
 static_assert(std::atomic<std::int64_t>::is_always_lock_free);
 static_assert(std::atomic<std::int32_t>::is_always_lock_free);
 
-// slot.seq: 0 = never written; s + 1 = holds bus frame s; kWriting | endpoint << 48 | (s + 1)
-// while endpoint writes frame s.
+// slot.seq: 0 = never written; s + 1 = holds bus frame s;
+// kWriting | generation << 55 | endpoint << 48 | (s + 1) while endpoint writes frame s. The
+// generation (low 8 bits of Endpoint::generation) tells a dead writer's half-written slot from
+// one of the process that took over its table entry.
 inline constexpr std::uint64_t kWriting = 1ULL << 63;
 inline constexpr std::uint64_t kSeqMask = (1ULL << 48) - 1;
 inline constexpr unsigned kWriterShift = 48;
 inline constexpr std::uint64_t kWriterMask = 0x7F;
+inline constexpr unsigned kGenerationShift = 55;
+inline constexpr std::uint64_t kGenerationMask = 0xFF;
 // slot.meta: sender endpoint (low 8 bits) | kToAll (error frames injected for everyone).
 inline constexpr std::uint64_t kToAll = 1ULL << 8;
 inline constexpr std::uint64_t kNoSender = 0xFF;
 
+// Liveness of entry i is the OFD lock on byte i of the segment file (ipc::try_lock_byte), held
+// by the attached process; the PID is informational.
 struct alignas(64) Endpoint {
   std::atomic<std::int32_t> pid{0};  // 0 = free
   std::atomic<std::uint32_t> generation{0};

@@ -89,24 +89,35 @@ class ShmCanPort final : public CanPort {
   [[nodiscard]] std::int64_t wire_time_ns() const noexcept;
   [[nodiscard]] std::uint64_t bus_tx_delayed() const noexcept;
   [[nodiscard]] std::size_t endpoint_index() const noexcept { return index_; }
-  // Non-RT. The endpoint table, with PID liveness checked now.
+  // Non-RT. The endpoint table, with liveness (the endpoint's lock) checked now.
   [[nodiscard]] std::vector<ShmCanEndpointInfo> endpoints() const;
+  // Frames this endpoint abandoned because a newer lap of the ring had claimed their slot (the
+  // sender stalled for a whole lap between reserving and writing; send() returned busy).
+  [[nodiscard]] std::uint64_t tx_lapped() const noexcept { return tx_lapped_; }
+  // SIGBUS faults absorbed because another process truncated the segment (ipc::guard_mapping);
+  // > 0: this endpoint is cut off from the bus (its drives go stale, a safe stop follows).
+  [[nodiscard]] std::uint64_t segment_faults() const noexcept;
 
   // Non-RT. Removes the segment name (attached processes keep their mapping). False if absent.
   static bool remove(std::string_view name);
 
  private:
-  void publish(const CanFrame& frame, std::uint64_t meta, std::int64_t visible_ns,
+  // False when the slot had been claimed by a newer lap (the frame is abandoned).
+  bool publish(const CanFrame& frame, std::uint64_t meta, std::int64_t visible_ns,
                std::int64_t now) noexcept;
   bool writer_dead(std::uint64_t marker) const noexcept;
   bool live_reserver() const noexcept;
+  bool endpoint_alive(std::size_t index) const noexcept;
 
   std::string uri_;
   std::string name_;
   ShmCanOptions options_;
   CanClock* clock_;
+  int fd_ = -1;  // kept open: it holds this endpoint's liveness lock
   void* map_ = nullptr;
   std::size_t map_bytes_ = 0;
+  int guard_slot_ = -1;  // ipc::guard_mapping
+  std::uint64_t tx_lapped_ = 0;
   shm_can::Header* header_ = nullptr;
   shm_can::Slot* slots_ = nullptr;
   std::uint64_t mask_ = 0;
@@ -124,7 +135,7 @@ class ShmCanPort final : public CanPort {
 // Shared-memory layout (public for the header fuzz target and crash tests).
 namespace shm_can {
 inline constexpr std::uint64_t kMagic = 0x5355424E41434154ULL;  // "TACANBUS" little-endian
-inline constexpr std::uint32_t kAbiVersion = 1;
+inline constexpr std::uint32_t kAbiVersion = 2;  // 2: endpoint generation in the writing mark
 // Checks a mapped segment header; throws std::runtime_error "URI: bad shared-memory header:
 // FIELD is X, expected Y". `size` is the segment size in bytes.
 void validate_header(const void* segment, std::size_t size, std::string_view uri);

@@ -9,6 +9,19 @@
 //   sample_ring_offset  RingControl + sample_capacity × SignalSampleRecord
 // No absolute pointers are stored: each process maps the segment wherever it likes.
 //
+// Liveness. The writer holds an OFD lock on byte 0 of the segment, the reader on byte 1, while
+// they have it open; the kernel releases a lock when its process dies. A writer or reader starts
+// only if it gets its lock (so a PID left behind, reused or from another PID namespace never
+// blocks a start, and two writers starting at the same moment cannot both run); the PIDs in the
+// header are for messages only.
+//
+// Broken or hostile peers. Each side builds its rings from its own geometry (validated against
+// the header once) and the writer keeps its indices locally, so nothing a peer writes into the
+// header or the control blocks moves an access outside the mapping. A peer that truncates the
+// segment makes the next access raise SIGBUS; a process-wide guard replaces the faulting mapping
+// by private zero pages and counts it (segment_faults()), so the RT process runs on without
+// its stream instead of dying.
+//
 // Restarts. A reader always starts (and restarts) at the current write position and counts what
 // it skipped as missed. A writer that finds a compatible segment without a live writer reuses it
 // and bumps the epoch; readers see the new epoch at their next pop and resynchronise. A writer
@@ -85,8 +98,6 @@ struct EventStreamOptions {
   std::string group;  // required for SegmentAccess::group
 };
 
-// True when `pid` names a live process (kill(pid, 0) succeeds or is refused with EPERM).
-[[nodiscard]] bool process_alive(pid_t pid) noexcept;
 // CLOCK_MONOTONIC in ns (the time base of timestamps and heartbeats).
 [[nodiscard]] std::int64_t monotonic_now_ns() noexcept;
 
@@ -107,12 +118,16 @@ class MappedSegment {
   [[nodiscard]] char* bytes() const noexcept { return static_cast<char*>(base_); }
   [[nodiscard]] int fd() const noexcept { return fd_; }
   [[nodiscard]] std::size_t size() const noexcept { return bytes_; }
+  // SIGBUS faults the guard absorbed in this mapping (a peer truncated the segment): > 0 means
+  // the mapping is private zero pages now and no longer reaches the peer. RT-safe.
+  [[nodiscard]] std::uint64_t faults() const noexcept;
 
  private:
   void reset() noexcept;
   int fd_ = -1;
   void* base_ = nullptr;
   std::size_t bytes_ = 0;
+  int guard_slot_ = -1;  // SIGBUS guard registration, -1 = unguarded
 };
 
 // RT side. create() is setup (may throw IpcError); push_*() and heartbeat() are RT-safe:
@@ -141,9 +156,13 @@ class EventStreamWriter {
   [[nodiscard]] std::uint64_t events_dropped() const noexcept { return events_.dropped(); }
   [[nodiscard]] std::uint64_t samples_dropped() const noexcept { return samples_.dropped(); }
   [[nodiscard]] const std::string& name() const noexcept { return name_; }
+  [[nodiscard]] std::uint64_t events_written() const noexcept { return events_.written(); }
+  // A peer truncated the segment under the writer (SIGBUS absorbed by the guard): the stream is
+  // lost for this run (labels go stale, the assistance falls back to none); the RT side runs on.
+  [[nodiscard]] std::uint64_t segment_faults() const noexcept { return segment_.faults(); }
 
  private:
-  EventStreamWriter(std::string name, MappedSegment segment);
+  EventStreamWriter(std::string name, MappedSegment segment, const SegmentGeometry& geometry);
   std::string name_;
   MappedSegment segment_;
   std::uint64_t epoch_ = 0;
@@ -152,10 +171,10 @@ class EventStreamWriter {
 };
 
 enum class WriterState {
-  alive,   // writer PID live and heartbeat fresh
+  alive,   // the writer lock is held and the heartbeat is fresh
   absent,  // no writer attached (never started, or detached cleanly)
-  dead,    // the attached writer's PID is gone (crashed)
-  stale,   // the PID lives but the heartbeat is older than the limit (hung or stopped)
+  dead,    // nobody holds the writer lock but a PID was left behind (the writer crashed)
+  stale,   // the writer lock is held but the heartbeat is older than the limit (hung, stopped)
 };
 [[nodiscard]] std::string_view to_string(WriterState state) noexcept;
 
@@ -208,7 +227,7 @@ class EventStreamReader {
   [[nodiscard]] std::uint64_t events_available() const noexcept { return events_.available(); }
 
  private:
-  EventStreamReader(std::string name, MappedSegment segment);
+  EventStreamReader(std::string name, MappedSegment segment, const SegmentGeometry& geometry);
   void follow_epoch() noexcept {
     const auto e = segment_.header().epoch.load(std::memory_order_acquire);
     if (e != epoch_) resync(e);

@@ -13,6 +13,10 @@
 // side caches the opposite index and reloads it only when the ring looks full (writer) or empty
 // (reader), so in steady state a push or pop touches no cache line the other side writes.
 // The writer never waits: when the ring is full the record is dropped and `dropped` counted.
+// The writer keeps its own index (and drop count) locally and only stores them: in shared memory
+// the reader's process can write anything into the control block, and a writer that re-read its
+// index from there could be steered. Slots are always written at index & mask of the writer's
+// own capacity, so no value a peer stores can move a write outside the ring.
 
 #include <atomic>
 #include <bit>
@@ -48,39 +52,39 @@ class SpscRingWriter {
  public:
   SpscRingWriter() noexcept = default;
   // `capacity` must be a power of two (checked by whoever lays out the memory).
+  // The indices carry on from what the control block holds (a restarted writer continues
+  // where the previous one stopped; a reader may be mid-pop).
   SpscRingWriter(RingControl* control, T* slots, std::uint64_t capacity) noexcept
       : control_(control), slots_(slots), mask_(capacity - 1) {
+    write_ = control_->write.load(std::memory_order_relaxed);
+    dropped_ = control_->dropped.load(std::memory_order_relaxed);
     read_cache_ = control_->read.load(std::memory_order_acquire);
   }
 
   // Copies `record` into the ring; false (and one more drop counted) when the ring is full.
   bool push(const T& record) noexcept {
-    const std::uint64_t w = control_->write.load(std::memory_order_relaxed);  // own index
-    if (w - read_cache_ > mask_) {
+    if (write_ - read_cache_ > mask_) {
       read_cache_ = control_->read.load(std::memory_order_acquire);
-      if (w - read_cache_ > mask_) {
-        control_->dropped.store(control_->dropped.load(std::memory_order_relaxed) + 1,
-                                std::memory_order_relaxed);
+      if (write_ - read_cache_ > mask_) {
+        control_->dropped.store(++dropped_, std::memory_order_relaxed);
         return false;
       }
     }
-    slots_[w & mask_] = record;
-    control_->write.store(w + 1, std::memory_order_release);
+    slots_[write_ & mask_] = record;
+    control_->write.store(++write_, std::memory_order_release);
     return true;
   }
 
   [[nodiscard]] std::uint64_t capacity() const noexcept { return mask_ + 1; }
-  [[nodiscard]] std::uint64_t written() const noexcept {
-    return control_->write.load(std::memory_order_relaxed);
-  }
-  [[nodiscard]] std::uint64_t dropped() const noexcept {
-    return control_->dropped.load(std::memory_order_relaxed);
-  }
+  [[nodiscard]] std::uint64_t written() const noexcept { return write_; }
+  [[nodiscard]] std::uint64_t dropped() const noexcept { return dropped_; }
 
  private:
   RingControl* control_ = nullptr;
   T* slots_ = nullptr;
   std::uint64_t mask_ = 0;
+  std::uint64_t write_ = 0;    // own index, never re-read from the control block
+  std::uint64_t dropped_ = 0;  // own count
   std::uint64_t read_cache_ = 0;
 };
 
