@@ -148,7 +148,7 @@ safety:                           # safety supervisor, DESIGN §4; behaviour in 
   stale_sensor_cycles: 10         # cycles in a row without a fresh JR3 force/moment pair
   stale_drive_cycles: 10          # cycles in a row without a TPDO from a drive
   stop_deceleration_m_per_s2: 5.0 # safe-stop ramp: 1 m/s comes to rest in 0.2 s
-  max_consecutive_overruns: 10    # RT-loop overruns in a row that stop the robot
+  max_consecutive_overruns: 10    # periods missed by RT-loop overruns in a row that stop the robot
   require_deadman: true           # DESIGN §4: a released deadman is a latched safe stop
   fault_reset_timeout_s: 0.5      # recovery waits this long for the drives' fault reset
 

@@ -180,7 +180,7 @@ int run(const Options& opt) {
       const auto popped = Clock::now();
       if (remote->epoch() != epoch) {  // a new RT run: its symbols start afresh
         epoch = remote->epoch();
-        service->writer_restarted();
+        service->writer_restarted(epoch);
         std::cerr << fmt::format("teleassist-classifier: following the RT run {:016x} on {}\n",
                                  epoch, ipc::dds::kFeatureEventsTopic);
       }
@@ -214,7 +214,7 @@ int run(const Options& opt) {
         continue;
       }
       epoch = reader->epoch();
-      service->writer_restarted();
+      service->writer_restarted(epoch);
       std::cerr << fmt::format("teleassist-classifier: attached to {} (epoch {})\n", stream.name,
                                epoch);
       // The RT side extracts no features before its first thresholds (transient-local topic).
@@ -230,7 +230,7 @@ int run(const Options& opt) {
       const auto popped = Clock::now();
       if (reader->epoch() != epoch) {  // the RT process restarted: its symbols start afresh
         epoch = reader->epoch();
-        service->writer_restarted();
+        service->writer_restarted(epoch);
       }
       if (auto label = service->on_event(event, ipc::monotonic_now_ns())) {
         label_writer.write(*label);

@@ -183,6 +183,7 @@ std::optional<ipc::TaskLabel> ClassifierService::on_event(const ipc::FeatureEven
   ipc::TaskLabel label;
   label.classifier_instance = instance_;
   label.sequence = label_sequence_++;
+  label.source_epoch = epoch_;
   label.source_event_sequence = event.sequence;
   label.source_event_timestamp_ns = event.timestamp_ns;
   label.publish_timestamp_ns = now_ns;
@@ -260,6 +261,11 @@ std::optional<ipc::ThresholdUpdate> ClassifierService::threshold_update(std::int
   }
   ++stats_.threshold_updates;
   return u;
+}
+
+void ClassifierService::writer_restarted(std::uint64_t epoch) noexcept {
+  epoch_ = epoch;
+  writer_restarted();
 }
 
 void ClassifierService::writer_restarted() noexcept {

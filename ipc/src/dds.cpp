@@ -54,6 +54,7 @@ struct Binding<TaskLabel> {
   static void to_dds(const TaskLabel& m, Sample& s) {
     s.classifier_instance = m.classifier_instance;
     s.sequence_number = m.sequence;
+    s.source_epoch = m.source_epoch;
     s.source_event_sequence_number = m.source_event_sequence;
     s.source_event_timestamp_ns = m.source_event_timestamp_ns;
     s.publish_timestamp_ns = m.publish_timestamp_ns;
@@ -64,6 +65,7 @@ struct Binding<TaskLabel> {
     m = TaskLabel{};
     m.classifier_instance = s.classifier_instance;
     m.sequence = s.sequence_number;
+    m.source_epoch = s.source_epoch;
     m.source_event_sequence = s.source_event_sequence_number;
     m.source_event_timestamp_ns = s.source_event_timestamp_ns;
     m.publish_timestamp_ns = s.publish_timestamp_ns;
@@ -162,6 +164,7 @@ struct Binding<OperatorInput> {
     s.estop_pressed = m.estop_pressed;
     s.ground_truth_task = m.ground_truth_task;
     s.recovery_requests = m.recovery_requests;
+    s.console_instance = m.console_instance;
   }
   static void from_dds(const Sample& s, OperatorInput& m) {
     m = OperatorInput{};
@@ -171,6 +174,7 @@ struct Binding<OperatorInput> {
     m.estop_pressed = s.estop_pressed;
     m.ground_truth_task = s.ground_truth_task;
     m.recovery_requests = s.recovery_requests;
+    m.console_instance = s.console_instance;
   }
 };
 
@@ -494,7 +498,7 @@ Subscription<Msg>::~Subscription() {
 }
 
 template <class Msg>
-void Subscription<Msg>::run() {
+void Subscription<Msg>::run() noexcept {
   std::array<Msg, 16> batch{};
   for (;;) {
     std::array<dds_attach_t, 2> triggered{};
@@ -508,12 +512,15 @@ void Subscription<Msg>::run() {
     if (stop) return;
     for (;;) {
       std::size_t got = 0;
-      try {
-        got = reader_.take(batch);
-      } catch (const DdsError&) {
-        return;
+      // A failing take is counted and retried at the next wake-up; the thread never ends early
+      // (a dead subscription would freeze the RT side's mailbox at its last value).
+      if (!faults_.run([&] { got = reader_.take(batch); })) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));  // no busy retry loop
+        break;
       }
-      for (std::size_t i = 0; i < got; ++i) sink_(batch[i]);
+      for (std::size_t i = 0; i < got; ++i) {
+        (void)faults_.run([&] { sink_(batch[i]); });
+      }
       received_.fetch_add(got, std::memory_order_relaxed);
       if (got < batch.size()) break;
     }

@@ -77,10 +77,9 @@ std::size_t EventForwarder::forward_pending() {
   event.epoch = epoch_;
   while (events_out_.pop(event.event)) {
     ++taken;
-    try {
-      event_writer_.write(event);
+    if (faults_.run([&] { event_writer_.write(event); })) {
       counters_.events_published.fetch_add(1, std::memory_order_relaxed);
-    } catch (const DdsError&) {
+    } else {
       counters_.publish_errors.fetch_add(1, std::memory_order_relaxed);
     }
   }
@@ -88,10 +87,9 @@ std::size_t EventForwarder::forward_pending() {
   sample.epoch = epoch_;
   while (samples_out_.pop(sample.sample)) {
     ++taken;
-    try {
-      sample_writer_.write(sample);
+    if (faults_.run([&] { sample_writer_.write(sample); })) {
       counters_.samples_published.fetch_add(1, std::memory_order_relaxed);
-    } catch (const DdsError&) {
+    } else {
       counters_.publish_errors.fetch_add(1, std::memory_order_relaxed);
     }
   }
@@ -102,7 +100,7 @@ std::uint32_t EventForwarder::matched_readers() const {
   return std::min(event_writer_.matched_readers(), sample_writer_.matched_readers());
 }
 
-void EventForwarder::run() {
+void EventForwarder::run() noexcept {
   // Polling, not a wake-up from the RT thread: a futex or eventfd write would be a system call
   // on the RT path. Draining everything per wake-up batches the 1 kHz samples.
   while (!done_.load(std::memory_order_acquire)) {

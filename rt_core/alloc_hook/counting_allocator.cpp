@@ -3,6 +3,7 @@
 // forwards to glibc's own __libc_* entry points. Linked into teleassist-rt and the benchmarks
 // (teleassist::counting_allocator) and into every test binary (teleassist_test_support), never
 // into a library. Counting costs one thread-local increment per allocation.
+#include <cerrno>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -16,6 +17,8 @@ void* __libc_malloc(std::size_t size);
 void* __libc_calloc(std::size_t count, std::size_t size);
 void* __libc_realloc(void* ptr, std::size_t size);
 void* __libc_memalign(std::size_t alignment, std::size_t size);
+void* __libc_valloc(std::size_t size);
+void* __libc_pvalloc(std::size_t size);
 void __libc_free(void* ptr);
 }
 // NOLINTEND(bugprone-reserved-identifier)
@@ -54,6 +57,33 @@ void* realloc(void* ptr, std::size_t size) {
 }
 void free(void* ptr) {
   __libc_free(ptr);
+}
+// The aligned family: without these a posix_memalign (Eigen's aligned allocator can use it,
+// so can libstdc++ and DDS) on the RT thread would go uncounted.
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
+  // POSIX: a power of two multiple of sizeof(void*), else EINVAL; *out untouched on failure.
+  if (alignment < sizeof(void*) || (alignment & (alignment - 1)) != 0) return EINVAL;
+  ++thread_allocations;
+  void* p = __libc_memalign(alignment, size);
+  if (p == nullptr) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  ++thread_allocations;
+  return __libc_memalign(alignment, size);
+}
+void* memalign(std::size_t alignment, std::size_t size) {
+  ++thread_allocations;
+  return __libc_memalign(alignment, size);
+}
+void* valloc(std::size_t size) {
+  ++thread_allocations;
+  return __libc_valloc(size);
+}
+void* pvalloc(std::size_t size) {
+  ++thread_allocations;
+  return __libc_pvalloc(size);
 }
 }
 #endif

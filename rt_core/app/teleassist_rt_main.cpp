@@ -41,11 +41,13 @@
 #include "teleassist/ipc/mailbox.hpp"
 #include "teleassist/ipc/recording.hpp"
 #include "teleassist/ipc/spsc_ring.hpp"
+#include "teleassist/ipc/thread_faults.hpp"
 #include "teleassist/rt_core/control_cycle.hpp"
 #include "teleassist/rt_core/controller.hpp"
 #include "teleassist/rt_core/cycle_io.hpp"
 #include "teleassist/rt_core/cycle_statistics.hpp"
 #include "teleassist/rt_core/rt_runtime.hpp"
+#include "teleassist/rt_core/status_publisher.hpp"
 #include "teleassist/rt_core/telemetry_row.hpp"
 
 namespace {
@@ -76,6 +78,7 @@ class StreamSink final : public rt::EventSink {
   bool push_event(const ipc::FeatureEventRecord& e) noexcept override { return w_.push_event(e); }
   bool push_sample(const ipc::SignalSampleRecord& s) noexcept override { return w_.push_sample(s); }
   void heartbeat(std::int64_t now_ns) noexcept override { w_.heartbeat(now_ns); }
+  [[nodiscard]] std::uint64_t epoch() const noexcept override { return w_.epoch(); }
 
  private:
   ipc::EventStreamWriter& w_;
@@ -89,6 +92,7 @@ class ForwarderSink final : public rt::EventSink {
   explicit ForwarderSink(ipc::dds::EventForwarder& f) : f_(f) {}
   bool push_event(const ipc::FeatureEventRecord& e) noexcept override { return f_.push_event(e); }
   bool push_sample(const ipc::SignalSampleRecord& s) noexcept override { return f_.push_sample(s); }
+  [[nodiscard]] std::uint64_t epoch() const noexcept override { return f_.epoch(); }
 
  private:
   ipc::dds::EventForwarder& f_;
@@ -136,7 +140,13 @@ class Recorder {
   Recorder& operator=(const Recorder&) = delete;
   Recorder(Recorder&&) = delete;
   Recorder& operator=(Recorder&&) = delete;
-  ~Recorder() { stop(); }
+  ~Recorder() {
+    try {
+      stop();
+    } catch (const std::exception& e) {  // an earlier exception is unwinding run()
+      std::cerr << "teleassist-rt: " << e.what() << '\n';
+    }
+  }
 
   // Drains what is left, flushes and renames the file into place.
   void stop() {
@@ -146,21 +156,30 @@ class Recorder {
     if (writer_) {
       out_.flush();
       out_.close();
+      if (faults_.count() > 0) {
+        throw std::runtime_error("--record: writing '" + tmp_ + "' failed (" +
+                                 faults_.first_message() + "); the recording is incomplete");
+      }
       if (!out_) throw std::runtime_error("--record: write failed on '" + tmp_ + "'");
       fs::rename(tmp_, path_);
     }
   }
   [[nodiscard]] std::uint64_t records() const noexcept { return records_; }
+  [[nodiscard]] const ipc::ThreadFaults& faults() const noexcept { return faults_; }
 
  private:
   void drain() {
     rt::TelemetryRecord r;
     while (reader_.pop(r)) {
       if (records_++ == 0) start_ns_ = r.time_ns;
-      if (writer_) writer_->write(rt::to_recording_row(r, start_ns_));
+      // Degraded after a write failure: the ring is still drained (and counted), the file is
+      // left as .part and stop() reports it.
+      if (writer_ && faults_.count() == 0) {
+        (void)faults_.run([&] { writer_->write(rt::to_recording_row(r, start_ns_)); });
+      }
     }
   }
-  void run() {
+  void run() noexcept {
     while (!done_.load(std::memory_order_acquire)) {
       drain();
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -175,6 +194,7 @@ class Recorder {
   std::optional<ipc::RecordingWriter> writer_;
   std::uint64_t records_ = 0;
   std::int64_t start_ns_ = 0;
+  ipc::ThreadFaults faults_{"recorder"};
   std::atomic<bool> done_{false};
   std::thread thread_;
 };
@@ -205,64 +225,6 @@ std::string rejected_by_reason(const ipc::LabelGate& gate) {
   }
   return text + "}";
 }
-
-// RtStatus publisher (DESIGN §6): a non-RT thread, at ipc.dds.status_rate_hz, from the
-// controller's atomics and the statistics snapshot.
-class StatusPublisher {
- public:
-  StatusPublisher(ipc::dds::Participant& p, const rt::Controller& c, const rt::CycleStatistics& s,
-                  double rate_hz)
-      : writer_(p),
-        controller_(c),
-        statistics_(s),
-        period_(std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz))) {
-    thread_ = std::thread([this] { run(); });
-  }
-  StatusPublisher(const StatusPublisher&) = delete;
-  StatusPublisher& operator=(const StatusPublisher&) = delete;
-  StatusPublisher(StatusPublisher&&) = delete;
-  StatusPublisher& operator=(StatusPublisher&&) = delete;
-  ~StatusPublisher() {
-    done_.store(true, std::memory_order_release);
-    thread_.join();
-  }
-  [[nodiscard]] std::uint64_t published() const noexcept { return sequence_.load(); }
-
- private:
-  void run() {
-    auto next = std::chrono::steady_clock::now();
-    rt::StatisticsSnapshot snap;
-    while (!done_.load(std::memory_order_acquire)) {
-      statistics_.snapshot(snap);
-      const auto& k = controller_.counters();
-      ipc::RtStatus m;
-      m.sequence = sequence_.fetch_add(1) + 1;
-      m.timestamp_ns = drv::monotonic_now_ns();
-      m.cycles = snap.cycles;
-      m.overruns = snap.overruns;
-      m.max_cycle_time_ns = static_cast<std::int64_t>(snap.compute.max_ns);
-      m.events_dropped = k.events_dropped.load(std::memory_order_relaxed);
-      m.samples_dropped = k.samples_dropped.load(std::memory_order_relaxed);
-      m.labels_accepted = k.labels_accepted.load(std::memory_order_relaxed);
-      m.labels_rejected = k.labels_rejected.load(std::memory_order_relaxed);
-      m.safe_stop_latched = k.safe_stop_latched.load(std::memory_order_relaxed) ? 1 : 0;
-      m.label_valid = k.label_valid.load(std::memory_order_relaxed) ? 1 : 0;
-      m.active_task = k.active_task.load(std::memory_order_relaxed);
-      m.active_assistance = k.active_assistance.load(std::memory_order_relaxed);
-      writer_.write(m);
-      next += period_;
-      std::this_thread::sleep_until(next);
-    }
-  }
-
-  ipc::dds::Writer<ipc::RtStatus> writer_;
-  const rt::Controller& controller_;
-  const rt::CycleStatistics& statistics_;
-  std::chrono::nanoseconds period_;
-  std::atomic<std::uint64_t> sequence_{0};
-  std::atomic<bool> done_{false};
-  std::thread thread_;
-};
 
 int run(const Args& a) {
   if (!(a.duration_s >= 0.0)) {
@@ -359,19 +321,30 @@ int run(const Args& a) {
   }
   if (!report.all_ok()) std::cerr << "teleassist-rt: warning: " << report.failures() << '\n';
   std::uint64_t status_published = 0;
+  std::uint64_t status_errors = 0;
   {
-    StatusPublisher status(participant, controller, statistics, config.ipc.dds.status_rate_hz);
+    ipc::dds::Writer<ipc::RtStatus> status_writer(participant);
+    rt::StatusPublisher status([&status_writer](const ipc::RtStatus& m) { status_writer.write(m); },
+                               controller, statistics, config.ipc.dds.status_rate_hz);
     while (loop.running()) {
       if (g_stop.load(std::memory_order_relaxed)) loop.request_stop();
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     loop.wait();
     status_published = status.published();
+    status_errors = status.faults().count();
   }
   safe_stop(controller, options.period_ns);
   recorder.stop();
   if (forwarder) forwarder->stop();  // publishes what the rings still hold
 
+  const std::uint64_t stream_faults = stream ? stream->segment_faults() : 0;
+  if (stream_faults > 0) {
+    std::cerr << fmt::format(
+        "teleassist-rt: the event stream segment {} was truncated by another process ({} SIGBUS "
+        "absorbed); the classifier lost the stream for this run\n",
+        stream->name(), stream_faults);
+  }
   const rt::StatisticsSnapshot snap = statistics.snapshot();
   const auto& k = controller.counters();
   rt::HistogramSnapshot e2l;
@@ -391,7 +364,9 @@ int run(const Args& a) {
         "  \"status_published\": {},\n  \"labels_rejected_by_reason\": {},\n"
         "  \"event_stream_transport\": \"{}\",\n  \"event_stream_epoch\": {},\n"
         "  \"events_published\": {},\n  \"samples_published\": {},\n"
-        "  \"publish_errors\": {}\n",
+        "  \"publish_errors\": {},\n  \"status_publish_errors\": {},\n"
+        "  \"recorder_errors\": {},\n  \"subscription_errors\": {},\n"
+        "  \"event_stream_faults\": {}\n",
         labels.received(), k.labels_accepted.load(), k.labels_rejected.load(), k.events_sent.load(),
         k.events_dropped.load(), k.samples_dropped.load(), latency_json(e2l),
         latency_json(e2l_applied), k.faults.load(), k.stopped_cycles.load(),
@@ -402,7 +377,10 @@ int run(const Args& a) {
         forwarder ? forwarder->epoch() : stream->epoch(),
         forwarder ? forwarder->counters().events_published.load() : 0,
         forwarder ? forwarder->counters().samples_published.load() : 0,
-        forwarder ? forwarder->counters().publish_errors.load() : 0);
+        forwarder ? forwarder->counters().publish_errors.load() : 0, status_errors,
+        recorder.faults().count(),
+        labels.faults().count() + thresholds.faults().count() + operator_input.faults().count(),
+        stream_faults);
     // Append before the closing brace (the runtime's keys stay first and unchanged).
     auto body_end = json.find_last_not_of(" \n", close - 1);
     json = json.substr(0, body_end + 1) + extra + "}\n";

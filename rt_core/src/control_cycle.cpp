@@ -321,6 +321,32 @@ TaskRanking ControlCycle::ranking(const CycleInputs& in) noexcept {
   return {in.label.first, in.label.second};
 }
 
+const SafetyOutputs& ControlCycle::hold(const CycleInputs& in) noexcept {
+  SafetyInputs& s = safety_in_;
+  s.cycle = cycle_;
+  s.checked_values = {};
+  s.jr3_count = 0;
+  s.drive_count = 0;
+  for (std::size_t d = 0; d < kCycleDevices; ++d) {
+    s.devices[d].present = false;
+    for (int j = 0; j < devices_[d].chain.dof(); ++j) {
+      const DriveInput& drive = in.devices[d].drives[static_cast<std::size_t>(j)];
+      DriveSafetyInputs& ds = s.drives[s.drive_count++];
+      ds.cycles_since_tpdo = 0;
+      ds.fault = drive.fault;
+      ds.emcy_active = drive.emcy_active;
+      ds.heartbeat_lost = drive.heartbeat_lost;
+    }
+  }
+  s.bus_count = bus_count_;
+  for (std::size_t b = 0; b < bus_count_; ++b) s.bus_off[b] = in.bus_off[b];
+  s.estop_active = in.operator_input.estop_active;
+  s.deadman_held = true;
+  s.overrun_limit_reached = false;
+  s.label = in.label.status;
+  return supervisor_.update(s);
+}
+
 void ControlCycle::fill_safety_inputs(const CycleInputs& in) noexcept {
   SafetyInputs& s = safety_in_;
   s.cycle = cycle_;

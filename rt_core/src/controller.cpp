@@ -65,6 +65,7 @@ Controller::Controller(const cfg::Configuration& config, drv::CanClock& clock, E
       events_(events),
       telemetry_(telemetry_capacity),
       telemetry_writer_(telemetry_.writer()) {
+  if (events_ != nullptr) gate_.set_epoch(events_->epoch());
   const double period_s = config.scenario.sample_period_s();
   if (config.can.buses.size() > kMaxCycleBuses) {
     bad("can.buses: more buses than the cycle supports (" + std::to_string(kMaxCycleBuses) + ")");
@@ -118,12 +119,26 @@ void Controller::step(std::int64_t now, bool overrun_limit_reached) noexcept {
   fill_inputs(now, overrun_limit_reached);
 
   // Start-up: hold until every drive follows targets and every JR3 delivers wrenches; until
-  // then operational drives are enabled at their measured position (a hold, not a motion).
+  // then operational drives are enabled at their measured position (a hold, not a motion). The
+  // supervisor watches the hold too (ControlCycle::hold): a stop cause latches as in a running
+  // cycle (the cycle then starts stopped and needs a recovery), and while a cause is present the
+  // drives get quick stop instead of enable.
   if (!started()) {
+    const SafetyOutputs& safety = cycle_.hold(in_);
+    const bool hold_stopped = safety.state != SafetyState::running;
+    const bool cause_present = safety.causes_present != 0;
+    counters_.safe_stop_latched.store(hold_stopped, std::memory_order_relaxed);
+    if (hold_stopped) {
+      counters_.first_cause.store(
+          static_cast<std::uint32_t>(cycle_.supervisor().stop_record().first_cause),
+          std::memory_order_relaxed);
+    }
     bool ready = true;
     for (auto& d : drives_) {
       const auto& s = d->node->status();
-      if (s.phase == drv::DrivePhase::operational && !s.fault) {
+      if (cause_present) {
+        command(*d, drv::Cia402Request::quick_stop);
+      } else if (s.phase == drv::DrivePhase::operational && !s.fault) {
         command(*d, drv::Cia402Request::enable);
       }
       if (s.live) (void)d->node->set_target(d->node->joint_state().position);
@@ -284,13 +299,19 @@ void Controller::read_operator() noexcept {
     in_.operator_input.estop_active = op.estop_pressed != 0;
     in_.operator_input.grasp = op.gripper_closed != 0;
     in_.operator_input.ground_truth_task = op.ground_truth_task;
-    // The first value seen is the counter's baseline (a restarted RT process must not replay
-    // an old request); every later increase is one recovery request.
-    if (!operator_baseline_) {
+    // Recovery authentication (docs/safety.md "Hostile or broken local peers"). The first value
+    // of a console instance is the counter's baseline (a restarted RT process must not replay
+    // an old request; a restarted console starts again at 0; a second publisher alternating
+    // with the first must request nothing); only an increase above the highest value that
+    // instance sent is a recovery request. A lower value never lowers the baseline.
+    if (!operator_baseline_ || op.console_instance != console_instance_) {
+      if (operator_baseline_) counters_.console_changes.fetch_add(1, std::memory_order_relaxed);
       operator_baseline_ = true;
+      console_instance_ = op.console_instance;
       recovery_seen_ = op.recovery_requests;
-    } else if (op.recovery_requests != recovery_seen_) {
+    } else if (op.recovery_requests > recovery_seen_) {
       recovery_seen_ = op.recovery_requests;
+      counters_.recovery_requests.fetch_add(1, std::memory_order_relaxed);
       cycle_.request_recovery();
     }
   } else if (r == ipc::MailboxRead::empty) {
@@ -318,6 +339,7 @@ void Controller::publish(std::int64_t now) noexcept {
         r.signal_values[s] = out_.signal_sample[s];
       }
       if (events_->push_event(r)) {
+        gate_.note_event_sent(r.sequence, r.timestamp_ns);  // a label may answer only these
         counters_.events_sent.fetch_add(1, std::memory_order_relaxed);
       } else {
         counters_.events_dropped.fetch_add(1, std::memory_order_relaxed);

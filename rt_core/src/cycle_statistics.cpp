@@ -17,9 +17,12 @@ namespace teleassist::rt_core {
 
 namespace {
 
-// The writer is the only thread that stores these, so a relaxed load + store is an increment.
+// The writer is the only thread that stores these, so a load + store is an increment. Release
+// stores: inside the seqlock they keep every data store after the odd sequence store (a reader
+// that sees a new value also sees the odd sequence), without a fence, which ThreadSanitizer does
+// not model (-Wtsan). On x86-64 a release store is a plain move.
 void bump(std::atomic<std::uint64_t>& a, std::uint64_t by = 1) noexcept {
-  a.store(a.load(std::memory_order_relaxed) + by, std::memory_order_relaxed);
+  a.store(a.load(std::memory_order_relaxed) + by, std::memory_order_release);
 }
 
 std::uint64_t faults(int who) noexcept {
@@ -61,44 +64,52 @@ void LiveHistogram::add(std::uint64_t ns) noexcept {
   bump(counts[HistogramLayout::index(ns)]);
   const std::uint64_t n = count.load(std::memory_order_relaxed);
   if (n == 0 || ns < min_ns.load(std::memory_order_relaxed)) {
-    min_ns.store(ns, std::memory_order_relaxed);
+    min_ns.store(ns, std::memory_order_release);
   }
-  if (ns > max_ns.load(std::memory_order_relaxed)) max_ns.store(ns, std::memory_order_relaxed);
-  count.store(n + 1, std::memory_order_relaxed);
+  if (ns > max_ns.load(std::memory_order_relaxed)) max_ns.store(ns, std::memory_order_release);
+  count.store(n + 1, std::memory_order_release);
   bump(sum_ns, ns);
 }
 
 void LiveHistogram::copy_to(HistogramSnapshot& out) const noexcept {
+  // Acquire loads: inside the seqlock they keep the sequence re-check after every data load.
   for (std::size_t i = 0; i < counts.size(); ++i) {
-    out.counts[i] = counts[i].load(std::memory_order_relaxed);
+    out.counts[i] = counts[i].load(std::memory_order_acquire);
   }
-  out.count = count.load(std::memory_order_relaxed);
-  out.min_ns = min_ns.load(std::memory_order_relaxed);
-  out.max_ns = max_ns.load(std::memory_order_relaxed);
-  out.sum_ns = sum_ns.load(std::memory_order_relaxed);
+  out.count = count.load(std::memory_order_acquire);
+  out.min_ns = min_ns.load(std::memory_order_acquire);
+  out.max_ns = max_ns.load(std::memory_order_acquire);
+  out.sum_ns = sum_ns.load(std::memory_order_acquire);
 }
 
 CycleStatistics::CycleStatistics(std::int64_t period_ns) noexcept : period_ns_(period_ns) {}
 
-void CycleStatistics::record(const CycleSample& sample) noexcept {
-  // Seqlock writer: odd sequence while the fields change (Boehm, "Can seqlocks get along with
-  // programming language memory models?", 2012: relaxed data, release fence after the odd store).
+void CycleStatistics::begin_record(const CycleSample& sample) noexcept {
+  // Seqlock writer: odd sequence while the fields change; every data store is a release store
+  // (bump), so no fence is needed (Boehm, "Can seqlocks get along with programming language
+  // memory models?", 2012, §5: release stores / acquire loads instead of fences).
   const std::uint64_t seq = sequence_.load(std::memory_order_relaxed);
   sequence_.store(seq + 1, std::memory_order_relaxed);
-  std::atomic_thread_fence(std::memory_order_release);
 
   bump(cycles_);
   if (sample.overrun) bump(overruns_);
   if (sample.skipped_periods > 0) bump(skipped_, sample.skipped_periods);
   if (sample.consecutive_overruns > max_consecutive_.load(std::memory_order_relaxed)) {
-    max_consecutive_.store(sample.consecutive_overruns, std::memory_order_relaxed);
+    max_consecutive_.store(sample.consecutive_overruns, std::memory_order_release);
   }
   if (sample.overrun_limit_reached) bump(limit_events_);
-  allocations_.store(sample.allocations_after_start, std::memory_order_relaxed);
+  allocations_.store(sample.allocations_after_start, std::memory_order_release);
   wake_.add(static_cast<std::uint64_t>(std::max<std::int64_t>(0, sample.wake_latency_ns)));
-  compute_.add(static_cast<std::uint64_t>(std::max<std::int64_t>(0, sample.compute_ns)));
+}
 
-  sequence_.store(seq + 2, std::memory_order_release);
+void CycleStatistics::finish_record(std::int64_t compute_ns) noexcept {
+  compute_.add(static_cast<std::uint64_t>(std::max<std::int64_t>(0, compute_ns)));
+  sequence_.store(sequence_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
+}
+
+void CycleStatistics::record(const CycleSample& sample) noexcept {
+  begin_record(sample);
+  finish_record(sample.compute_ns);
 }
 
 void CycleStatistics::mark_started(std::uint64_t process_page_faults,
@@ -108,8 +119,13 @@ void CycleStatistics::mark_started(std::uint64_t process_page_faults,
   started_.store(true, std::memory_order_release);
 }
 
-void CycleStatistics::mark_finished(std::uint64_t rt_thread_page_faults) noexcept {
+void CycleStatistics::mark_finished(std::uint64_t rt_thread_page_faults,
+                                    std::optional<std::uint64_t> allocations_after_start) noexcept {
   rt_thread_faults_.store(rt_thread_page_faults, std::memory_order_relaxed);
+  // The RT thread's count after the last cycle: includes what the last record() allocated.
+  if (allocations_after_start) {
+    final_allocations_.store(*allocations_after_start, std::memory_order_relaxed);
+  }
   finished_.store(true, std::memory_order_release);
 }
 
@@ -127,7 +143,7 @@ void CycleStatistics::snapshot(StatisticsSnapshot& out) const {
     allocations = allocations_.load(std::memory_order_relaxed);
     wake_.copy_to(out.wake_latency);
     compute_.copy_to(out.compute);
-    std::atomic_thread_fence(std::memory_order_acquire);
+    // The acquire loads above keep this re-check after them (no fence: -Wtsan).
     if (sequence_.load(std::memory_order_relaxed) == before) break;
   }
   const bool started = started_.load(std::memory_order_acquire);
@@ -143,6 +159,10 @@ void CycleStatistics::snapshot(StatisticsSnapshot& out) const {
   out.rt_thread_page_faults_after_start.reset();
   if (finished_.load(std::memory_order_acquire)) {
     out.rt_thread_page_faults_after_start = rt_thread_faults_.load(std::memory_order_relaxed);
+    if (out.allocations_after_start) {
+      out.allocations_after_start = std::max(*out.allocations_after_start,
+                                             final_allocations_.load(std::memory_order_relaxed));
+    }
   }
 }
 

@@ -55,6 +55,26 @@ __attribute__((noinline)) void prefault_stack(std::size_t bytes) noexcept {
   if (bytes > 0) stack[bytes - 1] = 0;
 }
 
+// Allocates `mib` MiB, touches every page and frees the block: with the malloc tuning the pages
+// stay in the calling thread's arena, so later allocations there find them resident.
+void prefault_heap(RtSetupReport& r, std::string_view step, int mib, std::string_view by) {
+  if (mib == 0) {
+    add_step(r, step, true, "skipped (runtime.prefault_heap_mib: 0)");
+    return;
+  }
+  const auto bytes = static_cast<std::size_t>(mib) << 20U;
+  // NOLINTNEXTLINE(cppcoreguidelines-no-malloc): the point is the C heap itself.
+  auto* block = static_cast<volatile unsigned char*>(std::malloc(bytes));
+  if (block == nullptr) {
+    add_step(r, step, false, fmt::format("malloc({} MiB) failed", mib));
+    return;
+  }
+  const auto page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+  for (std::size_t i = 0; i < bytes; i += page) block[i] = 0;
+  std::free(const_cast<unsigned char*>(block));  // NOLINT: see above
+  add_step(r, step, true, fmt::format("{} MiB allocated, touched and freed{}", mib, by));
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -103,10 +123,16 @@ RtProcess::RtProcess(const config::RuntimeParameters& p, RtPolicy policy) {
     // mallopt calls; RtProcess is made once, at start-up.
     const bool trim = ::mallopt(M_TRIM_THRESHOLD, -1) == 1;  // NOLINT(concurrency-mt-unsafe)
     const bool mmap = ::mallopt(M_MMAP_MAX, 0) == 1;         // NOLINT(concurrency-mt-unsafe)
-    add_step(report_, kStepMallocTuning, trim && mmap,
-             trim && mmap ? std::string("M_TRIM_THRESHOLD = -1 (never trim), M_MMAP_MAX = 0")
-                          : fmt::format("mallopt failed: M_TRIM_THRESHOLD {}, M_MMAP_MAX {}",
-                                        trim ? "ok" : "failed", mmap ? "ok" : "failed"));
+    // One arena: threads started from now on (the RT thread among them) share the main arena,
+    // which the heap prefault below warms. Threads that already have an arena keep it, so the
+    // RT thread also prefaults its own (RtLoop, step rt_thread_heap_prefault).
+    const bool arenas = ::mallopt(M_ARENA_MAX, 1) == 1;  // NOLINT(concurrency-mt-unsafe)
+    const bool ok = trim && mmap && arenas;
+    add_step(
+        report_, kStepMallocTuning, ok,
+        ok ? std::string("M_TRIM_THRESHOLD = -1 (never trim), M_MMAP_MAX = 0, M_ARENA_MAX = 1")
+           : fmt::format("mallopt failed: M_TRIM_THRESHOLD {}, M_MMAP_MAX {}, M_ARENA_MAX {}",
+                         trim ? "ok" : "failed", mmap ? "ok" : "failed", arenas ? "ok" : "failed"));
   }
   if (!p.lock_memory) {
     add_step(report_, kStepMlockall, true, "skipped (runtime.lock_memory: false)");
@@ -116,23 +142,7 @@ RtProcess::RtProcess(const config::RuntimeParameters& p, RtPolicy policy) {
     add_step(report_, kStepMlockall, false,
              fmt::format("mlockall(MCL_CURRENT | MCL_FUTURE): {}", errno_text(errno)));
   }
-  if (p.prefault_heap_mib == 0) {
-    add_step(report_, kStepHeapPrefault, true, "skipped (runtime.prefault_heap_mib: 0)");
-  } else {
-    const auto bytes = static_cast<std::size_t>(p.prefault_heap_mib) << 20U;
-    // NOLINTNEXTLINE(cppcoreguidelines-no-malloc): the point is the C heap itself.
-    auto* block = static_cast<volatile unsigned char*>(std::malloc(bytes));
-    if (block == nullptr) {
-      add_step(report_, kStepHeapPrefault, false,
-               fmt::format("malloc({} MiB) failed", p.prefault_heap_mib));
-    } else {
-      const auto page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
-      for (std::size_t i = 0; i < bytes; i += page) block[i] = 0;
-      std::free(const_cast<unsigned char*>(block));  // NOLINT: see above
-      add_step(report_, kStepHeapPrefault, true,
-               fmt::format("{} MiB allocated, touched and freed", p.prefault_heap_mib));
-    }
-  }
+  prefault_heap(report_, kStepHeapPrefault, p.prefault_heap_mib, "");
   if (!p.cpu_dma_latency) {
     add_step(report_, kStepCpuDmaLatency, true, "skipped (runtime.cpu_dma_latency: false)");
   } else {
@@ -267,6 +277,10 @@ void RtLoop::thread_main() noexcept {
     add_step(r, kStepStackPrefault, true,
              stack_bytes == 0 ? std::string("skipped (runtime.prefault_stack_kib: 0)")
                               : fmt::format("{} KiB touched", p.prefault_stack_kib));
+    // The RT thread's own malloc arena (it allocated its set-up strings above, and may have
+    // been given an arena other than the one RtProcess warmed): allocated, touched and freed
+    // from this thread, so a later allocation here finds resident pages.
+    prefault_heap(r, kStepRtThreadHeapPrefault, p.prefault_heap_mib, " by the RT thread");
   } catch (...) {
     add_step(r, "setup", false, "out of memory while reporting the set-up");
   }
@@ -318,21 +332,31 @@ void RtLoop::run_cycles() noexcept {
     const std::int64_t slots = (finished - planned) / period + 1;  // ≥ 1
     const bool overrun = slots > 1;
     const bool limit_before = consecutive >= options_.max_consecutive_overruns;
-    consecutive = overrun ? consecutive + 1 : 0;
+    // The limit counts missed periods, not late cycles: one 300 ms stall (SIGSTOP, an SMI) at
+    // 1 kHz is one late cycle but 300 periods without control, and must trip the stop just as
+    // 300 late cycles in a row would. The stale-sensor and stale-drive limits count executed
+    // cycles and so cannot see it. Saturating: a stall of years does not wrap the counter.
+    const auto missed = static_cast<std::uint64_t>(slots - 1);
+    consecutive = overrun ? static_cast<std::uint32_t>(std::min<std::uint64_t>(
+                                std::uint64_t{consecutive} + missed, UINT32_MAX))
+                          : 0;
     CycleSample sample;
     sample.wake_latency_ns = timing.wake_latency_ns;
-    sample.compute_ns = finished - woke;
     sample.overrun = overrun;
     sample.skipped_periods = static_cast<std::uint64_t>(slots - 1);
     sample.consecutive_overruns = consecutive;
     sample.overrun_limit_reached =
         !limit_before && consecutive >= options_.max_consecutive_overruns;
     sample.allocations_after_start = thread_allocation_count() - allocations_at_start;
-    statistics_.record(sample);
+    statistics_.begin_record(sample);
+    statistics_.finish_record(now_ns() - woke);  // wake to the end of the bookkeeping
     planned += slots * period;
     ++timing.cycle;
   }
-  statistics_.mark_finished(thread_page_faults() - thread_faults_at_start);
+  statistics_.mark_finished(
+      thread_page_faults() - thread_faults_at_start,
+      counting ? std::optional<std::uint64_t>(thread_allocation_count() - allocations_at_start)
+               : std::nullopt);
 }
 
 }  // namespace teleassist::rt_core

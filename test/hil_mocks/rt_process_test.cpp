@@ -2,18 +2,21 @@
 // controller process configures and enables the simulated drives, runs its cycle for a few
 // seconds and writes its statistics (no allocation in the RT thread after start); bad arguments
 // exit 2. Bounds are loose: the machine is shared, timing is not what is tested here.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/mman.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "hil_process_fixture.hpp"
@@ -149,6 +152,65 @@ TEST_F(RtProcess, EnforceRefusesAFailedRtSetupStepWithExitOneNamingIt) {
       run_rt("--config " + (dir_ / "pinned.yaml").string() + " --rt-policy enforce --duration 1");
   EXPECT_EQ(enforce.exit_code, 1) << enforce.err;
   EXPECT_NE(enforce.err.find("cpu_affinity"), std::string::npos) << enforce.err;
+}
+
+// A stall of the whole RT process (`kill -STOP` for 300 ms, as a debugger, an SMI storm or a
+// swapped-out page would do): one late cycle, but 300 missed periods. With a limit of 100
+// missed periods the overrun stop must latch (before, the stall counted as one overrun and the
+// run ended with safe_stop_cause none).
+TEST_F(RtProcess, AStallOfTheRtProcessLatchesTheOverrunStop) {
+  prepare("rt", "rt.yaml",
+          {{"require_deadman: true", "require_deadman: false"},
+           {"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
+           {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
+           {"max_consecutive_overruns: 10", "max_consecutive_overruns: 100"},
+           {"name: /teleassist-events", "name: " + stream_}});
+  spawn_hil({"--duration", "20", "--push-amplitude", "0"});
+  const fs::path stats = dir_ / "stats.json";
+  const pid_t rt = spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
+                                "--duration", "8", "--stats-json", stats.string()});
+  ASSERT_GT(rt, 0);
+  std::this_thread::sleep_for(std::chrono::seconds(5));  // set-up and start-up hold are over
+  ::kill(rt, SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(rt, SIGCONT);
+  ASSERT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
+  const std::string json = slurp(stats);
+  EXPECT_EQ(json_value(json, "cycle_started"), "true") << json;
+  EXPECT_EQ(json_value(json, "safe_stop_cause"), "\"overruns\"") << json;
+  EXPECT_GE(test::json_count(json, "overrun_limit_events"), 1U) << json;
+}
+
+// A peer truncates the event-stream segment (to 0 bytes: the controller's heartbeat write then
+// faults every cycle) after garbling its header, while teleassist-rt runs. Before, the RT
+// process died of SIGBUS with the drives enabled; now it runs on without its stream, records
+// the fault and ends normally.
+TEST_F(RtProcess, ATruncatedEventStreamLeavesTheControllerRunning) {
+  spawn_hil({"--duration", "20", "--push-amplitude", "0"});
+  const fs::path stats = dir_ / "stats.json";
+  const pid_t rt = spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
+                                "--duration", "7", "--stats-json", stats.string()});
+  ASSERT_GT(rt, 0);
+  std::this_thread::sleep_for(std::chrono::seconds(4));
+  const int fd = ::shm_open(stream_.c_str(), O_RDWR, 0);
+  ASSERT_GE(fd, 0) << "the segment " << stream_ << " is not there";
+  {
+    void* map = ::mmap(nullptr, 4096, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    ASSERT_NE(map, MAP_FAILED);
+    auto* bytes = static_cast<unsigned char*>(map);
+    for (std::size_t i = 0; i < 128; ++i) bytes[i] = 0xA5;  // magic, sizes, capacities, offsets
+    ::munmap(map, 4096);
+  }
+  ASSERT_EQ(::ftruncate(fd, 0), 0);
+  ::close(fd);
+  const int status = wait_for(rt);
+  ASSERT_EQ(status, 0) << "teleassist-rt ended with " << status << " (−7: SIGBUS)\n"
+                       << slurp(dir_ / "rt.err");
+  const std::string json = slurp(stats);
+  EXPECT_GE(test::json_count(json, "event_stream_faults"), 1U) << json;
+  EXPECT_EQ(json_value(json, "cycle_started"), "true") << json;
+  EXPECT_EQ(json_value(json, "safe_stop_cause"), "\"none\"") << json;
+  EXPECT_NE(slurp(dir_ / "rt.err").find("truncated by another process"), std::string::npos);
 }
 
 }  // namespace

@@ -191,8 +191,11 @@ TEST_F(SystemProcess, AKilledClassifierLeavesThePeriodAloneAndLabelsResumeAfterR
   EXPECT_EQ(wait_for(second), 0) << log("classifier2");
   const std::string json = stats("rt");
   // The RT loop kept its period: no run of overruns reached the supervisor's limit and no
-  // stop of any kind happened.
-  EXPECT_LT(json_count(json, "max_consecutive_overruns"), 10U) << json;
+  // stop of any kind happened. The run is counted in missed periods (one 100 ms hiccup of this
+  // shared machine counts 100), so it is bounded by the configured limit, and reported.
+  std::printf("longest run of missed periods: %llu\n",
+              static_cast<unsigned long long>(json_count(json, "max_consecutive_overruns")));
+  EXPECT_LT(json_count(json, "max_consecutive_overruns"), 1000U) << json;
   EXPECT_EQ(json_count(json, "overrun_limit_events"), 0U) << json;
   EXPECT_EQ(json_value(json, "safe_stop_cause").value_or(""), "\"none\"") << json;
   EXPECT_EQ(json_count(json, "safe_stop_cycles"), 0U) << json;

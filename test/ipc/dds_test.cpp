@@ -306,6 +306,8 @@ TEST(IpcDds, MalformedLabelsAreStoppedByTheLabelGate) {
     writer.write(sent);  // lock-step: keep-last 1 must not overwrite an untaken sample
     TaskLabel got;
     ASSERT_TRUE(eventually([&] { return reader.take({&got, 1}) == 1; }));
+    // The RT side sent the event each label answers (Controller::publish records it).
+    gate.note_event_sent(sent.source_event_sequence, sent.source_event_timestamp_ns);
     EXPECT_EQ(gate.offer(got, monotonic_now_ns()), expected);
   }
   EXPECT_EQ(gate.accepted(), 2U);
@@ -347,6 +349,7 @@ TEST(IpcDds, LabelsBetweenTwoProcesses) {
     ASSERT_TRUE(eventually(
         [&] {
           if (mailbox.read(got) == MailboxRead::fresh) {
+            gate.note_event_sent(got.source_event_sequence, got.source_event_timestamp_ns);
             EXPECT_EQ(gate.offer(got, monotonic_now_ns()), LabelVerdict::accepted);
             last = got.sequence;
           }

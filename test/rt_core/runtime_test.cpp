@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -66,8 +67,9 @@ TEST(RuntimeLoop, RunsTwoSecondsAtOneKilohertzWithoutAllocating) {
   RtLoop loop(options, stats);
   const RtSetupReport report = loop.start(cycle, &process);
   EXPECT_FALSE(report.refused());
-  for (auto step : {kStepMallocTuning, kStepMlockall, kStepHeapPrefault, kStepCpuDmaLatency,
-                    kStepSchedFifo, kStepCpuAffinity, kStepStackPrefault}) {
+  for (auto step :
+       {kStepMallocTuning, kStepMlockall, kStepHeapPrefault, kStepCpuDmaLatency, kStepSchedFifo,
+        kStepCpuAffinity, kStepStackPrefault, kStepRtThreadHeapPrefault}) {
     EXPECT_NE(report.find(step), nullptr) << step;
   }
   loop.wait();
@@ -211,6 +213,36 @@ TEST(RuntimeLoop, OverrunsAreCountedAndTheDeadlineIsRebasedOnTheGrid) {
   }
   // 0.1 s = 50 slots, each a cycle or skipped.
   EXPECT_NEAR(static_cast<double>(s.cycles + s.skipped_periods), 50.0, 2.0);
+}
+
+// One long stall (SIGSTOP, a page fault storm, an SMI) is one late cycle but many missed
+// periods: cycle 5 takes 30 periods. The missed periods count towards the consecutive-overrun
+// limit, so the next cycle reports the limit (the supervisor then latches `overruns`).
+struct StallingCycle {
+  static constexpr std::int64_t kPeriod = 1'000'000;
+  void operator()(const CycleTiming& t) noexcept {
+    if (t.cycle < timings.size()) timings[t.cycle] = t;
+    if (t.cycle == 5) std::this_thread::sleep_for(std::chrono::nanoseconds(30 * kPeriod));
+  }
+  std::array<CycleTiming, 64> timings{};
+};
+
+TEST(RuntimeLoop, OneLongStallReachesTheOverrunLimit) {
+  CycleStatistics stats(StallingCycle::kPeriod);
+  RtLoopOptions options;
+  options.period_ns = StallingCycle::kPeriod;
+  options.duration_s = 0.08;
+  options.max_consecutive_overruns = 10;
+  options.runtime = small_runtime();
+  StallingCycle cycle;
+  RtLoop loop(options, stats);
+  (void)loop.start(cycle);
+  loop.wait();
+  const StatisticsSnapshot s = stats.snapshot();
+  EXPECT_GE(s.skipped_periods, 29U);
+  EXPECT_GE(s.overrun_limit_events, 1U);
+  EXPECT_TRUE(cycle.timings[6].overrun_limit_reached);
+  EXPECT_GE(cycle.timings[6].consecutive_overruns, 10U);
 }
 
 TEST(RuntimeLoop, StopRequestEndsAnUnlimitedLoop) {

@@ -88,7 +88,11 @@ class ClassifierService {
                                                 std::int64_t now_ns);
   // The RT writer restarted (new epoch, or a replaced segment): the symbol history and the
   // sequence expectation are reset; models, thresholds and the label sequence are kept.
+  // `epoch`: the new writer's stream epoch, stamped into every label as source_epoch (the RT
+  // side refuses labels of another run); unchanged when omitted.
   void writer_restarted() noexcept;
+  void writer_restarted(std::uint64_t epoch) noexcept;
+  [[nodiscard]] std::uint64_t source_epoch() const noexcept { return epoch_; }
 
   [[nodiscard]] const ClassifierServiceStats& stats() const noexcept { return stats_; }
   [[nodiscard]] std::uint64_t classifier_instance() const noexcept { return instance_; }
@@ -110,6 +114,7 @@ class ClassifierService {
   ScoreMode score_;
   std::uint64_t instance_;
   std::uint64_t label_sequence_ = 0;
+  std::uint64_t epoch_ = 0;  // source_epoch of the labels
   std::optional<std::uint64_t> expected_sequence_;
   ClassifierServiceStats stats_;
   std::vector<Task> adaptation_tasks_;

@@ -28,6 +28,7 @@
 
 #include "teleassist/ipc/event_stream.hpp"
 #include "teleassist/ipc/messages.hpp"
+#include "teleassist/ipc/thread_faults.hpp"
 
 namespace teleassist::ipc::dds {
 
@@ -174,11 +175,14 @@ class Subscription {
     return received_.load(std::memory_order_relaxed);
   }
   [[nodiscard]] std::uint32_t matched_writers() const { return reader_.matched_writers(); }
+  // What the thread caught (a throwing sink, a failing take); it carries on after each.
+  [[nodiscard]] const ThreadFaults& faults() const noexcept { return faults_; }
 
  private:
-  void run();
+  void run() noexcept;
   Reader<Msg> reader_;
   Sink sink_;
+  ThreadFaults faults_{"DDS subscription"};
   dds_entity_t waitset_;
   dds_entity_t guard_;
   dds_entity_t condition_;

@@ -47,7 +47,8 @@ struct EventForwarderCounters {
   std::atomic<std::uint64_t> events_published{0};
   std::atomic<std::uint64_t> samples_published{0};
   // Records the DDS write refused (it throws only on a broken participant or a writer blocked
-  // past its max_blocking_time): lost, counted, the thread goes on.
+  // past its max_blocking_time) or any other exception of a write: lost, counted, the thread
+  // goes on (ThreadFaults).
   std::atomic<std::uint64_t> publish_errors{0};
 };
 
@@ -85,9 +86,10 @@ class EventForwarder {
   [[nodiscard]] std::uint32_t matched_readers() const;
 
  private:
-  void run();
+  void run() noexcept;
 
   std::uint64_t epoch_;
+  ThreadFaults faults_{"event forwarder"};
   std::chrono::nanoseconds poll_period_;
   SpscRing<FeatureEventRecord> events_;
   SpscRing<SignalSampleRecord> samples_;

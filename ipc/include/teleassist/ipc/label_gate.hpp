@@ -1,14 +1,21 @@
 #pragma once
 // Label safety on the RT side [DESIGN §4, §6]: a TaskLabel drives the assistance only if it is
-// fresh, well-formed and newer than the last one accepted; anything else is counted by reason
-// and ignored. When no valid label is left (none yet, or the last one grew stale) the
-// assistance falls back to none — a bad label is never a stop.
+// fresh, well-formed, answers an event this RT run actually sent (same epoch, and a
+// (sequence, timestamp) pair the gate recorded when the event was pushed) and is newer than the
+// last one accepted; anything else is counted by reason and ignored. When no valid label is left
+// (none yet, or the last one grew stale) the assistance falls back to none — a bad label is never a
+// stop.
 //
 // Restart of the classifier: the label carries `classifier_instance` (chosen at the classifier's
 // start, never 0). Within one instance the sequence number must strictly increase. A label from
 // another instance is accepted (and the gate follows the new instance) when it answers an event
 // no older than the last accepted label's source event; this accepts a restarted classifier at
-// once and rejects a late label of an earlier instance, whose source event is older.
+// once and rejects a late label of an earlier instance, whose source event is older. Once the
+// last accepted label is stale there is no ordering any more: a label with an absurd sequence
+// number (UINT64_MAX) cannot lock out every later instance or sequence for ever.
+//
+// Arithmetic on the label's timestamps saturates: a hostile INT64_MIN or INT64_MAX is stale or
+// from the future, never wraps into "fresh".
 
 #include <array>
 #include <cstddef>
@@ -29,8 +36,10 @@ enum class LabelVerdict : std::uint8_t {
   non_finite_score,   // a score is NaN or ±inf
   not_newer,          // same instance, sequence ≤ last accepted (duplicate or reordered)
   older_instance,     // other instance, but its source event is older than the last accepted
+  wrong_epoch,        // source_epoch is not this RT run's event-stream epoch
+  unknown_event,      // (source sequence, source timestamp) is no event this run recorded
 };
-inline constexpr std::size_t kLabelVerdictCount = 9;
+inline constexpr std::size_t kLabelVerdictCount = 11;
 [[nodiscard]] std::string_view to_string(LabelVerdict verdict) noexcept;
 
 // Freshness and form only (no history); RT-safe, noexcept.
@@ -45,7 +54,24 @@ class LabelGate {
     std::int64_t timeout_ns = 500'000'000;         // ipc.labels.timeout_s
     std::int64_t future_tolerance_ns = 1'000'000;  // clock skew between threads of one host
   };
+  // Events remembered for matching: a label must answer one of the last kSentEventCapacity
+  // events sent (at 1 kHz and ≤ 4 events per cycle that is ≥ 256 ms, and real streams carry far
+  // fewer events than one per cycle; an older event's label is stale at the default timeout).
+  static constexpr std::size_t kSentEventCapacity = 4096;
+  static_assert((kSentEventCapacity & (kSentEventCapacity - 1)) == 0);
+
   explicit LabelGate(Options options) noexcept : options_(options) {}
+
+  // The epoch of the event stream this RT run writes (EventStreamWriter::epoch(), the DDS
+  // forwarder's epoch); labels must carry it in source_epoch. 0 (the default) checks nothing:
+  // an in-process run without a stream.
+  void set_epoch(std::uint64_t epoch) noexcept { epoch_ = epoch; }
+  [[nodiscard]] std::uint64_t epoch() const noexcept { return epoch_; }
+  // The RT side pushed the event (sequence, timestamp_ns) to the classifier; only labels naming
+  // exactly such a pair are accepted. RT-safe.
+  void note_event_sent(std::uint64_t sequence, std::int64_t timestamp_ns) noexcept {
+    sent_[sequence & (kSentEventCapacity - 1)] = {sequence, timestamp_ns, true};
+  }
 
   // Offers a label received at `now_ns`; returns why it was accepted or rejected.
   LabelVerdict offer(const TaskLabel& label, std::int64_t now_ns) noexcept;
@@ -62,7 +88,16 @@ class LabelGate {
   [[nodiscard]] std::uint64_t instance_changes() const noexcept { return instance_changes_; }
 
  private:
+  struct SentEvent {
+    std::uint64_t sequence = 0;
+    std::int64_t timestamp_ns = 0;
+    bool used = false;
+  };
+  [[nodiscard]] bool was_sent(const TaskLabel& label) const noexcept;
+
   Options options_;
+  std::uint64_t epoch_ = 0;
+  std::array<SentEvent, kSentEventCapacity> sent_{};
   TaskLabel last_{};
   bool has_last_ = false;
   std::uint64_t instance_changes_ = 0;

@@ -58,7 +58,10 @@ struct TaskLabel {
   // Identifies one run of the classifier (chosen at its start, never 0). The sequence number
   // restarts with a new instance; LabelGate uses the instance to tell a restart from a replay.
   std::uint64_t classifier_instance = 0;
-  std::uint64_t sequence = 0;                      // per instance, strictly increasing
+  std::uint64_t sequence = 0;  // per instance, strictly increasing
+  // The epoch of the event stream the source event came from (EventStreamWriter::epoch(), or the
+  // DDS forwarder's): the RT side refuses a label of another run (LabelGate wrong_epoch).
+  std::uint64_t source_epoch = 0;
   std::uint64_t source_event_sequence = 0;         // FeatureEventRecord::sequence it answers
   std::int64_t source_event_timestamp_ns = 0;      // FeatureEventRecord::timestamp_ns (RT clock)
   std::int64_t publish_timestamp_ns = 0;           // classifier host clock, informational
@@ -96,6 +99,10 @@ struct OperatorInput {
   // Monotonic count of recovery requests: a mailbox keeps only the latest value, so a request is
   // an increment (never lost between two reads) rather than a level.
   std::uint64_t recovery_requests = 0;
+  // Identifies one run of the publishing console (chosen at its start, never 0). The recovery
+  // counter is compared only within one instance: a restarted console (counter back to 0) or a
+  // second publisher changes the instance, which re-baselines the counter and requests nothing.
+  std::uint64_t console_instance = 0;
 };
 
 // RT → supervisor: a status snapshot, published at ipc.dds.status_rate_hz by a non-RT thread.
@@ -139,6 +146,6 @@ static_assert(std::is_trivially_copyable_v<RtStatus>);
 // Fixed layouts: the shm header records these sizes, so a change is an ABI change.
 static_assert(sizeof(FeatureEventRecord) == 56);
 static_assert(sizeof(SignalSampleRecord) == 56);
-static_assert(sizeof(TaskLabel) == 80);
+static_assert(sizeof(TaskLabel) == 88);
 
 }  // namespace teleassist::ipc

@@ -54,6 +54,15 @@ class ControlCycle {
   // changes nothing when a joint position is not finite.
   bool reset(const CycleInputs& in) noexcept;
 
+  // RT-safe. One period of the start-up hold (Controller, before the first step()): the
+  // supervisor evaluates what needs no running cycle — E-stop, bus-off, drive fault, EMCY and
+  // heartbeat loss — and latches on it exactly as in a running cycle, so a stop cause seen
+  // during start-up is recorded and must be recovered. Not evaluated during the hold: the
+  // kinematic limits and stale data (nothing is followed yet), the deadman (the operator takes
+  // the handle for the first cycle, which checks it) and overruns (the first periods fault in
+  // pages). docs/cycle.md "Start-up hold".
+  const SafetyOutputs& hold(const CycleInputs& in) noexcept;
+
   // Any thread, lock-free: forwarded to SafetySupervisor::request_recovery().
   void request_recovery() noexcept { supervisor_.request_recovery(); }
 

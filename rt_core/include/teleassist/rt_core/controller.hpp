@@ -42,6 +42,9 @@ class EventSink {
   virtual bool push_event(const ipc::FeatureEventRecord& event) noexcept = 0;  // false: dropped
   virtual bool push_sample(const ipc::SignalSampleRecord& sample) noexcept = 0;
   virtual void heartbeat(std::int64_t /*now_ns*/) noexcept {}
+  // The epoch of the stream the events go to (TaskLabel::source_epoch must equal it); 0 = none
+  // (the label gate then checks no epoch). Read once, at the Controller's construction.
+  [[nodiscard]] virtual std::uint64_t epoch() const noexcept { return 0; }
 
  protected:
   EventSink() = default;
@@ -62,6 +65,8 @@ struct ControllerCounters {
   std::atomic<std::uint64_t> telemetry_dropped{0};
   std::atomic<std::uint64_t> faults{0};                  // cycles with a safety cause present
   std::atomic<std::uint64_t> stopped_cycles{0};          // cycles not in `running`
+  std::atomic<std::uint64_t> recovery_requests{0};       // counter increases acted upon
+  std::atomic<std::uint64_t> console_changes{0};         // OperatorInput console_instance changes
   std::atomic<std::uint32_t> first_cause{0};             // SafetyCause of the latest latched stop
   std::atomic<std::uint8_t> active_task{ipc::kNoLabel};  // TaskId of the valid label
   std::atomic<std::uint8_t> active_assistance{0};        // AssistanceId
@@ -144,7 +149,8 @@ class Controller {
   std::uint8_t current_label_ = ipc::kNoLabel;
   std::uint64_t thresholds_seen_ = 0;
   std::uint64_t operator_seen_ = 0;
-  std::uint64_t recovery_seen_ = 0;
+  std::uint64_t recovery_seen_ = 0;  // highest counter value of console_instance_
+  std::uint64_t console_instance_ = 0;
   bool operator_baseline_ = false;
   EventSink* events_;
   std::uint64_t event_sequence_ = 0;

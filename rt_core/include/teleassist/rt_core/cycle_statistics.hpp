@@ -85,7 +85,7 @@ struct StatisticsSnapshot {
   // the RT thread before the first and after the last cycle); nullopt while it runs.
   std::optional<std::uint64_t> rt_thread_page_faults_after_start;
   HistogramSnapshot wake_latency;  // actual wake − planned wake
-  HistogramSnapshot compute;       // cycle callable + bookkeeping, wake to end
+  HistogramSnapshot compute;       // cycle callable + statistics bookkeeping, wake to end
 };
 
 // One cycle's measurement, as the RT loop records it.
@@ -122,12 +122,19 @@ class CycleStatistics {
   CycleStatistics& operator=(CycleStatistics&&) = delete;
   ~CycleStatistics() = default;
 
-  // RT-safe, single writer (the RT thread).
+  // RT-safe, single writer (the RT thread). record() = begin_record() + finish_record(
+  // sample.compute_ns). The RT loop uses the two halves so that the compute time it records
+  // includes the bookkeeping of begin_record() (everything but the compute histogram's own add).
   void record(const CycleSample& sample) noexcept;
+  void begin_record(const CycleSample& sample) noexcept;  // sample.compute_ns is ignored
+  void finish_record(std::int64_t compute_ns) noexcept;
 
   // Called by the RT thread right before the first / after the last cycle (not in a cycle).
   void mark_started(std::uint64_t process_page_faults, bool allocation_counting) noexcept;
-  void mark_finished(std::uint64_t rt_thread_page_faults) noexcept;
+  // `allocations_after_start`: the RT thread's count after the last cycle (also counts what the
+  // last record() allocated); nullopt without a counting allocator.
+  void mark_finished(std::uint64_t rt_thread_page_faults,
+                     std::optional<std::uint64_t> allocations_after_start = std::nullopt) noexcept;
 
   // Any thread (non-RT: reads getrusage). Never blocks the writer.
   void snapshot(StatisticsSnapshot& out) const;
@@ -152,6 +159,7 @@ class CycleStatistics {
   std::atomic<std::uint64_t> process_faults_at_start_{0};
   std::atomic<bool> finished_{false};
   std::atomic<std::uint64_t> rt_thread_faults_{0};
+  std::atomic<std::uint64_t> final_allocations_{0};
 };
 
 // Minor + major page faults (getrusage); RUSAGE_SELF or RUSAGE_THREAD of the caller.

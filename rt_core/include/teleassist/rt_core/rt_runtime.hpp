@@ -34,6 +34,7 @@ inline constexpr std::string_view kStepCpuDmaLatency = "cpu_dma_latency";
 inline constexpr std::string_view kStepSchedFifo = "sched_fifo";
 inline constexpr std::string_view kStepCpuAffinity = "cpu_affinity";
 inline constexpr std::string_view kStepStackPrefault = "stack_prefault";
+inline constexpr std::string_view kStepRtThreadHeapPrefault = "rt_thread_heap_prefault";
 
 struct RtSetupStep {
   std::string step;  // one of the kStep* names
@@ -75,11 +76,13 @@ class RtProcess {
 
 // What the loop tells the cycle each period.
 struct CycleTiming {
-  std::uint64_t cycle = 0;                 // 0, 1, 2, ...
-  std::int64_t planned_wake_ns = 0;        // CLOCK_MONOTONIC
-  std::int64_t wake_ns = 0;                // CLOCK_MONOTONIC, when the wait returned
-  std::int64_t wake_latency_ns = 0;        // wake_ns − planned_wake_ns
-  std::uint32_t consecutive_overruns = 0;  // up to and including the previous cycle
+  std::uint64_t cycle = 0;           // 0, 1, 2, ...
+  std::int64_t planned_wake_ns = 0;  // CLOCK_MONOTONIC
+  std::int64_t wake_ns = 0;          // CLOCK_MONOTONIC, when the wait returned
+  std::int64_t wake_latency_ns = 0;  // wake_ns − planned_wake_ns
+  // Periods missed by consecutive late cycles, up to and including the previous cycle: a late
+  // cycle that overran k periods adds k (one long stall counts as the periods it missed).
+  std::uint32_t consecutive_overruns = 0;
   // consecutive_overruns ≥ max_consecutive_overruns: a safe-stop trigger
   // (SafetyInputs::overrun_limit_reached).
   bool overrun_limit_reached = false;

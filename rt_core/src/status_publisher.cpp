@@ -1,0 +1,68 @@
+// StatusPublisher (status_publisher.hpp; docs/safety.md "Non-RT threads").
+
+#include "teleassist/rt_core/status_publisher.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <utility>
+
+#include "teleassist/drivers/can_clock.hpp"
+
+namespace teleassist::rt_core {
+
+StatusPublisher::StatusPublisher(Publish publish, const Controller& controller,
+                                 const CycleStatistics& statistics, double rate_hz)
+    : publish_(std::move(publish)), controller_(controller), statistics_(statistics) {
+  if (!(rate_hz > 0.0)) throw std::invalid_argument("status publisher: rate must be > 0 Hz");
+  period_ = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz));
+  thread_ = std::thread([this] { run(); });
+}
+
+StatusPublisher::~StatusPublisher() {
+  done_.store(true, std::memory_order_release);
+  thread_.join();
+}
+
+ipc::RtStatus StatusPublisher::build(StatisticsSnapshot& snap, std::uint64_t sequence) const {
+  statistics_.snapshot(snap);
+  const auto& k = controller_.counters();
+  ipc::RtStatus m;
+  m.sequence = sequence;
+  m.timestamp_ns = drivers::monotonic_now_ns();
+  m.cycles = snap.cycles;
+  m.overruns = snap.overruns;
+  m.max_cycle_time_ns = static_cast<std::int64_t>(snap.compute.max_ns);
+  m.events_dropped = k.events_dropped.load(std::memory_order_relaxed);
+  m.samples_dropped = k.samples_dropped.load(std::memory_order_relaxed);
+  m.labels_accepted = k.labels_accepted.load(std::memory_order_relaxed);
+  m.labels_rejected = k.labels_rejected.load(std::memory_order_relaxed);
+  m.safe_stop_latched = k.safe_stop_latched.load(std::memory_order_relaxed) ? 1 : 0;
+  m.label_valid = k.label_valid.load(std::memory_order_relaxed) ? 1 : 0;
+  m.active_task = k.active_task.load(std::memory_order_relaxed);
+  m.active_assistance = k.active_assistance.load(std::memory_order_relaxed);
+  return m;
+}
+
+void StatusPublisher::run() noexcept {
+  auto next = std::chrono::steady_clock::now();
+  StatisticsSnapshot snap;
+  std::uint64_t sequence = 0;
+  while (!done_.load(std::memory_order_acquire)) {
+    attempts_.fetch_add(1, std::memory_order_relaxed);
+    if (faults_.run([&] { publish_(build(snap, ++sequence)); })) {
+      published_.fetch_add(1, std::memory_order_relaxed);
+    }
+    // Degraded: one attempt per second (a DDS error may be transient; the RT side is unaffected).
+    next +=
+        degraded() ? std::max(period_, std::chrono::nanoseconds(std::chrono::seconds(1))) : period_;
+    const auto now = std::chrono::steady_clock::now();
+    if (next < now) next = now;
+    // Sleep in short steps so the destructor does not wait a degraded second.
+    while (!done_.load(std::memory_order_acquire) && std::chrono::steady_clock::now() < next) {
+      std::this_thread::sleep_until(
+          std::min(next, std::chrono::steady_clock::now() + std::chrono::milliseconds(10)));
+    }
+  }
+}
+
+}  // namespace teleassist::rt_core
