@@ -288,7 +288,9 @@ TEST_F(SystemProcess, ABogusLabelPublisherIsRejectedAndChangesNothing) {
   EXPECT_GT(json_count(reasons, "bad_task_id"), 0U) << reasons;
   EXPECT_GT(json_count(reasons, "non_finite_score"), 0U) << reasons;
   EXPECT_GT(json_count(reasons, "not_a_permutation"), 0U) << reasons;
-  EXPECT_GT(json_count(reasons, "not_newer"), 0U) << reasons;
+  // The replay of the genuine instance, re-stamped: not_newer while the genuine label is in
+  // force, else unknown_event (its sequence and new timestamp name no event the RT side sent).
+  EXPECT_GT(json_count(reasons, "not_newer") + json_count(reasons, "unknown_event"), 0U) << reasons;
   // Nothing changed: the genuine labels kept being accepted and nothing stopped.
   EXPECT_GT(json_count(json, "labels_accepted"), 5U) << json;
   EXPECT_EQ(json_value(json, "safe_stop_cause").value_or(""), "\"none\"") << json;
