@@ -6,8 +6,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "ipc_test_support.hpp"
@@ -146,6 +149,28 @@ TEST(IpcDds, LabelRoundTripBetweenTwoParticipantsIntoAMailbox) {
   EXPECT_EQ(got.ranking, sent.ranking);
   EXPECT_EQ(got.scores, sent.scores);
   EXPECT_EQ(subscription.received(), 1U);
+}
+
+// A subscription's callback that throws (in teleassist-rt: anything a sink might throw) is
+// caught and counted on the subscription's own thread, which keeps delivering; an escaping
+// exception would have ended the process (std::terminate) without a safe stop.
+TEST(IpcDds, AThrowingSubscriptionCallbackIsCountedAndTheThreadCarriesOn) {
+  Domain domain(test_domain(), default_profile());
+  Participant classifier(domain);
+  Participant rt(domain);
+  std::atomic<std::uint64_t> delivered{0};
+  Subscription<TaskLabel> subscription(rt, [&](const TaskLabel& l) {
+    if (l.sequence == 1) throw std::runtime_error("sink failed (injected)");
+    delivered.store(l.sequence);
+  });
+  Writer<TaskLabel> writer(classifier);
+  ASSERT_TRUE(writer.wait_for_readers(1, 20s));
+  writer.write(label(1));
+  ASSERT_TRUE(eventually([&] { return subscription.faults().count() == 1; }));
+  writer.write(label(2));
+  ASSERT_TRUE(eventually([&] { return delivered.load() == 2; }));
+  EXPECT_EQ(subscription.received(), 2U);
+  EXPECT_NE(subscription.faults().first_message().find("injected"), std::string::npos);
 }
 
 TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
