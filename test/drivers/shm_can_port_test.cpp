@@ -423,10 +423,16 @@ TEST(ShmCanPort, BadHeadersAreNamed) {
   }
   const std::string uri = "shm:" + bus.str();
   const auto damaged = [&](auto mutate) {
-    std::vector<unsigned char> bytes = good;
-    mutate(*reinterpret_cast<shm_can::Header*>(bytes.data()));
+    // A copy aligned like the mapping (Header is alignas(64); UBSan checks the reference).
+    std::vector<unsigned char> storage(good.size() + alignof(shm_can::Header));
+    void* at = storage.data();
+    std::size_t space = storage.size();
+    unsigned char* copy =
+        static_cast<unsigned char*>(std::align(alignof(shm_can::Header), good.size(), at, space));
+    std::memcpy(copy, good.data(), good.size());
+    mutate(*reinterpret_cast<shm_can::Header*>(copy));
     ShmCanPort::remove(bus.str());
-    write_segment(bus.str(), bytes.data(), bytes.size());
+    write_segment(bus.str(), copy, good.size());
     return open_error(bus.str());
   };
   EXPECT_THAT(damaged([](shm_can::Header& h) { h.magic.store(0x1234); }),
