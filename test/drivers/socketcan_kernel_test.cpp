@@ -167,7 +167,7 @@ TEST_F(SocketCanKernel, TheErrorMaskSelectsWhichErrorFramesReachThePort) {
   std::array<std::uint8_t, 8> data{};
   ASSERT_EQ(injector.send(CAN_ERR_FLAG | kCanErrBusOff, kCanErrDlc, data.data()), 0);
   CanFrame f;
-  EXPECT_EQ(receive_within(subscribed, f, 500ms), CanIo::empty);  // consumed by the port
+  EXPECT_EQ(receive_within(subscribed, f, 500ms), CanIo::consumed);  // into state() and counters()
   EXPECT_EQ(subscribed.state(), CanBusState::bus_off);
   EXPECT_EQ(subscribed.counters().error_frames, 1U);
   EXPECT_EQ(subscribed.counters().bus_off_events, 1U);
@@ -179,7 +179,7 @@ TEST_F(SocketCanKernel, TheErrorMaskSelectsWhichErrorFramesReachThePort) {
   data[6] = 128;
   data[7] = 5;
   ASSERT_EQ(injector.send(CAN_ERR_FLAG | kCanErrCrtl | kCanErrCnt, kCanErrDlc, data.data()), 0);
-  EXPECT_EQ(receive_within(masked, f, 500ms), CanIo::empty);
+  EXPECT_EQ(receive_within(masked, f, 500ms), CanIo::consumed);
   EXPECT_EQ(masked.state(), CanBusState::error_passive);
   EXPECT_EQ(masked.counters().tx_error_count, 128);
   EXPECT_EQ(masked.counters().rx_error_count, 5);
