@@ -40,3 +40,5 @@ endif()
 
 # Install rules of every program, the configs, DDS profiles, models, docs and systemd units.
 include(cmake/TeleassistInstall.cmake)
+# The libraries, headers and the CMake package `teleassist` for integrators.
+include(cmake/TeleassistPackage.cmake)

@@ -5,8 +5,9 @@ target_include_directories(teleassist_feature_extraction PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(teleassist_feature_extraction PUBLIC teleassist::config
-  PRIVATE teleassist_warnings)
+  PRIVATE $<BUILD_INTERFACE:teleassist_warnings>)
 target_compile_features(teleassist_feature_extraction PUBLIC cxx_std_20)
+set_target_properties(teleassist_feature_extraction PROPERTIES EXPORT_NAME feature_extraction)
 
 teleassist_module(classifier_service DEPS teleassist::config teleassist::feature_extraction
   teleassist::ipc Eigen3::Eigen PRIVATE_DEPS yaml-cpp fmt::fmt

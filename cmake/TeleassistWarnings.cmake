@@ -42,6 +42,10 @@ function(teleassist_module name)
   target_include_directories(teleassist_${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(teleassist_${name} PUBLIC ${ARG_DEPS} PRIVATE teleassist_warnings ${ARG_PRIVATE_DEPS})
+  # The warnings are the project's own: not part of the installed targets' interface.
+  target_link_libraries(teleassist_${name} PUBLIC ${ARG_DEPS}
+    PRIVATE $<BUILD_INTERFACE:teleassist_warnings> ${ARG_PRIVATE_DEPS})
   target_compile_features(teleassist_${name} PUBLIC cxx_std_20)
+  # Installed as teleassist::<module> (cmake/TeleassistPackage.cmake).
+  set_target_properties(teleassist_${name} PROPERTIES EXPORT_NAME ${name})
 endfunction()

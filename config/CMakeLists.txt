@@ -2,4 +2,4 @@
 # reader in classifier_service reuses it); every other public header is free of yaml-cpp types.
 teleassist_module(config DEPS Eigen3::Eigen yaml-cpp PRIVATE_DEPS fmt::fmt)
 target_compile_definitions(teleassist_config PUBLIC
-  TELEASSIST_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  $<BUILD_INTERFACE:TELEASSIST_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}">)

@@ -66,6 +66,10 @@ add_subdirectory(fuzz)
 add_test(NAME deploy.install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/install_test.sh
          ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR} $<TARGET_EXISTS:teleassist-rt>)
 set_tests_properties(deploy.install PROPERTIES LABELS deploy)
+# Another project builds against an install tree: find_package(teleassist), a library target.
+add_test(NAME deploy.consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/consumer_test.sh
+         ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy.consumer PROPERTIES LABELS deploy)
 
 if(TELEASSIST_BUILD_BENCHMARKS)
   add_subdirectory(bench)
