@@ -10,7 +10,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
-option(TELEASSIST_WERROR "Treat warnings as errors" ON)
+# Warnings as errors: the presets and CI turn it on; a plain `cmake -S . -B build` build does not
+# fail on a new compiler's new warning.
+option(TELEASSIST_WERROR "Treat warnings as errors" OFF)
 option(TELEASSIST_BUILD_TESTS "Build the unit tests" ON)
 option(TELEASSIST_BUILD_BENCHMARKS "Build the benchmarks (needs Google Benchmark and GHMM)" ON)
 set(TELEASSIST_SANITIZE "" CACHE STRING "Sanitizers: '', 'address;undefined' or 'thread'")

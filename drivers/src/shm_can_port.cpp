@@ -247,7 +247,10 @@ ShmCanPort::~ShmCanPort() {
 }
 
 bool ShmCanPort::remove(std::string_view name) {
-  const std::string path = "/" + std::string(name);
+  // Appended, not "/" + std::string(name): GCC 12 at -O3 reports a false -Wrestrict in the
+  // inlined operator+ of a literal and a temporary string (GCC bug 105329).
+  std::string path(1, '/');
+  path.append(name);
   return ::shm_unlink(path.c_str()) == 0;
 }
 
