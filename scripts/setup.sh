@@ -14,6 +14,7 @@ packages=(
   iceoryx libiceoryx-posh-dev libiceoryx-binding-c-dev   # bench_ipc only; optional in CMake
   clang-format clang-tidy
   python3 python3-matplotlib
+  graphviz                                              # scripts/render_docs.sh (docs pictures)
 )
 
 missing=()
