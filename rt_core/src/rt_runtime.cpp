@@ -254,8 +254,9 @@ void RtLoop::thread_main() noexcept {
         for (int cpu : p.cpu_affinity) CPU_SET_S(static_cast<std::size_t>(cpu), size, set);
         const int affinity = ::pthread_setaffinity_np(::pthread_self(), size, set);
         CPU_FREE(set);
-        std::string cpus;
-        for (int cpu : p.cpu_affinity) cpus += (cpus.empty() ? "" : ",") + std::to_string(cpu);
+        // fmt::join, not `"," + std::to_string(cpu)`: GCC 12 at -O3 reports a false -Wrestrict in
+        // the inlined operator+ of a literal and a temporary string (GCC bug 105329).
+        const std::string cpus = fmt::format("{}", fmt::join(p.cpu_affinity, ","));
         add_step(r, kStepCpuAffinity, affinity == 0,
                  affinity == 0 ? fmt::format("pinned to CPU {}", cpus)
                                : fmt::format("pthread_setaffinity_np(CPU {}): {}", cpus,
