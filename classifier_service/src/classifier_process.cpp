@@ -118,6 +118,14 @@ void write_stats_json(const std::string& file, std::uint64_t instance,
 }  // namespace
 
 int run_classifier_process(const ClassifierProcessOptions& opt) {
+  // First, so that SIGINT/SIGTERM during the start-up (loading a large model file on a busy
+  // machine) ends the run cleanly too: the loop then stops at once and the statistics are
+  // written.
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  ::sigemptyset(&sa.sa_mask);
+  ::sigaction(SIGINT, &sa, nullptr);
+  ::sigaction(SIGTERM, &sa, nullptr);
   const auto cfg = config::load_configuration(opt.config_file);
   const ModelSet models = read_model_file(opt.models_file);
   if (const auto problem = check_alphabet(cfg.recognition.features, models); !problem.empty()) {
@@ -135,11 +143,6 @@ int run_classifier_process(const ClassifierProcessOptions& opt) {
   }
 
   apply_scheduling(cfg.ipc.classifier);
-  struct sigaction sa {};
-  sa.sa_handler = on_stop_signal;
-  ::sigemptyset(&sa.sa_mask);
-  ::sigaction(SIGINT, &sa, nullptr);
-  ::sigaction(SIGTERM, &sa, nullptr);
 
   const auto profile =
       cfg.ipc.dds.profile.empty() ? ipc::dds::default_profile() : cfg.ipc.dds.profile;
