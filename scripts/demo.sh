@@ -7,7 +7,8 @@
 #   teleassist-classifier  the HMM classifier on the shm event stream, labels over DDS;
 #   teleassist-rt          the 1 kHz controller (admittance, assistance, agreement criterion
 #                          and correction, safety supervisor), recording every cycle —
-# then prints the classification summary and the paths of the report and the plots.
+# then stops the controller before the simulator (no safe stop), and prints the classification
+# table of the trial beside the papers' and the paths of the report and the plots.
 # About a minute of real time after the build. OUT=dir changes the output directory.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,15 +30,23 @@ cleanup() {
 }
 trap cleanup EXIT
 
-echo "== teleassist-hil: plant and operator of $config (until the scenario is finished)"
-"$bin/hil_mocks/teleassist-hil" --config "$config" --until-finished --duration 180 --seed 1 --verbose \
+echo "== teleassist-hil: plant and operator of $config"
+# No --until-finished: the simulated sensors and drives keep running after the scenario's last
+# phase until the controller has been stopped, so the controller never sees them fall silent.
+# The simulator stands in for the hardware, which never misses a period: where permitted it runs
+# SCHED_FIFO 60, below the controller's 80 and above the classifier's 40, so that a busy machine
+# (a build next to the demo) does not starve the simulated sensors into a stale-sensor stop.
+hil_sched=()
+if chrt -f 60 true 2>/dev/null; then hil_sched=(chrt -f 60); fi
+"${hil_sched[@]}" "$bin/hil_mocks/teleassist-hil" --config "$config" --duration 180 --seed 1 --verbose \
   >"$out/hil.log" 2>&1 &
 hil=$!
 pids+=("$hil")
 echo "== teleassist-classifier: $models"
 "$bin/classifier_service/teleassist-classifier" --config "$config" --models "$models" \
   --stats-json "$out/classifier.json" >"$out/classifier.log" 2>&1 &
-pids+=($!)
+classifier=$!
+pids+=("$classifier")
 sleep 0.5
 echo "== teleassist-rt: 1 kHz, recording to $out/trial/hil_trial.csv"
 # --rt-policy warn: runs on a machine without RT limits too (the statistics say what failed).
@@ -45,21 +54,41 @@ echo "== teleassist-rt: 1 kHz, recording to $out/trial/hil_trial.csv"
   --record "$out/trial/hil_trial.csv" --stats-json "$out/rt.json" >"$out/rt.log" 2>&1 &
 rt=$!
 pids+=("$rt")
+
+# Progress: the simulator's phase (its status line, once a second), the ground truth and the
+# controller's current label from the last complete row of the recording being written.
+progress() {
+  local phase label
+  phase=$(tail -n 1 "$out/hil.log" | grep -o 'phase [0-9]*/[0-9]* [^ ]*' || echo "phase -")
+  label=$(tail -n 2 "$out/trial/hil_trial.csv.part" 2>/dev/null | head -n 1 | awk -F, -v hdr="$(
+    sed -n 2p "$out/trial/hil_trial.csv.part" 2>/dev/null)" '
+    BEGIN { n = split(hdr, h, ","); for (i = 1; i <= n; ++i) col[h[i]] = i }
+    NF > 8 && ("ground_truth" in col) {
+      printf "truth %s  label %s (%s)  assistance %s", $col["ground_truth"],
+             $col["corrected_label"], $col["label_status"], $col["assistance"] }')
+  printf '%3d s  %s  %s' $((SECONDS - start)) "$phase" "${label:-waiting for the controller}"
+}
 start=$SECONDS
-while kill -0 "$hil" 2>/dev/null; do
-  sleep 2
-  if [[ -t 1 ]]; then
-    printf '\r  %3d s  %s' $((SECONDS - start)) "$(tail -n 1 "$out/hil.log" | cut -c1-100)"
-  else
-    echo "  $((SECONDS - start)) s  $(tail -n 1 "$out/hil.log" | cut -c1-100)"
+finished=0
+while kill -0 "$hil" 2>/dev/null && kill -0 "$rt" 2>/dev/null; do
+  sleep 1
+  if [[ -t 1 ]]; then printf '\r  %-110s' "$(progress)"; else echo "  $(progress)"; fi
+  if tail -n 1 "$out/hil.log" | grep -q ' FINISHED'; then
+    finished=1
+    break
   fi
 done
 [[ -t 1 ]] && echo
-wait "$hil" || { echo "teleassist-hil failed, see $out/hil.log" >&2; exit 1; }
-kill -TERM "$rt"
+# The scenario is over (or the simulator's --duration ran out): stop the controller first (it
+# quick-stops and disables the drives while they still answer), then the classifier and the
+# simulator.
+kill -TERM "$rt" 2>/dev/null || true
 wait "$rt" || { echo "teleassist-rt failed, see $out/rt.log" >&2; exit 1; }
+kill -TERM "$classifier" "$hil" 2>/dev/null || true
+wait "$classifier" || { echo "teleassist-classifier failed, see $out/classifier.log" >&2; exit 1; }
+wait "$hil" || { echo "teleassist-hil failed, see $out/hil.log" >&2; exit 1; }
 trap - EXIT
-cleanup
+((finished)) || echo "warning: the scenario did not finish within the simulator's --duration" >&2
 
 echo "== controller"
 cat "$out/rt.log"
@@ -70,14 +99,16 @@ e = s["event_to_label_us"]
 print(f"  cycles {s['cycles']}, overruns {s['overruns']}, wake-up p99 {s['wake_latency_us']['p99']:.0f} µs, "
       f"labels accepted {s['labels_accepted']}, rejected {s['labels_rejected']}, "
       f"event-to-label p50 {e['p50']} µs p99 {e['p99']} µs, safe stop cause {s['safe_stop_cause']}")
-if s["safe_stop_cause"] in ("stale_sensor", "stale_drive", "heartbeat"):
-    print("  (the simulator exits when the scenario is finished, before the controller is stopped:"
-          " its sensors fall silent and the supervisor stops, as it must)")
 PY
 echo "== classification of this trial (teleassist report)"
 "$bin/tools/teleassist/teleassist" report --correction "$out/trial" --assisted "$out/trial" \
-  --timeline "$out/trial/hil_trial.csv" --out "$out/report"
+  --timeline "$out/trial/hil_trial.csv" --out "$out/report" >"$out/report.log"
 echo
+# The classification table of report.md: this trial's rates beside AGR Table 1.
+awk '/^## Classification rate/ { on = 1 } on && /^## / && !/^## Classification rate/ { exit }
+     on { print }' "$out/report/report.md"
 echo "report: $out/report/report.md ($out/report/report.json)"
-echo "timeline plot: $out/report/timeline.png"
+for plot in "$out"/report/*.png; do
+  [[ -e $plot ]] && echo "plot: $plot"
+done
 echo "the full evaluation (25 + 25 lock-step trials): see README, 'teleassist eval'"
