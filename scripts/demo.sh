@@ -92,13 +92,17 @@ trap - EXIT
 
 echo "== controller"
 cat "$out/rt.log"
-/usr/bin/python3 - "$out/rt.json" <<'PY'
-import json, sys
+/usr/bin/python3 - "$out/rt.json" "$out/hil.log" <<'PY'
+import json, re, sys
 s = json.load(open(sys.argv[1]))
 e = s["event_to_label_us"]
 print(f"  cycles {s['cycles']}, overruns {s['overruns']}, wake-up p99 {s['wake_latency_us']['p99']:.0f} µs, "
       f"labels accepted {s['labels_accepted']}, rejected {s['labels_rejected']}, "
       f"event-to-label p50 {e['p50']} µs p99 {e['p99']} µs, safe stop cause {s['safe_stop_cause']}")
+missed = re.search(r"(\d+) missed periods", open(sys.argv[2]).read())
+if s["safe_stop_cause"] != "none" and missed and int(missed.group(1)) > 0:
+    print(f"  (the simulator missed {missed.group(1)} of its 1 ms periods: the machine was too busy for"
+          " the real-time trial, so the controller saw its sensors go stale; see hil.log)")
 PY
 echo "== classification of this trial (teleassist report)"
 "$bin/tools/teleassist/teleassist" report --correction "$out/trial" --assisted "$out/trial" \
