@@ -15,6 +15,9 @@ packages=(
   clang-format clang-tidy
   python3 python3-matplotlib
   graphviz                                              # scripts/render_docs.sh (docs pictures)
+  # scripts/kernel_test.sh (the PREEMPT_RT VM; the kernel package itself is fetched with
+  # apt-get download and cached under build/) and scripts/netns_test.sh:
+  qemu-system-x86 busybox-static cpio kmod xz-utils zstd iproute2
 )
 
 missing=()

@@ -71,7 +71,7 @@ ServiceLoopResult run_service_loop(ClassifierService& service, EventSource& sour
   const auto follow_epoch = [&] {
     if (source.epoch() == followed_epoch) return;
     followed_epoch = source.epoch();
-    service.writer_restarted();  // a new RT run: its symbols start afresh
+    service.writer_restarted(followed_epoch);  // a new RT run: its symbols start afresh
     if (options.log != nullptr) {
       *options.log << fmt::format("teleassist-classifier: following the RT run {:016x} on {}\n",
                                   followed_epoch, source.name());
