@@ -226,7 +226,11 @@ int run(const Args& a) {
       auto last = std::chrono::steady_clock::now();
       while (!done.load(std::memory_order_acquire)) {
         teleassist::ipc::OperatorInput value;
-        if (operator_mailbox.read(value, seen) != teleassist::ipc::MailboxRead::empty) {
+        // `busy` (every copy overlapped the tick's write) leaves `value` default-constructed:
+        // deadman released, no ground truth. Publishing that stopped the controller (seen in the
+        // PREEMPT_RT VM, where the tick preempts this thread); only a complete copy goes out.
+        const auto r = operator_mailbox.read(value, seen);
+        if (r == teleassist::ipc::MailboxRead::fresh || r == teleassist::ipc::MailboxRead::same) {
           const auto now = std::chrono::steady_clock::now();
           if (!any || value.sequence != published_sequence ||
               now - last >= std::chrono::milliseconds(100)) {

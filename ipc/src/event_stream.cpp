@@ -124,7 +124,10 @@ std::optional<MappedSegment> create_segment(const EventStreamOptions& options) {
     if (errno == EEXIST) return std::nullopt;
     throw IpcError(describe(options.name) + ": shm_open(O_CREAT) failed: " + errno_text(errno));
   }
-  if (!try_lock_byte(fd, kWriterLockByte)) {
+  // Locked, but possibly too late: a second writer may have opened our file before the lock,
+  // taken it as a dead writer's uninitialised segment, unlinked it and released it again. The
+  // lock is then ours on a file nobody can find; writing into it would make two live writers.
+  if (!try_lock_byte(fd, kWriterLockByte) || !still_named(fd, options.name)) {
     close(fd);
     return std::nullopt;
   }
