@@ -23,6 +23,30 @@ out=${OUT:-build/demo}
 rm -rf "$out"
 mkdir -p "$out/trial"
 
+# The shipped limits stop the robot after 10 missed periods (10 ms) of the RT loop, the
+# simulated sensors or the drives. A kernel without PREEMPT_RT stalls a SCHED_FIFO thread that
+# long now and then even on an idle machine (measured on the 2-core development VM: 10+ missed
+# periods in one of two 30 s demo runs, with the load average at 0.5), and the simulator is a
+# soft real-time process. There the demo runs a copy of the shipped config whose three
+# stall limits are 100 periods, and says so; on a PREEMPT_RT kernel it runs the shipped file
+# as it is. The robot keeps the shipped limits (docs/safety.md).
+if [[ $(cat /sys/kernel/realtime 2>/dev/null || echo 0) != 1 ]]; then
+  demo_config="$out/hard_drive_non_rt.yaml"
+  here=$(cd config && pwd)
+  sed -e 's/^\(  stale_sensor_cycles:\) *10 /\1 100 /' \
+    -e 's/^\(  stale_drive_cycles:\) *10 /\1 100 /' \
+    -e 's/^\(  max_consecutive_overruns:\) *10 /\1 100 /' \
+    -e "s#^\(    models:\) models/#\1 $here/models/#" \
+    -e "s#^\(    profile:\) dds/#\1 $here/dds/#" "$config" >"$demo_config"
+  if [[ $(grep -cE '^  (stale_sensor_cycles|stale_drive_cycles|max_consecutive_overruns): 100 ' \
+    "$demo_config") != 3 ]]; then
+    echo "demo.sh: could not derive the non-PREEMPT_RT config from $config" >&2
+    exit 1
+  fi
+  echo "== this kernel is not PREEMPT_RT: stall limits 100 periods instead of 10 ($demo_config)"
+  config=$demo_config
+fi
+
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
