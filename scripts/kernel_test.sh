@@ -40,19 +40,11 @@ done
 started=$(date +%s)
 
 # --- The programs -------------------------------------------------------------------------
-if [[ -z $programs ]]; then
-  programs=build/default/test/programs.env
-  cmake --preset default >/dev/null
-  cmake --build --preset default -j "$(nproc)" --target test_drivers teleassist-rt \
-    teleassist-hil teleassist-classifier teleassist
-fi
-[[ -r $programs ]] || fail "--programs: cannot read '$programs' (configure the default preset)"
-# shellcheck source=/dev/null
-source "$programs"  # TELEASSIST_{RT,HIL,CLASSIFIER,CLI,TEST_DRIVERS}
-for p in "$TELEASSIST_RT" "$TELEASSIST_HIL" "$TELEASSIST_CLASSIFIER" "$TELEASSIST_CLI" \
-  "$TELEASSIST_TEST_DRIVERS"; do
-  [[ -x $p ]] || fail "program '$p' (from $programs) is not built"
-done
+# shellcheck source=scripts/lib/test_programs.sh
+source scripts/lib/test_programs.sh
+load_test_programs kernel_test.sh "$programs" \
+  "test_drivers teleassist-rt teleassist-hil teleassist-classifier teleassist" \
+  TELEASSIST_RT TELEASSIST_HIL TELEASSIST_CLASSIFIER TELEASSIST_CLI TELEASSIST_TEST_DRIVERS
 
 # --- The kernel package (cached under build/kernel-cache, re-used by later runs) -----------
 package=${TELEASSIST_KERNEL_PACKAGE:-linux-image-rt-amd64}

@@ -31,18 +31,10 @@ fail() { echo "netns_test.sh: $*" >&2; exit 1; }
 command -v ip >/dev/null || skip "no ip(8) (bash scripts/setup.sh installs iproute2)"
 command -v python3 >/dev/null || fail "python3 not found (bash scripts/setup.sh)"
 
-if [[ -z $programs ]]; then
-  programs=build/default/test/programs.env
-  cmake --preset default >/dev/null
-  cmake --build --preset default -j "$(nproc)" --target teleassist-rt teleassist-hil \
-    teleassist-classifier
-fi
-[[ -r $programs ]] || fail "--programs: cannot read '$programs' (configure the default preset)"
-# shellcheck source=/dev/null
-source "$programs"
-for p in "$TELEASSIST_RT" "$TELEASSIST_HIL" "$TELEASSIST_CLASSIFIER"; do
-  [[ -x $p ]] || fail "program '$p' (from $programs) is not built"
-done
+# shellcheck source=scripts/lib/test_programs.sh
+source scripts/lib/test_programs.sh
+load_test_programs netns_test.sh "$programs" "teleassist-rt teleassist-hil teleassist-classifier" \
+  TELEASSIST_RT TELEASSIST_HIL TELEASSIST_CLASSIFIER
 
 # --- Namespaces, veth, addresses (all of them this run's own) ------------------------------
 tag=$$
@@ -105,8 +97,13 @@ profile dds-classifier "$veth_cl"
 # The 1-DOF configuration with the event stream over DDS, as the remote-classifier process test
 # sets it up: no operator station (deadman not required; scripted push), a damped rendered
 # object so the push keeps the axis moving, 1 s label timeout, wide start-up windows. The
-# overrun limit is the shipped one: the RT loop must keep its period.
+# overrun limit is the shipped one on a PREEMPT_RT kernel: the RT loop must keep its period.
+# Without PREEMPT_RT a SCHED_FIFO thread stalls 10 ms now and then even on an idle machine, and
+# every missed period of a stall counts (docs/safety.md), so there the limit is 100 periods,
+# as in scripts/demo.sh; the check that it is never reached stays.
 label_timeout_s=1.0
+overrun_limit=10
+[[ $(cat /sys/kernel/realtime 2>/dev/null || echo 0) == 1 ]] || overrun_limit=100
 config_for() {
   sed -e "s|shm:teleassist-can0|shm:ta-netns-$tag-0|" -e "s|shm:teleassist-can1|shm:ta-netns-$tag-1|" \
     -e 's|transport: shm|transport: dds|' \
@@ -116,6 +113,7 @@ config_for() {
     -e 's|require_deadman: true|require_deadman: false|' \
     -e 's|damping_ns_per_m: 0.0|damping_ns_per_m: 70.0|' \
     -e "s|timeout_s: 0.5 |timeout_s: $label_timeout_s |" \
+    -e "s|max_consecutive_overruns: 10$|max_consecutive_overruns: $overrun_limit|" \
     -e 's|stale_sensor_cycles: 10|stale_sensor_cycles: 500|' \
     -e 's|stale_drive_cycles: 10|stale_drive_cycles: 500|' \
     -e 's|stale_cycles: 5 |stale_cycles: 500 |' \
@@ -123,7 +121,10 @@ config_for() {
     -e 's|sdo_timeout_s: 0.1|sdo_timeout_s: 2.0|' \
     -e 's|ack_timeout_s: 0.1|ack_timeout_s: 2.0|' \
     config/sliding_object_1dof.yaml >"$work/$1.yaml"
-  grep -q 'transport: dds' "$work/$1.yaml" || fail "the configuration was not derived"
+  if ! grep -q 'transport: dds' "$work/$1.yaml" ||
+    ! grep -q "max_consecutive_overruns: $overrun_limit$" "$work/$1.yaml"; then
+    fail "the configuration was not derived"
+  fi
 }
 config_for rt dds-rt
 config_for classifier dds-classifier
