@@ -524,3 +524,22 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
         reaction_delay_s: 0.1
         tremor_n: 0.5
         stiffening_per_m: 15.0
+    # --population N draws each trial's operator uniformly from these ranges (one per profile key);
+    # sources in docs/simulation.md "Operator population".
+    population:
+      stiffness_n_per_m: [150.0, 800.0]     # hand endpoint stiffness, relaxed moving .. co-contracted
+      damping_ns_per_m: [30.0, 140.0]       # intrinsic hand viscosity + tracking velocity term
+      speed_scale: [0.7, 1.4]
+      force_noise_n: [0.1, 0.6]             # signal-dependent force noise
+      reaction_delay_s: [0.05, 0.12]        # long-latency stretch response
+      tremor_n: [0.1, 0.8]                  # physiological tremor
+      tremor_hz: [8.0, 12.0]
+      drift_n: [0.2, 1.0]
+      drift_time_constant_s: [1.0, 4.0]
+      stiffening_per_m: [10.0, 40.0]
+      max_stiffness_factor: [1.5, 3.0]
+      persistence_time_s: [0.5, 2.0]
+      persistence_ratio: [2.0, 6.0]
+      visual_time_constant_s: [0.15, 0.5]   # visually guided corrections
+      max_force_n: [40.0, 80.0]
+      weight_feedforward: [0.8, 1.2]

@@ -276,3 +276,10 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
         persistence_time_s: 0.7
         persistence_ratio: 8.0
         weight_feedforward: 0.0
+    # --population N: the built-in ranges (docs/simulation.md "Operator population") except the
+    # ones this scenario's profiles set apart: no weight on the horizontal axis, the profiles'
+    # shorter, stronger push build-up against static friction.
+    population:
+      persistence_time_s: [0.3, 1.0]
+      persistence_ratio: [4.0, 10.0]
+      weight_feedforward: [0.0, 0.0]

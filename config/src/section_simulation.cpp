@@ -222,42 +222,32 @@ void write_sliding_object(YamlWriter& w, const SlidingObjectSimulationParameters
 }
 
 void load_profile(MapReader& m, OperatorProfile& p) {
-  m.get("stiffness_n_per_m", p.stiffness_n_per_m, Range::open_closed(0.0, 5000.0));
-  m.get("damping_ns_per_m", p.damping_ns_per_m, Range::closed(0.0, 500.0));
-  m.get("speed_scale", p.speed_scale, Range::closed(0.2, 5.0));
-  m.get("force_noise_n", p.force_noise_n, Range::closed(0.0, 20.0));
-  m.get("reaction_delay_s", p.reaction_delay_s, Range::closed(0.0, 0.5));
-  m.get("tremor_n", p.tremor_n, Range::closed(0.0, 20.0));
-  m.get("tremor_hz", p.tremor_hz, Range::closed(1.0, 30.0));
-  m.get("drift_n", p.drift_n, Range::closed(0.0, 20.0));
-  m.get("drift_time_constant_s", p.drift_time_constant_s, Range::open_closed(0.0, 100.0));
-  m.get("stiffening_per_m", p.stiffening_per_m, Range::closed(0.0, 1000.0));
-  m.get("max_stiffness_factor", p.max_stiffness_factor, Range::closed(1.0, 20.0));
-  m.get("persistence_time_s", p.persistence_time_s, Range::closed(0.0, 100.0));
-  m.get("persistence_ratio", p.persistence_ratio, Range::closed(0.0, 50.0));
-  m.get("visual_time_constant_s", p.visual_time_constant_s, Range::open_closed(0.0, 10.0));
-  m.get("max_force_n", p.max_force_n, Range::open_closed(0.0, 300.0));
-  m.get("weight_feedforward", p.weight_feedforward, Range::closed(0.0, 2.0));
+  for (const auto& info : kOperatorParameters) m.get(info.key, p.*info.member, info.range);
 }
 
 void write_profile(YamlWriter& w, const OperatorProfile& p) {
   w.begin(p.name);
-  w.value("stiffness_n_per_m", number(p.stiffness_n_per_m), "K, N/m, (0, 5000]");
-  w.value("damping_ns_per_m", number(p.damping_ns_per_m), "D, Ns/m, [0, 500]");
-  w.value("speed_scale", number(p.speed_scale), "motion times / this, [0.2, 5]");
-  w.value("force_noise_n", number(p.force_noise_n), "N sigma, [0, 20]");
-  w.value("reaction_delay_s", number(p.reaction_delay_s), "tau, s, [0, 0.5]");
-  w.value("tremor_n", number(p.tremor_n), "N sigma, [0, 20]");
-  w.value("tremor_hz", number(p.tremor_hz), "Hz, [1, 30]");
-  w.value("drift_n", number(p.drift_n), "N sigma, [0, 20]");
-  w.value("drift_time_constant_s", number(p.drift_time_constant_s), "s, (0, 100]");
-  w.value("stiffening_per_m", number(p.stiffening_per_m), "1/m, [0, 1000]");
-  w.value("max_stiffness_factor", number(p.max_stiffness_factor), "[1, 20]");
-  w.value("persistence_time_s", number(p.persistence_time_s), "T_p, s, [0, 100]; 0 = off");
-  w.value("persistence_ratio", number(p.persistence_ratio), "|f_p| <= ratio K_e |e|, [0, 50]");
-  w.value("visual_time_constant_s", number(p.visual_time_constant_s), "s, (0, 10]");
-  w.value("max_force_n", number(p.max_force_n), "N, (0, 300]");
-  w.value("weight_feedforward", number(p.weight_feedforward), "[0, 2]");
+  for (const auto& info : kOperatorParameters) {
+    w.value(info.key, number(p.*info.member),
+            fmt::format("{}, {}", info.note, info.range.describe()));
+  }
+  w.end();
+}
+
+// `population`: per operator parameter a [min, max] inside the parameter's range.
+void load_population(MapReader& m, OperatorPopulation& population) {
+  for (std::size_t i = 0; i < kOperatorParameters.size(); ++i) {
+    read_range(m, kOperatorParameters[i].key, population.ranges[i], kOperatorParameters[i].range);
+  }
+  m.finish();
+}
+
+void write_population(YamlWriter& w, const OperatorPopulation& population) {
+  w.begin("population", "--population N draws each trial's operator uniformly from these");
+  for (std::size_t i = 0; i < kOperatorParameters.size(); ++i) {
+    w.value(kOperatorParameters[i].key, flow_range(population.ranges[i]),
+            fmt::format("[min, max] in {}", kOperatorParameters[i].range.describe()));
+  }
   w.end();
 }
 
@@ -284,6 +274,7 @@ void load_operator(MapReader& m, OperatorParameters& o) {
     }
     profiles->finish();
   }
+  if (auto pm = m.map("population")) load_population(*pm, o.population);
   bool found = false;
   std::string names;
   for (const auto& p : o.profiles) {
@@ -346,6 +337,7 @@ void write_simulation(const Configuration& c, YamlWriter& w) {
   w.begin("profiles");
   for (const auto& p : s.operator_model.profiles) write_profile(w, p);
   w.end();
+  write_population(w, s.operator_model.population);
   w.end();
 }
 

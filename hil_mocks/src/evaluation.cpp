@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "teleassist/rt_core/safety_supervisor.hpp"
+
 namespace teleassist::hil_mocks {
 
 namespace {
@@ -387,6 +389,37 @@ std::vector<Trial> read_trials(const fs::path& dir, std::string_view option) {
     trials.push_back(std::move(t));
   }
   return trials;
+}
+
+// ---- Safety per trial (docs/evaluation.md) ----
+
+TrialSafety trial_safety(const std::vector<ipc::RecordingRow>& rows, bool finished,
+                         std::string operator_header) {
+  TrialSafety t;
+  t.operator_header = std::move(operator_header);
+  t.finished = finished;
+  auto norm = [](const ipc::RecordedVec3& v) { return std::hypot(v[0], v[1], v[2]); };
+  bool stopped = false;
+  for (const auto& r : rows) {
+    t.max_environment_force_n = std::max(t.max_environment_force_n, norm(r.environment_force_n));
+    t.max_slave_speed_m_per_s = std::max(t.max_slave_speed_m_per_s, norm(r.slave_velocity_m_per_s));
+    if (r.safe_stop && !stopped) {
+      if (t.safe_stops == 0) t.causes = rt_core::describe_causes(r.safety_causes);
+      ++t.safe_stops;
+    }
+    stopped = r.safe_stop;
+  }
+  return t;
+}
+
+std::size_t GroupSafety::finished() const noexcept {
+  return static_cast<std::size_t>(
+      std::count_if(trials.begin(), trials.end(), [](const TrialSafety& t) { return t.finished; }));
+}
+
+std::size_t GroupSafety::trials_with_safe_stop() const noexcept {
+  return static_cast<std::size_t>(std::count_if(
+      trials.begin(), trials.end(), [](const TrialSafety& t) { return t.safe_stops > 0; }));
 }
 
 }  // namespace teleassist::hil_mocks

@@ -94,6 +94,10 @@ void check_options(const LockstepOptions& o) {
     bad(fmt::format("progress interval: expected a number of seconds > 0, got {}",
                     o.progress_interval_s));
   }
+  if (o.drawn_operator && !o.operator_profile.empty()) {
+    bad("operator profile '" + o.operator_profile +
+        "': a drawn population operator and a named profile exclude each other");
+  }
   if (!(o.safe_stop_tail_s >= 0.0)) {
     bad(fmt::format("safe-stop tail: expected a number of seconds >= 0, got {}",
                     o.safe_stop_tail_s));
@@ -111,6 +115,11 @@ cfg::Configuration lockstep_configuration(const cfg::Configuration& config,
   if (options.assistance) c.control.assistance.forced = *options.assistance;
   if (options.correction) c.agreement.enabled = *options.correction;
   if (options.score) c.recognition.classifier.score = *options.score;
+  if (options.drawn_operator) {
+    // The drawn operator joins the profiles and is selected, so the plant runs it as any other.
+    c.simulation.operator_model.profiles.push_back(*options.drawn_operator);
+    c.simulation.operator_model.profile = options.drawn_operator->name;
+  }
   return c;
 }
 
@@ -331,6 +340,10 @@ TrialResult LockstepTrial::take_result() {
   s.result.simulated_s = s.simulated_s();
   s.result.wall_s = std::chrono::duration<double>(WallClock::now() - s.wall_start).count();
   s.result.counters = s.counters;
+  if (s.plant) s.result.operator_profile = s.plant->operator_profile();
+  s.result.safety =
+      trial_safety(s.result.rows, s.result.finished,
+                   s.plant ? operator_header(s.result.operator_profile) : std::string());
   if (s.options.progress) s.report(true);
   return std::move(s.result);
 }
@@ -394,6 +407,21 @@ TrialResult run_lockstep_trial(const cfg::Configuration& config, const LockstepO
   return run_one(config, options, 0, 1);
 }
 
+std::string operator_header(const cfg::OperatorProfile& profile) {
+  std::string line = "operator " + profile.name;
+  for (const auto& info : cfg::kOperatorParameters) {
+    line += fmt::format(" {}={}", info.key, profile.*info.member);
+  }
+  return line;
+}
+
+void write_trial_recording(const TrialResult& result) {
+  std::vector<std::string> header;
+  if (!result.operator_profile.name.empty())
+    header.push_back(operator_header(result.operator_profile));
+  ipc::write_recording(result.recording, result.rows, header);
+}
+
 std::string trial_file_name(std::size_t index) {
   return fmt::format("trial_{:03d}.csv", index);
 }
@@ -413,9 +441,13 @@ std::vector<TrialResult> run_trials(const cfg::Configuration& config,
   for (std::size_t i = 0; i < trials; ++i) {
     LockstepOptions o = options;
     o.seed = seed + i;
+    if (options.population_seed) {
+      o.drawn_operator = cfg::draw_operator(config.simulation.operator_model.population,
+                                            *options.population_seed, i);
+    }
     TrialResult r = run_one(config, o, i, trials);
     r.recording = out_dir / trial_file_name(i);
-    ipc::write_recording(r.recording, r.rows);
+    write_trial_recording(r);
     r.rows.clear();
     r.rows.shrink_to_fit();
     results.push_back(std::move(r));

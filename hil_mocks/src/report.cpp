@@ -277,6 +277,47 @@ std::string group_count(const std::optional<GroupResult>& g) {
   return g ? fmt::format("{}", g->trials.size()) : std::string("none");
 }
 
+// ---- Safety per trial (own block: docs/evaluation.md "Safety per trial") ----
+Json jsafety(const std::vector<GroupSafety>& groups) {
+  if (groups.empty()) return {nullptr};
+  JsonObject o;
+  for (const GroupSafety& g : groups) {
+    JsonArray trials;
+    for (const TrialSafety& t : g.trials) {
+      trials.push_back({JsonObject{{"operator", {t.operator_header}},
+                                   {"finished", {t.finished}},
+                                   {"max_environment_force_n", {t.max_environment_force_n}},
+                                   {"max_slave_speed_m_per_s", {t.max_slave_speed_m_per_s}},
+                                   {"safe_stops", {static_cast<std::size_t>(t.safe_stops)}},
+                                   {"causes", {t.causes}}}});
+    }
+    o.emplace_back(g.group, Json{JsonObject{{"trials", {g.trials.size()}},
+                                            {"finished", {g.finished()}},
+                                            {"trials_with_safe_stop", {g.trials_with_safe_stop()}},
+                                            {"per_trial", {std::move(trials)}}}});
+  }
+  return {std::move(o)};
+}
+
+std::string safety_markdown(const std::vector<GroupSafety>& groups) {
+  if (groups.empty()) return {};
+  std::string md =
+      "\n## Safety per trial\n\nThe largest contact force and slave speed of each trial and the "
+      "safe stops it reached (the supervisor's limits are the last line of defence: normal "
+      "operation never reaches them).\n\n| Group | trial | finished | max \\|f_e\\| [N] | max "
+      "\\|v_s\\| [m/s] | safe stops | causes | operator |\n|---|---|---|---|---|---|---|---|\n";
+  for (const GroupSafety& g : groups) {
+    for (std::size_t i = 0; i < g.trials.size(); ++i) {
+      const TrialSafety& t = g.trials[i];
+      md += fmt::format("| {} | {} | {} | {:.1f} | {:.3f} | {} | {} | {} |\n", g.group, i,
+                        t.finished ? "yes" : "no", t.max_environment_force_n,
+                        t.max_slave_speed_m_per_s, t.safe_stops, t.causes.empty() ? "—" : t.causes,
+                        t.operator_header);
+    }
+  }
+  return md;
+}
+
 }  // namespace
 
 std::string report_json(const EvaluationResult& r) {
@@ -302,7 +343,8 @@ std::string report_json(const EvaluationResult& r) {
             jbool(r.goals.correction_carrying_during_constrained_at_least_paper)},
            {"assisted_mfh_below_unassisted", jbool(r.goals.assisted_mfh_below_unassisted)},
            {"assisted_mfe_below_unassisted", jbool(r.goals.assisted_mfe_below_unassisted)}}}},
-      {"paper", jpaper()}}};
+      {"paper", jpaper()},
+      {"safety", jsafety(r.safety)}}};
   std::string out;
   dump(doc, out, 0);
   out += '\n';
@@ -434,6 +476,7 @@ std::string report_markdown(const EvaluationResult& r, const std::vector<std::st
           cell(m.intentions_overall.rate_pct()));
     }
   }
+  md += safety_markdown(r.safety);
   if (!plots.empty()) {
     md += "\n## Plots\n\n";
     for (const std::string& p : plots)
@@ -469,6 +512,15 @@ std::string report_summary(const EvaluationResult& r) {
   s += fmt::format("{:<32} {:>22} {:>22} {:>10} {:>10.2f}\n", "intention (OIR)",
                    intention(r.classical), intention(r.correction), "—",
                    PaperReference::kOirOverallPct);
+  return s;
+}
+
+std::string safety_summary(const EvaluationResult& r) {
+  std::string s;
+  for (const GroupSafety& g : r.safety) {
+    s += fmt::format("{}: {} of {} trials finished / {} safe stops\n", g.group, g.finished(),
+                     g.trials.size(), g.trials_with_safe_stop());
+  }
   return s;
 }
 

@@ -187,8 +187,10 @@ std::optional<std::uint8_t> task_id_from_name(std::string_view name) noexcept {
   return std::nullopt;
 }
 
-RecordingWriter::RecordingWriter(std::ostream& out) : out_(out) {
+RecordingWriter::RecordingWriter(std::ostream& out, std::span<const std::string> header_lines)
+    : out_(out) {
   out_ << "# " << kRecordingFormat << '\n';
+  for (const auto& line : header_lines) out_ << "# " << line << '\n';
   const auto& c = recording_columns();
   for (std::size_t i = 0; i < c.size(); ++i) out_ << (i == 0 ? "" : ",") << c[i];
   out_ << '\n';
@@ -261,7 +263,9 @@ std::vector<RecordingRow> read_recording(std::istream& in, const std::string& so
                               config::SourceLocation{1, 1});
   }
   const auto& columns = recording_columns();
-  if (!next()) {
+  bool more = next();
+  while (more && line.starts_with("# ")) more = next();  // header comments (RecordingWriter)
+  if (!more) {
     throw config::ConfigError(source, "", "the header row", "the end of the file",
                               config::SourceLocation{2, 1});
   }
@@ -316,12 +320,13 @@ std::vector<RecordingRow> read_recording(std::istream& in, const std::string& so
   return rows;
 }
 
-void write_recording(const std::filesystem::path& file, std::span<const RecordingRow> rows) {
+void write_recording(const std::filesystem::path& file, std::span<const RecordingRow> rows,
+                     std::span<const std::string> header_lines) {
   const std::filesystem::path tmp = file.string() + ".part";
   {
     std::ofstream out(tmp, std::ios::trunc);
     if (!out) throw std::runtime_error("cannot write " + tmp.string());
-    RecordingWriter writer(out);
+    RecordingWriter writer(out, header_lines);
     for (const auto& r : rows) writer.write(r);
     out.flush();
     if (!out) throw std::runtime_error("write failed on " + tmp.string());
@@ -336,6 +341,19 @@ std::vector<RecordingRow> read_recording(const std::filesystem::path& file) {
                               "a file that cannot be opened");
   }
   return read_recording(in, file.string());
+}
+
+std::vector<std::string> read_recording_header_lines(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) {
+    throw config::ConfigError(file.string(), "", "a readable recording file",
+                              "a file that cannot be opened");
+  }
+  std::vector<std::string> lines;
+  std::string line;
+  std::getline(in, line);  // the format line
+  while (std::getline(in, line) && line.starts_with("# ")) lines.push_back(line.substr(2));
+  return lines;
 }
 
 }  // namespace teleassist::ipc

@@ -1,5 +1,6 @@
 #include "teleassist/rt_core/admittance.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace teleassist::rt_core {
@@ -67,6 +68,19 @@ bool TranslationalAdmittance::step(const Eigen::Vector3d& force_n, const Eigen::
   return true;
 }
 
+bool TranslationalAdmittance::limit_speed(const Eigen::Vector3d& position_before,
+                                          const Eigen::Vector3d& velocity_before,
+                                          const Eigen::Vector3d& scale, double speed_before,
+                                          double max_speed, double max_rate) noexcept {
+  const double speed = scale.cwiseProduct(velocity_).norm();
+  const double bound = std::min(max_speed, speed_before + max_rate * period_s_);
+  if (!(speed > bound)) return false;
+  velocity_ *= bound / speed;
+  position_ = position_before + 0.5 * period_s_ * (velocity_before + velocity_);
+  acceleration_ = (velocity_ - velocity_before) / period_s_;
+  return true;
+}
+
 // ---------------------------------------------------------------------------------------------
 
 RotationalAdmittance::RotationalAdmittance(const config::RotationalAdmittanceParameters& p,
@@ -119,10 +133,11 @@ Eigen::Vector3d RotationalAdmittance::orientation_error() const noexcept {
 
 // ---------------------------------------------------------------------------------------------
 
-BilateralAdmittance::BilateralAdmittance(const config::AdmittanceParameters& p,
-                                         double period_s) noexcept
+BilateralAdmittance::BilateralAdmittance(const config::AdmittanceParameters& p, double period_s,
+                                         const CommandShaping& shaping) noexcept
     : nominal_mass_(p.mass_kg[0], p.mass_kg[1], p.mass_kg[2]),
       nominal_damping_(p.damping_ns_per_m[0], p.damping_ns_per_m[1], p.damping_ns_per_m[2]),
+      shaping_(shaping),
       master_(period_s),
       slave_(period_s),
       nominal_(period_s) {}
@@ -152,10 +167,30 @@ bool BilateralAdmittance::step(const Eigen::Vector3d& human_force_n,
   }
   const Eigen::Vector3d human = human_force_n - environment_force_n;
   const Eigen::Vector3d assisted = human + terms.force_n;
+  const Eigen::Vector3d master_position_before = master_.position();
+  const Eigen::Vector3d master_velocity_before = master_.velocity();
   (void)master_.step(assisted, master_mass, master_damping);
   const Eigen::Vector3d slave_before = slave_.position();
+  const Eigen::Vector3d slave_velocity_before = slave_.velocity();
   (void)slave_.step(assisted, slave_mass, slave_damping);
+  const Eigen::Vector3d nominal_position_before = nominal_.position();
+  const Eigen::Vector3d nominal_velocity_before = nominal_.velocity();
   (void)nominal_.step(human, nominal_mass_, nominal_damping_);
+  // Command shaping (docs/control.md): the commanded speeds stay below the recommended limit and
+  // grow at a bounded rate — the slave's including the assistance's velocity scaling, so an
+  // assistance switch under a hard push cannot lurch.
+  const bool master_shaped = master_.limit_speed(
+      master_position_before, master_velocity_before, Eigen::Vector3d::Ones(),
+      master_velocity_before.norm(), shaping_.max_speed_m_per_s, shaping_.max_speed_rate_m_per_s2);
+  const bool slave_shaped = slave_.limit_speed(
+      slave_before, slave_velocity_before, terms.slave_velocity_scale,
+      slave_command_velocity_.norm(), shaping_.max_speed_m_per_s, shaping_.max_speed_rate_m_per_s2);
+  if (master_shaped || slave_shaped) ++shaped_cycles_;
+  // The nominal reference is what the same operator commands without assistance, shaped alike
+  // (else the shaping itself would show up as assistance velocity in the CA criterion).
+  (void)nominal_.limit_speed(nominal_position_before, nominal_velocity_before,
+                             Eigen::Vector3d::Ones(), nominal_velocity_before.norm(),
+                             shaping_.max_speed_m_per_s, shaping_.max_speed_rate_m_per_s2);
   // ∫ ẋ_sa dt over the period, exact for the scale held over the period.
   const Eigen::Vector3d scale_minus_one = terms.slave_velocity_scale - Eigen::Vector3d::Ones();
   slave_offset_ += scale_minus_one.cwiseProduct(slave_.position() - slave_before);

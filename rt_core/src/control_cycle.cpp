@@ -9,6 +9,16 @@
 namespace teleassist::rt_core {
 namespace {
 
+// Command shaping (docs/control.md "Command shaping"): the recommended commanded speed is 60 % of
+// the supervisor's velocity limit, its growth at most 3 m/s² (3 mm/s per 1 ms cycle; a min-jerk
+// reach of the task peaks near 0.5 m/s²).
+constexpr double kRecommendedSpeedShare = 0.6;
+constexpr double kRecommendedSpeedRate_m_per_s2 = 3.0;
+
+CommandShaping recommended_shaping(const config::SafetyParameters& safety) noexcept {
+  return {kRecommendedSpeedShare * safety.max_velocity_m_per_s, kRecommendedSpeedRate_m_per_s2};
+}
+
 using classifier::Task;
 
 Vec3 to_array(const Eigen::Vector3d& v) noexcept {
@@ -124,7 +134,8 @@ ControlCycle::ControlCycle(const config::Configuration& c, const FeatureThreshol
                       c.scenario.sample_period_s()),
                Device(c.devices.slave, c.devices.gravity_m_per_s2, c.control.admittance.rotation,
                       c.scenario.sample_period_s())},
-      admittance_(c.control.admittance, c.scenario.sample_period_s()),
+      admittance_(c.control.admittance, c.scenario.sample_period_s(),
+                  recommended_shaping(c.safety)),
       blender_(c.control.assistance, c.control.admittance, c.scenario.sample_period_s()),
       agreement_(c.agreement, c.scenario.sample_period_s()),
       correction_(c.agreement, c.scenario.sample_period_s()),

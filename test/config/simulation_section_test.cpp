@@ -85,6 +85,59 @@ TEST(ConfigSimulation, ShippedFilesRoundTrip) {
   }
 }
 
+TEST(ConfigSimulation, PopulationRangesDefaultOverrideAndRoundTrip) {
+  TempDir dir;
+  const auto file = dir.write("pop.yaml",
+                              "scenario: {name: hard_drive}\n"
+                              "simulation:\n"
+                              "  scenario: hard_drive\n"
+                              "  operator:\n"
+                              "    population:\n"
+                              "      stiffness_n_per_m: [200, 400]\n"
+                              "      reaction_delay_s: [0.1, 0.1]\n");
+  const Configuration c = load_configuration(file);
+  const auto& ranges = c.simulation.operator_model.population.ranges;
+  EXPECT_EQ(ranges[0], (UniformRange{200.0, 400.0}));    // stiffness_n_per_m
+  EXPECT_EQ(ranges[4], (UniformRange{0.1, 0.1}));        // reaction_delay_s
+  EXPECT_EQ(ranges[1], default_population_ranges()[1]);  // not listed: the built-in range
+  EXPECT_EQ(load_configuration_from_string(to_yaml(c), dir.path() / "again.yaml"), c);
+}
+
+TEST(ConfigSimulation, BuiltInPopulationRangesLieInsideEveryParametersRange) {
+  const OperatorRanges ranges = default_population_ranges();
+  for (std::size_t i = 0; i < kOperatorParameters.size(); ++i) {
+    SCOPED_TRACE(kOperatorParameters[i].key);
+    EXPECT_TRUE(kOperatorParameters[i].range.contains(ranges[i].min));
+    EXPECT_TRUE(kOperatorParameters[i].range.contains(ranges[i].max));
+    EXPECT_LT(ranges[i].min, ranges[i].max);
+  }
+}
+
+TEST(ConfigSimulation, DrawnOperatorsAreDeterministicPerSeedAndIndexAndInsideTheRanges) {
+  const OperatorPopulation population;
+  const OperatorProfile a = draw_operator(population, 7, 3);
+  EXPECT_EQ(a.name, "population-3");
+  EXPECT_EQ(draw_operator(population, 7, 3), a);
+  EXPECT_NE(draw_operator(population, 7, 4).stiffness_n_per_m, a.stiffness_n_per_m);
+  EXPECT_NE(draw_operator(population, 8, 3).stiffness_n_per_m, a.stiffness_n_per_m);
+  // Spread: 200 operators cover the lower and the upper fifth of every range.
+  for (std::size_t i = 0; i < kOperatorParameters.size(); ++i) {
+    SCOPED_TRACE(kOperatorParameters[i].key);
+    const UniformRange& r = population.ranges[i];
+    bool low = false;
+    bool high = false;
+    for (std::size_t k = 0; k < 200; ++k) {
+      const double v = draw_operator(population, 11, k).*kOperatorParameters[i].member;
+      ASSERT_GE(v, r.min);
+      ASSERT_LE(v, r.max);
+      low = low || v < r.min + 0.2 * (r.max - r.min);
+      high = high || v > r.max - 0.2 * (r.max - r.min);
+    }
+    EXPECT_TRUE(low);
+    EXPECT_TRUE(high);
+  }
+}
+
 struct BadSimulation {
   const char* yaml;      // the simulation section's body (after "scenario: hard_drive")
   const char* expected;  // "<key path>: expected ..." part of the message
@@ -129,6 +182,23 @@ INSTANTIATE_TEST_SUITE_P(Profiles, ConfigSimulationErrors,
                                            TA_PROFILE("max_force_n", "301", "(0, 300]"),
                                            TA_PROFILE("weight_feedforward", "3", "[0, 2]")));
 #undef TA_PROFILE
+
+INSTANTIATE_TEST_SUITE_P(
+    Population, ConfigSimulationErrors,
+    ::testing::Values(
+        BadSimulation{"  operator: {population: {stiffness_n_per_m: [0, 800]}}\n",
+                      "simulation.operator.population.stiffness_n_per_m[0]: expected a number "
+                      "in (0, 5000], got 0"},
+        BadSimulation{"  operator: {population: {reaction_delay_s: [0.05, 0.6]}}\n",
+                      "simulation.operator.population.reaction_delay_s[1]: expected a number in "
+                      "[0, 0.5], got 0.6"},
+        BadSimulation{"  operator: {population: {damping_ns_per_m: [100, 50]}}\n",
+                      "simulation.operator.population.damping_ns_per_m: expected [min, max] with "
+                      "min <= max, got [100, 50]"},
+        BadSimulation{"  operator: {population: {tremor_hz: 10}}\n",
+                      "simulation.operator.population.tremor_hz: expected a sequence"},
+        BadSimulation{"  operator: {population: {stiffness: [1, 2]}}\n",
+                      "simulation.operator.population.stiffness: expected one of the keys"}));
 
 INSTANTIATE_TEST_SUITE_P(
     Every, ConfigSimulationErrors,

@@ -73,6 +73,45 @@ TEST_F(EvalCli, RunsTheThreeGroupsOnTheSameSeedsAndWritesTheReport) {
   EXPECT_THAT(r.err, HasSubstr("[6/6]"));
 }
 
+// --population N: N trials per group, trial i with operator i of the population in every group;
+// the operator in each recording's header and in report.json, one summary line per group.
+TEST_F(EvalCli, PopulationGivesEveryGroupTheSameDrawnOperatorsAndASafetySummary) {
+  const Result r = run("--config " + shipped("sliding_object_1dof.yaml") + " --models " +
+                       shipped("models/sliding_object_1dof.yaml") +
+                       " --population 2 --population-seed 41 --seed 3 --jobs 2 --max-duration 4 "
+                       "--no-plots --out " +
+                       (dir_ / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const YAML::Node report = YAML::LoadFile((dir_ / "out" / "report.json").string());
+  EXPECT_EQ(report["trials"].as<int>(), 2);
+  for (const char* trial : {"trial_000.csv", "trial_001.csv"}) {
+    const auto classical =
+        ipc::read_recording_header_lines(dir_ / "out" / "recordings" / "classical" / trial);
+    ASSERT_EQ(classical.size(), 1U) << trial;
+    EXPECT_THAT(classical[0], ::testing::StartsWith("operator population-"));
+    for (const char* group : {"correction", "unassisted"}) {
+      EXPECT_EQ(ipc::read_recording_header_lines(dir_ / "out" / "recordings" / group / trial),
+                classical)
+          << group << " " << trial;
+    }
+  }
+  for (const char* group : {"classical", "correction", "unassisted"}) {
+    SCOPED_TRACE(group);
+    const YAML::Node g = report["safety"][group];
+    ASSERT_TRUE(g.IsMap());
+    EXPECT_EQ(g["trials"].as<int>(), 2);
+    ASSERT_EQ(g["per_trial"].size(), 2U);
+    EXPECT_THAT(g["per_trial"][1]["operator"].as<std::string>(),
+                ::testing::StartsWith("operator population-1 "));
+    EXPECT_GE(g["per_trial"][0]["max_environment_force_n"].as<double>(), 0.0);
+    EXPECT_GT(g["per_trial"][0]["max_slave_speed_m_per_s"].as<double>(), 0.0);
+    // 4 s capped trials do not finish; none of these reached a stop.
+    EXPECT_THAT(r.out, HasSubstr(std::string(group) + ": 0 of 2 trials finished / " +
+                                 g["trials_with_safe_stop"].as<std::string>() + " safe stops"));
+  }
+  EXPECT_THAT(test::slurp(dir_ / "out" / "report.md"), HasSubstr("## Safety per trial"));
+}
+
 TEST_F(EvalCli, BadInputExitsTwoNamingTheProblem) {
   const std::string models = shipped("models/sliding_object_1dof.yaml");
   // A configuration without a simulation section cannot be simulated: drop the section (its
@@ -109,6 +148,16 @@ TEST_F(EvalCli, BadInputExitsTwoNamingTheProblem) {
       {"--models " + models + " --out " + (dir_ / "o").string(), "--config is required"},
       {"--config " + shipped("sliding_object_1dof.yaml") + " --out " + (dir_ / "o").string(),
        "--models is required"},
+      {line("--population 2"), "--trials excludes --population"},
+      {"--config " + shipped("sliding_object_1dof.yaml") + " --models " + models +
+           " --population 2 --operator firm --out " + (dir_ / "o").string(),
+       "--operator excludes --population"},
+      {"--config " + shipped("sliding_object_1dof.yaml") + " --models " + models +
+           " --population 0 --out " + (dir_ / "o").string(),
+       "--population: Value 0 not in range"},
+      {"--config " + shipped("sliding_object_1dof.yaml") + " --models " + models +
+           " --population-seed 4 --out " + (dir_ / "o").string(),
+       "--population-seed: expected --population N with it"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.args);

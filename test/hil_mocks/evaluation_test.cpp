@@ -408,3 +408,38 @@ TEST_F(ReadTrials, MalformedRecordingNamesFileAndLine) {
 
 }  // namespace
 }  // namespace teleassist::hil_mocks
+
+namespace teleassist::hil_mocks {
+namespace {
+
+// Safety per trial (docs/evaluation.md): the largest |f_e| and |ẋ_s|, every rising edge of
+// safe_stop counted, the causes of the first stop named.
+TEST(TrialSafety, TakesTheMaximaCountsTheStopsAndNamesTheFirstCauses) {
+  std::vector<ipc::RecordingRow> rows(6);
+  rows[1].environment_force_n = {3.0, 4.0, 0.0};     // |f_e| = 5
+  rows[2].slave_velocity_m_per_s = {0.0, 0.6, 0.8};  // |ẋ_s| = 1
+  rows[3].safe_stop = true;
+  rows[3].safety_causes = (1U << 2) | (1U << 3);  // environment_force | velocity
+  rows[4].safe_stop = true;                       // the same stop
+  rows[4].safety_causes = 1U << 12;
+  rows[5].safe_stop = false;
+  std::vector<ipc::RecordingRow> again = rows;
+  again.push_back(rows[4]);  // a second stop
+  const TrialSafety t = trial_safety(rows, false, "operator x");
+  EXPECT_DOUBLE_EQ(t.max_environment_force_n, 5.0);
+  EXPECT_DOUBLE_EQ(t.max_slave_speed_m_per_s, 1.0);
+  EXPECT_EQ(t.safe_stops, 1U);
+  EXPECT_EQ(t.causes, "environment_force|velocity");
+  EXPECT_EQ(t.operator_header, "operator x");
+  EXPECT_FALSE(t.finished);
+  EXPECT_EQ(trial_safety(again, false, "").safe_stops, 2U);
+  const TrialSafety clean = trial_safety(std::vector<ipc::RecordingRow>(3), true, "");
+  EXPECT_EQ(clean.safe_stops, 0U);
+  EXPECT_TRUE(clean.causes.empty());
+  const GroupSafety g{"correction", {t, clean}};
+  EXPECT_EQ(g.finished(), 1U);
+  EXPECT_EQ(g.trials_with_safe_stop(), 1U);
+}
+
+}  // namespace
+}  // namespace teleassist::hil_mocks

@@ -256,6 +256,36 @@ TEST(LockstepTrial, RunTrialsWritesOneReadableRecordingPerSeed) {
                std::invalid_argument);
 }
 
+// --population: trial i runs operator i of the population (the same operator for the same
+// population seed and index, whatever the trial seed), named in its recording's header.
+TEST(LockstepTrial, PopulationTrialsRunTheDrawnOperatorAndNameItInTheRecording) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("teleassist_lockstep_population_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const auto c = shipped("sliding_object_1dof.yaml");
+  LockstepOptions o = sliding_options(0, 2.0);
+  o.population_seed = 77;
+  const auto results = run_trials(c, o, 2, 5, dir);
+  ASSERT_EQ(results.size(), 2U);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const config::OperatorProfile drawn =
+        config::draw_operator(c.simulation.operator_model.population, 77, i);
+    EXPECT_EQ(results[i].operator_profile, drawn);
+    const auto header = ipc::read_recording_header_lines(results[i].recording);
+    ASSERT_EQ(header.size(), 1U);
+    EXPECT_EQ(header[0], operator_header(drawn));
+    EXPECT_THAT(header[0], ::testing::StartsWith("operator population-" + std::to_string(i) +
+                                                 " stiffness_n_per_m="));
+    EXPECT_EQ(results[i].safety.operator_header, header[0]);
+  }
+  EXPECT_NE(results[0].operator_profile.stiffness_n_per_m,
+            results[1].operator_profile.stiffness_n_per_m);
+  // A named-profile run records the profile it ran.
+  const auto named = run_lockstep_trial(c, sliding_options(5, 1.0));
+  EXPECT_EQ(named.operator_profile.name, "nominal");
+  fs::remove_all(dir);
+}
+
 TEST(LockstepTrial, BadOptionsAreNamed) {
   const auto c = shipped("sliding_object_1dof.yaml");
   const auto message = [&](const LockstepOptions& o) -> std::string {
@@ -272,6 +302,11 @@ TEST(LockstepTrial, BadOptionsAreNamed) {
   o = {};
   o.operator_profile = "sleepy";
   EXPECT_THAT(message(o), HasSubstr("'sleepy'"));
+  o = {};
+  o.operator_profile = "firm";
+  o.drawn_operator = config::draw_operator(c.simulation.operator_model.population, 1, 0);
+  EXPECT_THAT(message(o), HasSubstr("a drawn population operator and a named profile exclude "
+                                    "each other"));
   // The 1-DOF models (M = 256: 4 signals × 2 bits) against 8 subranges (4 × 3 bits, M = 4096).
   auto wide = c;
   wide.recognition.features.subranges = 8;

@@ -46,7 +46,7 @@ TEST_F(SimulateCli, WritesOneReadableRecordingPerTrialAndASummary) {
   ASSERT_EQ(lines.size(), 4U) << r.out;
   EXPECT_EQ(lines[0],
             "trial,seed,file,finished,simulated_s,wall_s,labels_accepted,labels_rejected,events,"
-            "safe_stops,first_cause");
+            "safe_stops,first_cause,max_environment_force_n,max_slave_speed_m_per_s,operator");
   EXPECT_THAT(lines[1], ::testing::StartsWith("0,9,trial_000.csv,no,2.000,"));
   EXPECT_THAT(lines[2], ::testing::StartsWith("1,10,trial_001.csv,no,2.000,"));
   EXPECT_THAT(lines[3], HasSubstr("# 2 trials (0 finished), 4.0 s simulated"));
@@ -70,9 +70,20 @@ TEST_F(SimulateCli, BadOptionValuesExitTwoNamingTheOption) {
       {line("", "2", "9", "-1"), "--max-duration: expected a number of seconds in (0, 1e6]"},
       {line("", "2", "9", "0"), "--max-duration: expected a number of seconds in (0, 1e6]"},
       {line("--operator sleepy"), "operator profile 'sleepy'"},
+      {line("--population 2"), "--trials excludes --population"},
+      {"--config " + config() + " --population 2 --operator firm --seed 1 --out " +
+           (dir_ / "o").string(),
+       "--operator excludes --population"},
+      {"--config " + config() + " --population 0 --seed 1 --out " + (dir_ / "o").string(),
+       "--population: Value 0 not in range"},
+      {"--config " + config() + " --population 1 --population-seed x --seed 1 --out " +
+           (dir_ / "o").string(),
+       "--population-seed: expected a whole number in [0, 2^64), got 'x'"},
+      {line("--population-seed 3"), "--population-seed: expected --population N with it"},
       {line("--models " + (dir_ / "missing.yaml").string()), "missing.yaml"},
       {"--trials 1 --seed 1 --out " + (dir_ / "o").string(), "--config is required"},
-      {"--config " + config() + " --seed 1 --out " + (dir_ / "o").string(), "--trials is required"},
+      {"--config " + config() + " --seed 1 --out " + (dir_ / "o").string(),
+       "--trials is required (or --population N)"},
       {"--config " + config() + " --trials 1 --out " + (dir_ / "o").string(), "--seed is required"},
       {"--config " + config() + " --trials 1 --seed 1", "--out is required"},
       {"--config " + (dir_ / "nope.yaml").string() + " --trials 1 --seed 1 --out " +
@@ -88,11 +99,31 @@ TEST_F(SimulateCli, BadOptionValuesExitTwoNamingTheOption) {
   EXPECT_FALSE(fs::exists(dir_ / "out" / "trial_000.csv"));
 }
 
+// --population N: N trials, trial i with operator i of the population, in the summary and in
+// each recording's header.
+TEST_F(SimulateCli, PopulationRunsOneDrawnOperatorPerTrial) {
+  const Result r = run("--config " + config() +
+                       " --population 2 --population-seed 5 --seed 9 --max-duration 1 --out " +
+                       (dir_ / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = test::lines_of(r.out);
+  ASSERT_EQ(lines.size(), 4U) << r.out;
+  EXPECT_THAT(
+      lines[0],
+      ::testing::EndsWith(",first_cause,max_environment_force_n,max_slave_speed_m_per_s,operator"));
+  EXPECT_THAT(lines[1], ::testing::EndsWith(",population-0"));
+  EXPECT_THAT(lines[2], ::testing::EndsWith(",population-1"));
+  const auto header = ipc::read_recording_header_lines(dir_ / "out" / "trial_001.csv");
+  ASSERT_EQ(header.size(), 1U);
+  EXPECT_THAT(header[0], ::testing::StartsWith("operator population-1 stiffness_n_per_m="));
+}
+
 TEST_F(SimulateCli, HelpNamesEveryOption) {
   const Result r = run("--help");
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* option : {"--config", "--trials", "--seed", "--assistance", "--correction",
-                             "--models", "--operator", "--max-duration", "--out"}) {
+  for (const char* option :
+       {"--config", "--trials", "--seed", "--assistance", "--correction", "--models", "--operator",
+        "--max-duration", "--population", "--population-seed", "--out"}) {
     EXPECT_THAT(r.out, HasSubstr(option));
   }
 }

@@ -178,6 +178,23 @@ TEST(Recording, WriteRecordingWritesTheWholeFileOrNamesIt) {
   std::filesystem::remove_all(dir);
 }
 
+// Header comment lines (the trial's operator) sit between the format line and the header row;
+// the reader skips them and read_recording_header_lines returns them.
+TEST(Recording, HeaderLinesAreWrittenSkippedAndReadBack) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("teleassist_recording_header_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::vector<RecordingRow> rows = {sample_row()};
+  const std::vector<std::string> header = {"operator population-3 stiffness_n_per_m=412.5",
+                                           "second line"};
+  write_recording(dir / "trial.csv", rows, header);
+  EXPECT_EQ(read_recording(dir / "trial.csv"), rows);
+  EXPECT_EQ(read_recording_header_lines(dir / "trial.csv"), header);
+  write_recording(dir / "plain.csv", rows);
+  EXPECT_TRUE(read_recording_header_lines(dir / "plain.csv").empty());
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Recording, MissingFileIsNamed) {
   try {
     (void)read_recording(std::filesystem::path("/nonexistent/run.csv"));

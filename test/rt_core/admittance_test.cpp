@@ -267,10 +267,57 @@ TEST(AdmittanceBilateral, SlaveVelocityAssistanceAndNominalReference) {
   EXPECT_EQ(b.master().position(), before);
 }
 
+// Command shaping (docs/control.md): the commanded speeds of master and slave (with ẋ_sa) stay
+// at or below max_speed and grow by at most max_rate·h per step — also when CA's ×1.5 velocity
+// scaling switches in at once under a push — while braking is never held back.
+TEST(AdmittanceBilateral, ShapingBoundsTheCommandedSpeedAndItsGrowthButNotBraking) {
+  // Unshaped (the default), a 140 N push drives the commanded speed past the supervisor's 1 m/s.
+  BilateralAdmittance unshaped(config::AdmittanceParameters{}, kH);
+  unshaped.reset(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  for (int k = 0; k < 500; ++k) {
+    ASSERT_TRUE(unshaped.step(Eigen::Vector3d(140.0, 0, 0), Eigen::Vector3d::Zero(), {}));
+  }
+  EXPECT_GT(unshaped.slave_command_velocity().norm(), 1.0);
+  EXPECT_EQ(unshaped.shaped_cycles(), 0U);
+
+  BilateralAdmittance b(config::AdmittanceParameters{}, kH, CommandShaping{0.6, 3.0});
+  b.reset(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  AssistanceTerms t;
+  const Eigen::Vector3d push(140.0, 0.0, 0.0);  // unshaped: 2 m/s terminal, 11.7 m/s² at first
+  double master_before = 0.0;
+  double slave_before = 0.0;
+  const auto check_step = [&](const Eigen::Vector3d& f) {
+    ASSERT_TRUE(b.step(f, Eigen::Vector3d::Zero(), t));
+    const double master = b.master().velocity().norm();
+    const double slave = b.slave_command_velocity().norm();
+    EXPECT_LE(master, 0.6 + 1e-12);
+    EXPECT_LE(slave, 0.6 + 1e-12);
+    EXPECT_LE(master - master_before, 3.0 * kH + 1e-12);
+    EXPECT_LE(slave - slave_before, 3.0 * kH + 1e-12);
+    master_before = master;
+    slave_before = slave;
+  };
+  for (int k = 0; k < 100; ++k) check_step(Eigen::Vector3d(10.0, 0.0, 0.0));  // gentle: 0.14 m/s
+  EXPECT_EQ(b.shaped_cycles(), 0U);  // a gentle push is not touched
+  // CA switches in at once: the commanded slave speed would jump by half.
+  t.slave_velocity_scale.setConstant(1.5);
+  check_step(Eigen::Vector3d(10.0, 0.0, 0.0));
+  EXPECT_GT(b.shaped_cycles(), 0U);
+  for (int k = 0; k < 1000; ++k) check_step(push);
+  EXPECT_NEAR(b.slave_command_velocity().x(), 0.6, 1e-9);
+  // The slave position follows the shaped velocity (the command stays consistent).
+  const Eigen::Vector3d x0 = b.slave_command_position();
+  check_step(push);
+  EXPECT_NEAR((b.slave_command_position() - x0).x(), 0.6 * kH, 1e-9);
+  // Braking: a hard pull stops the slave faster than max_rate would let it speed up.
+  ASSERT_TRUE(b.step(-push, Eigen::Vector3d::Zero(), t));
+  EXPECT_LT(b.master().velocity().norm(), 0.6 - 3.0 * kH);
+}
+
 TEST(AdmittanceRealTime, EveryStepIsAllocationFree) {
   TranslationalAdmittance a(kH);
   RotationalAdmittance r(thms_rotation(), kH);
-  BilateralAdmittance b(config::AdmittanceParameters{}, kH);
+  BilateralAdmittance b(config::AdmittanceParameters{}, kH, CommandShaping{0.6, 3.0});
   AssistanceTerms t;
   t.slave_velocity_scale.setConstant(1.5);
   Eigen::internal::set_is_malloc_allowed(false);
@@ -283,6 +330,7 @@ TEST(AdmittanceRealTime, EveryStepIsAllocationFree) {
                    Eigen::Vector3d::Constant(70.0));
       (void)r.step(Eigen::Vector3d(0.1, 0.0, 0.0));
       (void)b.step(Eigen::Vector3d::Constant(1.0), Eigen::Vector3d::Zero(), t);
+      (void)b.step(Eigen::Vector3d::Constant(300.0), Eigen::Vector3d::Zero(), t);  // shaped
       (void)b.assistance_velocity();
       (void)b.slave_command_position();
       (void)b.slave_assistance_velocity();

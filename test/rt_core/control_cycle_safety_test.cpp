@@ -3,6 +3,7 @@
 // after the cause is gone, and no jump at the joint targets on recovery (docs/cycle.md).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "control_cycle_test_support.hpp"
@@ -142,6 +143,41 @@ TEST_P(ControlCycleSafety, StopsRampsHoldsAndRecoversWithoutAJump) {
 
 INSTANTIATE_TEST_SUITE_P(Triggers, ControlCycleSafety, ::testing::ValuesIn(kTriggers),
                          [](const ::testing::TestParamInfo<Trigger>& p) { return p.param.name; });
+
+// Command shaping (docs/control.md) keeps a hard push below the supervisor's velocity limit (the
+// same push through an unshaped admittance passes 1 m/s: AdmittanceBilateral.Shaping…), and a
+// real fault, a drive reporting a runaway velocity, still stops the robot with the shaping on.
+TEST(ControlCycleSafetyDirect, ShapingKeepsAHardPushRunningButDoesNotMaskARunawayDrive) {
+  const config::Configuration shaped = test_support::hard_drive_config();
+  {
+    TrivialPlant plant(shaped);
+    ControlCycle cycle(shaped);
+    plant.run(cycle, 5);
+    plant.human_force = {0.0, 140.0, 0.0};  // below max_human_force_n (150 N)
+    double fastest = 0.0;
+    for (int k = 0; k < 500; ++k) {
+      (void)plant.cycle(cycle);
+      ASSERT_EQ(plant.out.safety_state, SafetyState::running) << "cycle " << k;
+      for (std::size_t d = 0; d < 2; ++d) {
+        fastest = std::max(fastest, vec(plant.out.devices[d].desired_velocity_m_per_s).norm());
+      }
+    }
+    // The recommended limit: 60 % of safety.max_velocity_m_per_s.
+    EXPECT_LE(fastest, 0.6 * shaped.safety.max_velocity_m_per_s + 1e-9);
+    EXPECT_GT(fastest, 0.5 * shaped.safety.max_velocity_m_per_s);
+  }
+
+  // A runaway slave drive (its TPDO reports 5 rad/s on joint 1): the measured velocity trips the
+  // supervisor although every command is shaped.
+  TrivialPlant plant(shaped);
+  ControlCycle cycle(shaped);
+  plant.run(cycle, 5);
+  plant.fill();
+  plant.in.devices[kSlaveDevice].drives[0].velocity = 5.0;
+  cycle.step(plant.in, plant.out);
+  EXPECT_NE(plant.out.safety_state, SafetyState::running);
+  EXPECT_EQ(plant.out.first_cause, SafetyCause::velocity);
+}
 
 // Non-finite IK output is caught by check_joint_targets: stop at once, targets not sent.
 TEST(ControlCycleSafetyDirect, NonFiniteForceStopsWithoutSendingNewTargets) {

@@ -45,6 +45,8 @@ struct EvalArgs {
   std::string out;
   std::string score;
   std::string operator_profile;
+  std::size_t population = 0;  // --population N: N trials per group, operator i drawn
+  std::optional<std::uint64_t> population_seed;
   unsigned jobs = 0;
   double max_duration_s = 600.0;
   bool no_plots = false;
@@ -81,18 +83,25 @@ int run_eval(const EvalArgs& a) {
           fmt::format("--score: expected per_symbol or raw, got '{}'", a.score));
     }
   }
+  if (a.population_seed && a.population == 0) {
+    throw std::invalid_argument("--population-seed: expected --population N with it");
+  }
+  const std::size_t trials = a.population > 0 ? a.population : a.trials;
+  const std::uint64_t population_seed = a.population_seed.value_or(a.seed);
   std::vector<Group> groups;
   groups.push_back({"classical", false, std::nullopt, {}});
   groups.push_back({"correction", true, std::nullopt, {}});
   groups.push_back({"unassisted", false, config::ForcedAssistance::none, {}});
   for (auto& g : groups) {
-    g.trials.resize(a.trials);
+    g.trials.resize(trials);
     fs::create_directories(fs::path(a.out) / "recordings" / g.name);
   }
 
   // Trials are independent (each has its own in-process buses, plant and classifier): a pool of
   // `jobs` threads takes them in order; the results do not depend on the pool size.
-  const std::size_t total = groups.size() * a.trials;
+  const std::size_t total = groups.size() * trials;
+  std::vector<std::vector<hil_mocks::TrialSafety>> safety(
+      groups.size(), std::vector<hil_mocks::TrialSafety>(trials));
   const unsigned jobs =
       std::max(1U, std::min<unsigned>(a.jobs > 0 ? a.jobs : std::thread::hardware_concurrency(),
                                       static_cast<unsigned>(total)));
@@ -104,8 +113,8 @@ int run_eval(const EvalArgs& a) {
   const bool tty = ::isatty(STDERR_FILENO) == 1;
   auto worker = [&] {
     for (std::size_t job = next++; job < total; job = next++) {
-      Group& g = groups[job / a.trials];
-      const std::size_t i = job % a.trials;
+      Group& g = groups[job / trials];
+      const std::size_t i = job % trials;
       try {
         hil_mocks::LockstepOptions o;
         o.seed = a.seed + i;
@@ -114,11 +123,18 @@ int run_eval(const EvalArgs& a) {
         o.models = &models;
         o.score = score;
         o.operator_profile = a.operator_profile;
+        if (a.population > 0) {
+          // Operator i of the population, the same in every group.
+          o.drawn_operator = config::draw_operator(config.simulation.operator_model.population,
+                                                   population_seed, i);
+        }
         o.max_duration_s = a.max_duration_s;
         hil_mocks::TrialResult r = hil_mocks::run_lockstep_trial(config, o);
         const fs::path file =
             fs::path(a.out) / "recordings" / g.name / hil_mocks::trial_file_name(i);
-        ipc::write_recording(file, r.rows);
+        r.recording = file;
+        hil_mocks::write_trial_recording(r);
+        safety[job / trials][i] = r.safety;
         const std::lock_guard<std::mutex> lock(report_mutex);
         const std::size_t k = ++done;
         const double elapsed =
@@ -154,12 +170,15 @@ int run_eval(const EvalArgs& a) {
   input.correction = std::move(groups[1].trials);
   input.assisted = input.correction;  // the assisted runs are the system as deployed
   input.unassisted = std::move(groups[2].trials);
-  const hil_mocks::EvaluationResult result = hil_mocks::evaluate(input, a.options);
+  hil_mocks::EvaluationResult result = hil_mocks::evaluate(input, a.options);
+  for (std::size_t k = 0; k < groups.size(); ++k) {
+    result.safety.push_back({groups[k].name, std::move(safety[k])});
+  }
   hil_mocks::ReportOptions options;
   options.plots = !a.no_plots;
   options.timeline = input.correction.front().rows;
   options.timeline_name = fs::path(input.correction.front().name).filename().string();
-  std::cout << hil_mocks::report_summary(result);
+  std::cout << hil_mocks::report_summary(result) << hil_mocks::safety_summary(result);
   const hil_mocks::ReportFiles files = hil_mocks::write_report(result, a.out, options);
   std::cout << "wrote " << files.json.string() << ", " << files.markdown.string();
   for (const auto& p : files.plots) std::cout << ", " << p.string();
@@ -177,16 +196,25 @@ void add_eval_command(CLI::App& app, std::function<int()>& run) {
       "trials, then report.json, report.md and PNG plots (AGR §3.2)");
   cmd->add_option("--config", args->config, "configuration with a simulation section")->required();
   cmd->add_option("--models", args->models, "model file (teleassist-models/1)")->required();
-  cmd->add_option("--trials", args->trials, "trials per group")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{10000}))
-      ->capture_default_str();
+  auto* trials = cmd->add_option("--trials", args->trials, "trials per group")
+                     ->check(CLI::Range(std::size_t{1}, std::size_t{10000}))
+                     ->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of the first trial (trial i uses seed + i)")
       ->capture_default_str();
   cmd->add_option("--out", args->out, "output directory (created if needed)")->required();
   cmd->add_option("--score", args->score,
                   "per_symbol or raw (default: recognition.classifier.score of the config)");
-  cmd->add_option("--operator", args->operator_profile,
-                  "operator profile of simulation.operator.profiles (default: as configured)");
+  auto* profile =
+      cmd->add_option("--operator", args->operator_profile,
+                      "operator profile of simulation.operator.profiles (default: as configured)");
+  cmd->add_option("--population", args->population,
+                  "N trials per group, trial i with operator i drawn from "
+                  "simulation.operator.population (instead of --trials and --operator)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{10000}))
+      ->excludes(trials)
+      ->excludes(profile);
+  cmd->add_option("--population-seed", args->population_seed,
+                  "seed of the population draw (default: --seed)");
   cmd->add_option("--jobs", args->jobs, "trials run in parallel (0 = one per CPU)")
       ->capture_default_str();
   cmd->add_option("--max-duration", args->max_duration_s, "cap on simulated seconds per trial")

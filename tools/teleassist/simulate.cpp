@@ -28,6 +28,8 @@ struct SimulateArgs {
   std::string correction;  // empty = as configured
   std::string models;      // empty = recognition.classifier.models of the configuration
   std::string operator_profile;
+  std::size_t population = 0;   // --population N: N trials, operator i drawn from the population
+  std::string population_seed;  // empty = --seed
   double max_duration_s = 600.0;
   std::string out;
 };
@@ -45,12 +47,12 @@ config::ForcedAssistance parse_assistance(const std::string& text) {
 }
 
 // CLI11 would wrap "-1" into 2^64 − 1 for an unsigned option: parse it here, digits only.
-std::uint64_t parse_seed(const std::string& text) {
+std::uint64_t parse_seed(const std::string& text, const std::string& option = "--seed") {
   std::uint64_t v = 0;
   const char* end = text.data() + text.size();
   const auto r = std::from_chars(text.data(), end, v);
   if (text.empty() || r.ec != std::errc{} || r.ptr != end) {
-    bad_argument("--seed", "a whole number in [0, 2^64)", text);
+    bad_argument(option, "a whole number in [0, 2^64)", text);
   }
   return v;
 }
@@ -64,7 +66,17 @@ std::optional<bool> parse_correction(const std::string& text) {
 
 int run_simulate(const SimulateArgs& a) {
   const std::uint64_t seed = parse_seed(a.seed);
+  if (a.trials == 0 && a.population == 0) {
+    throw std::invalid_argument("--trials is required (or --population N)");
+  }
   hil_mocks::LockstepOptions options;
+  if (a.population > 0) {
+    options.population_seed =
+        a.population_seed.empty() ? seed : parse_seed(a.population_seed, "--population-seed");
+  } else if (!a.population_seed.empty()) {
+    bad_argument("--population-seed", "--population N with it", a.population_seed);
+  }
+  const std::size_t trials = a.population > 0 ? a.population : a.trials;
   options.assistance = parse_assistance(a.assistance);
   options.correction = parse_correction(a.correction);
   if (!(a.max_duration_s > 0.0 && a.max_duration_s <= 1e6)) {
@@ -103,7 +115,7 @@ int run_simulate(const SimulateArgs& a) {
 
   std::vector<hil_mocks::TrialResult> results;
   try {
-    results = hil_mocks::run_trials(cfg, options, a.trials, seed, a.out);
+    results = hil_mocks::run_trials(cfg, options, trials, seed, a.out);
   } catch (const std::invalid_argument& e) {
     // What the runner rejects is this command's input (models, operator profile, options).
     throw std::invalid_argument(fmt::format("{} (config {})", e.what(), a.config));
@@ -113,8 +125,9 @@ int run_simulate(const SimulateArgs& a) {
   double wall = 0.0;
   std::size_t finished = 0;
   hil_mocks::TrialCounters total;
-  std::cout << "trial,seed,file,finished,simulated_s,wall_s,labels_accepted,labels_rejected,"
-               "events,safe_stops,first_cause\n";
+  std::cout
+      << "trial,seed,file,finished,simulated_s,wall_s,labels_accepted,labels_rejected,"
+         "events,safe_stops,first_cause,max_environment_force_n,max_slave_speed_m_per_s,operator\n";
   for (std::size_t i = 0; i < results.size(); ++i) {
     const auto& r = results[i];
     const auto& k = r.counters;
@@ -126,12 +139,14 @@ int run_simulate(const SimulateArgs& a) {
     total.events += k.events;
     total.safe_stops += k.safe_stops;
     std::cout << fmt::format(
-        "{},{},{},{},{:.3f},{:.3f},{},{},{},{},{}\n", i, r.seed, r.recording.filename().string(),
-        r.finished ? "yes" : "no", r.simulated_s, r.wall_s, k.labels_accepted, k.labels_rejected,
-        k.events, k.safe_stops,
+        "{},{},{},{},{:.3f},{:.3f},{},{},{},{},{},{:.1f},{:.3f},{}\n", i, r.seed,
+        r.recording.filename().string(), r.finished ? "yes" : "no", r.simulated_s, r.wall_s,
+        k.labels_accepted, k.labels_rejected, k.events, k.safe_stops,
         k.safe_stops > 0
             ? std::string(rt_core::to_string(static_cast<rt_core::SafetyCause>(k.first_cause)))
-            : std::string("none"));
+            : std::string("none"),
+        r.safety.max_environment_force_n, r.safety.max_slave_speed_m_per_s,
+        r.operator_profile.name.empty() ? std::string("none") : r.operator_profile.name);
   }
   std::cout << fmt::format(
       "# {} trials ({} finished), {:.1f} s simulated in {:.1f} s wall: {:.1f}x real time; "
@@ -150,9 +165,8 @@ void add_simulate_command(CLI::App& app, std::function<int()>& run) {
       "Lock-step simulation: N seeded trials of controller, simulated CAN nodes, plant and "
       "classifier in one process, one recording CSV per trial");
   s->add_option("--config", args->config, "configuration file (YAML)")->required();
-  s->add_option("--trials", args->trials, "number of trials")
-      ->required()
-      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}));
+  auto* trials = s->add_option("--trials", args->trials, "number of trials")
+                     ->check(CLI::Range(std::size_t{1}, std::size_t{100000}));
   s->add_option("--seed", args->seed, "seed of trial 0 (trial i uses seed + i)")->required();
   s->add_option("--assistance", args->assistance,
                 "auto (the classified task's law), none, or a task whose law is fixed while an "
@@ -162,8 +176,16 @@ void add_simulate_command(CLI::App& app, std::function<int()>& run) {
                 "on or off: the agreement criterion and correction (default: as configured)");
   s->add_option("--models", args->models,
                 "model file (default: recognition.classifier.models; none = no classifier)");
-  s->add_option("--operator", args->operator_profile,
-                "operator profile (default: simulation.operator.profile)");
+  auto* profile = s->add_option("--operator", args->operator_profile,
+                                "operator profile (default: simulation.operator.profile)");
+  s->add_option("--population", args->population,
+                "N trials, trial i with operator i drawn from simulation.operator.population "
+                "(instead of --trials and --operator)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}))
+      ->excludes(trials)
+      ->excludes(profile);
+  s->add_option("--population-seed", args->population_seed,
+                "seed of the population draw (default: --seed)");
   s->add_option("--max-duration", args->max_duration_s, "cap on each trial's simulated seconds")
       ->capture_default_str();
   s->add_option("--out", args->out, "directory for trial_000.csv, …")->required();

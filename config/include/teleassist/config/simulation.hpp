@@ -8,11 +8,14 @@
 // devices.slave.home), so the geometry follows the configured devices.
 
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "teleassist/config/enum_names.hpp"
+#include "teleassist/config/yaml_reader.hpp"
 
 namespace teleassist::config {
 
@@ -130,11 +133,62 @@ struct OperatorProfile {
   friend bool operator==(const OperatorProfile&, const OperatorProfile&) = default;
 };
 
+// Every number of an OperatorProfile with its key, admissible range and unit: the one list the
+// loader, the writer, the population and the recording header go through.
+struct OperatorParameterInfo {
+  std::string_view key;
+  double OperatorProfile::*member;
+  Range range;
+  std::string_view note;  // unit and meaning, for written files
+};
+inline constexpr std::array<OperatorParameterInfo, 16> kOperatorParameters = {{
+    {"stiffness_n_per_m", &OperatorProfile::stiffness_n_per_m, Range::open_closed(0.0, 5000.0),
+     "K, N/m"},
+    {"damping_ns_per_m", &OperatorProfile::damping_ns_per_m, Range::closed(0.0, 500.0), "D, Ns/m"},
+    {"speed_scale", &OperatorProfile::speed_scale, Range::closed(0.2, 5.0), "motion times / this"},
+    {"force_noise_n", &OperatorProfile::force_noise_n, Range::closed(0.0, 20.0), "N sigma"},
+    {"reaction_delay_s", &OperatorProfile::reaction_delay_s, Range::closed(0.0, 0.5), "tau, s"},
+    {"tremor_n", &OperatorProfile::tremor_n, Range::closed(0.0, 20.0), "N sigma"},
+    {"tremor_hz", &OperatorProfile::tremor_hz, Range::closed(1.0, 30.0), "Hz"},
+    {"drift_n", &OperatorProfile::drift_n, Range::closed(0.0, 20.0), "N sigma"},
+    {"drift_time_constant_s", &OperatorProfile::drift_time_constant_s,
+     Range::open_closed(0.0, 100.0), "s"},
+    {"stiffening_per_m", &OperatorProfile::stiffening_per_m, Range::closed(0.0, 1000.0), "1/m"},
+    {"max_stiffness_factor", &OperatorProfile::max_stiffness_factor, Range::closed(1.0, 20.0),
+     "K(e)/K bound"},
+    {"persistence_time_s", &OperatorProfile::persistence_time_s, Range::closed(0.0, 100.0),
+     "T_p, s; 0 = off"},
+    {"persistence_ratio", &OperatorProfile::persistence_ratio, Range::closed(0.0, 50.0),
+     "|f_p| <= ratio K_e |e|"},
+    {"visual_time_constant_s", &OperatorProfile::visual_time_constant_s,
+     Range::open_closed(0.0, 10.0), "s"},
+    {"max_force_n", &OperatorProfile::max_force_n, Range::open_closed(0.0, 300.0), "N"},
+    {"weight_feedforward", &OperatorProfile::weight_feedforward, Range::closed(0.0, 2.0),
+     "share of the weight"},
+}};
+
+// A population of operators [DESIGN §3.7, §8]: per parameter of kOperatorParameters a range
+// [min, max] (same order) each trial's operator is drawn from, uniformly and independently.
+// The built-in ranges and their sources are in docs/simulation.md ("Operator population").
+using OperatorRanges = std::array<UniformRange, kOperatorParameters.size()>;
+[[nodiscard]] OperatorRanges default_population_ranges() noexcept;
+struct OperatorPopulation {
+  OperatorRanges ranges = default_population_ranges();
+  friend bool operator==(const OperatorPopulation&, const OperatorPopulation&) = default;
+};
+
 struct OperatorParameters {
   std::string profile = "nominal";        // the profile used (teleassist-hil --operator overrides)
   std::vector<OperatorProfile> profiles;  // named sets; empty in the file = the built-in three
+  OperatorPopulation population;          // key `population`; drawn from by --population N
   friend bool operator==(const OperatorParameters&, const OperatorParameters&) = default;
 };
+
+// Operator `index` of the population drawn with `population_seed` (deterministic: the same
+// seed and index give the same operator; each parameter uniform in its range). Named
+// "population-<index>".
+[[nodiscard]] OperatorProfile draw_operator(const OperatorPopulation& population,
+                                            std::uint64_t population_seed, std::size_t index);
 
 // The built-in profiles (used when the file lists none): nominal, firm (stiffer, faster,
 // shorter delay), gentle (compliant, slower, longer delay, more tremor).

@@ -157,8 +157,32 @@ struct Goals {
   std::optional<bool> assisted_mfe_below_unassisted;  // THMS §VI-E2: MFE larger unassisted
 };
 
+// Safety figures of one trial [DESIGN §3.7; docs/evaluation.md "Safety per trial"]: how close
+// normal operation came to the supervisor's limits, and the stops it reached.
+struct TrialSafety {
+  std::string operator_header;           // lockstep operator_header(): name and every parameter
+  bool finished = false;                 // the plant reported its last phase done
+  double max_environment_force_n = 0.0;  // max |f_e| over the trial
+  double max_slave_speed_m_per_s = 0.0;  // max |ẋ_s| (measured) over the trial
+  std::uint64_t safe_stops = 0;          // rising edges of safe_stop
+  std::string causes;                    // the causes present when the first stop latched
+  friend bool operator==(const TrialSafety&, const TrialSafety&) = default;
+};
+
+// The figures from a trial's rows (causes named by rt_core::describe_causes).
+[[nodiscard]] TrialSafety trial_safety(const std::vector<ipc::RecordingRow>& rows, bool finished,
+                                       std::string operator_header);
+
+struct GroupSafety {
+  std::string group;  // classical, correction, unassisted
+  std::vector<TrialSafety> trials;
+  [[nodiscard]] std::size_t finished() const noexcept;
+  [[nodiscard]] std::size_t trials_with_safe_stop() const noexcept;
+};
+
 struct EvaluationResult {
   EvaluationOptions options;
+  std::vector<GroupSafety> safety;  // per group run (teleassist eval); empty for recordings
   std::optional<GroupResult> classical;
   std::optional<GroupResult> correction;
   std::optional<GroupResult> assisted;

@@ -34,6 +34,7 @@
 #include "teleassist/classifier_service/classifier.hpp"
 #include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/config/parameters.hpp"
+#include "teleassist/hil_mocks/evaluation.hpp"
 #include "teleassist/hil_mocks/hil_node_host.hpp"
 #include "teleassist/hil_mocks/plant.hpp"
 #include "teleassist/ipc/recording.hpp"
@@ -73,6 +74,12 @@ struct LockstepOptions {
   // recognition.classifier.score override (the classifier mode always comes from the config).
   std::optional<classifier::ScoreMode> score;
   std::string operator_profile;  // simulation.operator.profile override; empty = as configured
+  // An operator drawn from simulation.operator.population (config::draw_operator) instead of
+  // a named profile; excludes operator_profile. run_trials: see population_seed.
+  std::optional<config::OperatorProfile> drawn_operator;
+  // run_trials only: trial i runs operator i of the population drawn with this seed
+  // (`--population N --population-seed S`); nullopt = the named profile for every trial.
+  std::optional<std::uint64_t> population_seed;
   // End the trial `safe_stop_tail_s` after a latched safe stop: nothing recovers it in a
   // lock-step run, the operator can no longer move the device.
   bool stop_on_safe_stop = true;
@@ -111,7 +118,14 @@ struct TrialResult {
   double wall_s = 0.0;
   TrialCounters counters;
   std::filesystem::path recording;  // run_trials: the CSV written (rows are not kept)
+  // The operator the plant ran (a named profile or a drawn one); empty name without a plant.
+  config::OperatorProfile operator_profile;
+  TrialSafety safety;  // max |f_e|, max |ẋ_s|, safe stops and causes, the operator header
 };
+
+// The recording header line of a trial's operator (without "# "):
+//   operator population-3 stiffness_n_per_m=412.5 damping_ns_per_m=… (every parameter)
+[[nodiscard]] std::string operator_header(const config::OperatorProfile& profile);
 
 // The configuration as a lock-step trial runs it: every bus on a `mem:` URI unique in the process
 // (`mem:lockstep-<pid>-<n>-<bus>`), the options' overrides applied.
@@ -175,6 +189,10 @@ class LockstepTrial {
                                                   const LockstepOptions& options,
                                                   std::size_t trials, std::uint64_t seed,
                                                   const std::filesystem::path& out_dir);
+
+// Writes result.rows to result.recording (ipc::write_recording) with the operator_header()
+// line in the recording's header when the trial had a plant.
+void write_trial_recording(const TrialResult& result);
 
 // "trial_007.csv" for index 7.
 [[nodiscard]] std::string trial_file_name(std::size_t index);

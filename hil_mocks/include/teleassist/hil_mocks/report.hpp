@@ -47,6 +47,9 @@ struct ReportFiles {
                                           const std::vector<std::string>& plots = {});
 // The short rates table `teleassist report` prints.
 [[nodiscard]] std::string report_summary(const EvaluationResult& result);
+// One line per group of result.safety: "correction: 9 of 10 trials finished / 1 safe stops"
+// (safe stops = trials that reached one).
+[[nodiscard]] std::string safety_summary(const EvaluationResult& result);
 
 // The timeline plot's data: time_s, ground truth, raw and corrected label (T1…T4 as 1…4, nan
 // for unknown), dc, f_i_z_n, |a_i| and the active assistance, one line per sample.

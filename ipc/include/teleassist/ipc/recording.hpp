@@ -73,7 +73,9 @@ struct RecordingRow {
 // the caller's (a file opened by the recorder, a std::ostringstream in tests).
 class RecordingWriter {
  public:
-  explicit RecordingWriter(std::ostream& out);
+  // `header_lines` are written as "# <line>" comments between the format line and the header
+  // row (the trial's operator, for instance); readers skip them.
+  explicit RecordingWriter(std::ostream& out, std::span<const std::string> header_lines = {});
   void write(const RecordingRow& row);
   [[nodiscard]] std::uint64_t rows_written() const noexcept { return rows_; }
 
@@ -85,7 +87,11 @@ class RecordingWriter {
 
 // Writes a whole recording to `file` (to `file.part`, renamed into place when complete, so a
 // failed run never leaves a half-written recording). Throws std::runtime_error naming the file.
-void write_recording(const std::filesystem::path& file, std::span<const RecordingRow> rows);
+void write_recording(const std::filesystem::path& file, std::span<const RecordingRow> rows,
+                     std::span<const std::string> header_lines = {});
+// The "# " comment lines between the format line and the header row, without the "# ".
+[[nodiscard]] std::vector<std::string> read_recording_header_lines(
+    const std::filesystem::path& file);
 
 // Reads a whole recording. Throws config::ConfigError naming `source` (the file name), the
 // line and column, the column name and what was expected, e.g.

@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
+#include <limits>
 
 #include "teleassist/config/control.hpp"
 #include "teleassist/rt_core/assistance_terms.hpp"
@@ -46,6 +48,14 @@ class TranslationalAdmittance {
   // (f − D ẋ)/M at the end of the last step.
   [[nodiscard]] const Eigen::Vector3d& acceleration() const noexcept { return acceleration_; }
   [[nodiscard]] double period_s() const noexcept { return period_s_; }
+
+  // Command shaping (docs/control.md): after a step from (position_before, velocity_before),
+  // scales the velocity down so that the commanded speed |scale ⊙ ẋ| is at most
+  // min(max_speed, speed_before + max_rate·h); the position follows the shaped velocity
+  // (trapezoid). Only ever removes kinetic energy of the virtual mass. True when it acted.
+  bool limit_speed(const Eigen::Vector3d& position_before, const Eigen::Vector3d& velocity_before,
+                   const Eigen::Vector3d& scale, double speed_before, double max_speed,
+                   double max_rate) noexcept;
 
  private:
   double period_s_;
@@ -88,6 +98,15 @@ class RotationalAdmittance {
   Eigen::Vector3d omega_ = Eigen::Vector3d::Zero();
 };
 
+// Command shaping [DESIGN §3.7; docs/control.md "Command shaping"]: the "recommended" limits the
+// commanded translational speed is shaped to meet, well below the supervisor's "necessary" ones.
+// The default is off (no bound); ControlCycle derives its limits from safety.max_velocity_m_per_s.
+struct CommandShaping {
+  double max_speed_m_per_s = std::numeric_limits<double>::infinity();  // |ẋ| commanded
+  // Growth of the commanded speed per second (braking is never held back).
+  double max_speed_rate_m_per_s2 = std::numeric_limits<double>::infinity();
+};
+
 // Master and slave admittances of the bilateral force-force architecture (AGR §3.1):
 //   master: f_h + f_a − f_e = (M_n + M_a) ẍ_m + (D_n + D_a) ẋ_m
 //   slave:  the same admittance, and the commanded slave velocity ẋ_s + ẋ_sa with
@@ -98,7 +117,8 @@ class RotationalAdmittance {
 // velocity the CA agreement criterion needs (docs/control.md). RT-safe.
 class BilateralAdmittance {
  public:
-  BilateralAdmittance(const config::AdmittanceParameters& parameters, double period_s) noexcept;
+  BilateralAdmittance(const config::AdmittanceParameters& parameters, double period_s,
+                      const CommandShaping& shaping = {}) noexcept;
 
   void reset(const Eigen::Vector3d& master_position_m,
              const Eigen::Vector3d& slave_position_m) noexcept;
@@ -128,15 +148,19 @@ class BilateralAdmittance {
   [[nodiscard]] Eigen::Vector3d assistance_velocity() const noexcept {
     return slave_command_velocity_ - nominal_.velocity();
   }
+  // Cycles in which the shaping held the master's or the slave's command back (telemetry).
+  [[nodiscard]] std::uint64_t shaped_cycles() const noexcept { return shaped_cycles_; }
 
  private:
   Eigen::Vector3d nominal_mass_;
   Eigen::Vector3d nominal_damping_;
+  CommandShaping shaping_;
   TranslationalAdmittance master_;
   TranslationalAdmittance slave_;
   TranslationalAdmittance nominal_;
   Eigen::Vector3d slave_offset_ = Eigen::Vector3d::Zero();  // ∫ ẋ_sa dt
   Eigen::Vector3d slave_command_velocity_ = Eigen::Vector3d::Zero();
+  std::uint64_t shaped_cycles_ = 0;
 };
 
 }  // namespace teleassist::rt_core
