@@ -425,12 +425,11 @@ ipc:                              # DESIGN §6, docs/ipc.md
     profile: dds/cyclonedds-loopback.xml   # relative to this file; loopback only, no multicast
     status_rate_hz: 10.0          # RtStatus on rt/teleassist/status
   labels:
-    # Older labels are ignored: assistance falls back to none. Labels are event-triggered, so a
-    # slow, steady phase (CP alignment) produces none for a while: with 0.5 s the label expired
-    # in most CP phases of the lock-step evaluation (CR all 78.7 % classical); 2 s keeps the
-    # last ranking through such gaps (85.5 %) and still drops a dead classifier's label within
-    # 2 s (docs/evaluation.md, docs/decisions.md).
-    timeout_s: 2.0
+    # A label is valid while the classifier lives: between symbols it republishes the ranking in
+    # force against the newest signal sample (THMS §IV-B2, AGR §2.4; docs/ipc.md "Label
+    # validity"). A dead classifier's label lapses after timeout_s: assistance falls back to none.
+    timeout_s: 0.5
+    republish_period_s: 0.1       # < timeout_s
   classifier:                     # the teleassist-classifier process
     priority: 40                  # SCHED_FIFO, below the RT loop
     cpu_affinity: []              # CPUs to pin to; [] = no pinning

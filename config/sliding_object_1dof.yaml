@@ -207,7 +207,8 @@ ipc:                              # DESIGN §6, docs/ipc.md
     profile: dds/cyclonedds-loopback.xml   # relative to this file; loopback only, no multicast
     status_rate_hz: 10.0          # RtStatus on rt/teleassist/status
   labels:
-    timeout_s: 0.5                # older labels are ignored: assistance falls back to none
+    timeout_s: 0.5                # a dead classifier's label lapses after this: assistance none
+    republish_period_s: 0.1       # the ranking in force, republished while no symbol arrives
   classifier:                     # the teleassist-classifier process
     priority: 40                  # SCHED_FIFO, below the RT loop
     cpu_affinity: []              # CPUs to pin to; [] = no pinning

@@ -135,7 +135,7 @@ int run_classifier_process(const ClassifierProcessOptions& opt) {
   const std::uint64_t instance = make_classifier_instance();
   std::optional<ClassifierService> service;
   try {
-    service.emplace(models.classifiers, service_options(cfg.recognition, models, instance));
+    service.emplace(models.classifiers, service_options(cfg, models, instance));
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(fmt::format(
         "{}: {} (recognition.classifier.mode: {})", opt.models_file, e.what(),

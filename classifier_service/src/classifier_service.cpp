@@ -71,6 +71,13 @@ ClassifierServiceOptions service_options(const config::RecognitionParameters& r,
   return o;
 }
 
+ClassifierServiceOptions service_options(const config::Configuration& c, const ModelSet& models,
+                                         std::uint64_t classifier_instance) {
+  ClassifierServiceOptions o = service_options(c.recognition, models, classifier_instance);
+  o.republish_period_ns = std::llround(c.ipc.labels.republish_period_s * 1e9);
+  return o;
+}
+
 std::string check_alphabet(const config::FeatureParameters& features, const ModelSet& models) {
   const std::int64_t expected = features.alphabet_size();
   const int have = models.symbols();
@@ -105,10 +112,14 @@ ClassifierService::ClassifierService(std::span<const TaskClassifierModel> classi
     : bank_(classifiers, options.mode),
       score_(options.score),
       instance_(options.classifier_instance),
+      republish_period_ns_(options.republish_period_ns),
       adaptation_tasks_(modelled_tasks(classifiers)),
       update_period_ns_(options.update_period_ns) {
   if (instance_ == 0) {
     throw std::invalid_argument("classifier instance must not be 0");
+  }
+  if (republish_period_ns_ < 0) {
+    throw std::invalid_argument("label republish period must not be negative");
   }
   adaptation_index_.fill(-1);
   for (std::size_t i = 0; i < adaptation_tasks_.size(); ++i) {
@@ -178,6 +189,7 @@ std::optional<ipc::TaskLabel> ClassifierService::on_event(const ipc::FeatureEven
   const TaskRanking r = bank_.ranking(active, score_);
   if (!r.valid()) {
     ++stats_.unclassified;
+    last_label_.reset();  // nothing to keep in force: the RT side's label lapses
     return std::nullopt;
   }
   ipc::TaskLabel label;
@@ -204,6 +216,25 @@ std::optional<ipc::TaskLabel> ClassifierService::on_event(const ipc::FeatureEven
     }
   }
   ++stats_.labels;
+  last_label_ = label;
+  return label;
+}
+
+std::optional<ipc::TaskLabel> ClassifierService::republish(const ipc::SignalSampleRecord& sample,
+                                                           std::int64_t now_ns) {
+  if (republish_period_ns_ <= 0 || !last_label_ ||
+      sample.timestamp_ns - last_label_->source_event_timestamp_ns < republish_period_ns_) {
+    return std::nullopt;
+  }
+  ipc::TaskLabel label = *last_label_;
+  label.sequence = label_sequence_++;
+  label.source_epoch = epoch_;
+  label.source_kind = static_cast<std::uint8_t>(ipc::LabelSource::signal_sample);
+  label.source_event_sequence = sample.sequence;
+  label.source_event_timestamp_ns = sample.timestamp_ns;
+  label.publish_timestamp_ns = now_ns;
+  last_label_ = label;
+  ++stats_.republished;
   return label;
 }
 
@@ -270,6 +301,7 @@ void ClassifierService::writer_restarted(std::uint64_t epoch) noexcept {
 
 void ClassifierService::writer_restarted() noexcept {
   bank_.reset();
+  last_label_.reset();  // the new run's stream has none of its records
   expected_sequence_.reset();
   ++stats_.writer_restarts;
 }

@@ -112,6 +112,11 @@ ServiceLoopResult run_service_loop(ClassifierService& service, EventSource& sour
         output.publish(*update);
         ++result.updates_published;
       }
+      // The label-publishing side: the ranking in force, republished while no symbol arrives.
+      if (auto label = service.republish(sample, ipc::monotonic_now_ns())) {
+        output.publish(*label);
+        ++result.labels_published;
+      }
     }
     if (!busy) writer_state = source.idle();
     if (options.status_line && options.log != nullptr && Clock::now() >= next_status) {

@@ -94,6 +94,16 @@ void load_ipc(MapReader& m, Configuration& c, const LoadContext& context) {
   }
   if (auto s = m.map("labels")) {
     s->get("timeout_s", p.labels.timeout_s, Range::open_closed(0.0, 60.0));
+    const bool period_given =
+        s->get("republish_period_s", p.labels.republish_period_s, Range::open_closed(0.0, 60.0));
+    if (!(p.labels.republish_period_s < p.labels.timeout_s)) {
+      // A label republished no more often than it lapses would drop the assistance between two
+      // republishes of a live classifier.
+      s->error(period_given ? "republish_period_s" : "timeout_s",
+               fmt::format("republish_period_s ({} s) below timeout_s ({} s), so a live "
+                           "classifier's label never lapses",
+                           p.labels.republish_period_s, p.labels.timeout_s));
+    }
     s->finish();
   }
   if (auto s = m.map("classifier")) {
@@ -126,6 +136,7 @@ void write_ipc(const Configuration& c, YamlWriter& w) {
   w.end();
   w.begin("labels");
   w.value("timeout_s", number(p.labels.timeout_s), "s, (0, 60]");
+  w.value("republish_period_s", number(p.labels.republish_period_s), "s, (0, timeout_s)");
   w.end();
   w.begin("classifier", "teleassist-classifier process");
   w.value("priority", fmt::format("{}", p.classifier.priority), "SCHED_FIFO, [1, 99]");

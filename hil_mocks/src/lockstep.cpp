@@ -169,8 +169,8 @@ struct LockstepTrial::Impl {
       bad("models: " + problem);
     }
     try {
-      service.emplace(models.classifiers, cls::service_options(configuration.recognition, models,
-                                                               instance_for(options.seed)));
+      service.emplace(models.classifiers,
+                      cls::service_options(configuration, models, instance_for(options.seed)));
     } catch (const std::invalid_argument& e) {
       bad(fmt::format("models: {} (recognition.classifier.mode: {})", e.what(),
                       configuration.recognition.classifier.mode == cls::ClassifierMode::pooled
@@ -206,6 +206,10 @@ struct LockstepTrial::Impl {
         if (auto update = service->on_sample(sample, now)) {
           controller->inbox().thresholds.write(*update);
           ++counters.threshold_updates;
+        }
+        if (auto label = service->republish(sample, now)) {
+          controller->inbox().label.write(*label);
+          ++counters.labels_republished;
         }
       }
     }

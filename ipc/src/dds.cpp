@@ -59,6 +59,7 @@ struct Binding<TaskLabel> {
     s.source_event_timestamp_ns = m.source_event_timestamp_ns;
     s.publish_timestamp_ns = m.publish_timestamp_ns;
     std::copy(m.ranking.begin(), m.ranking.end(), s.ranking);
+    s.source_kind = m.source_kind;
     std::copy(m.scores.begin(), m.scores.end(), s.scores);
   }
   static void from_dds(const Sample& s, TaskLabel& m) {
@@ -70,6 +71,7 @@ struct Binding<TaskLabel> {
     m.source_event_timestamp_ns = s.source_event_timestamp_ns;
     m.publish_timestamp_ns = s.publish_timestamp_ns;
     std::copy(std::begin(s.ranking), std::end(s.ranking), m.ranking.begin());
+    m.source_kind = s.source_kind;
     std::copy(std::begin(s.scores), std::end(s.scores), m.scores.begin());
   }
 };

@@ -85,7 +85,10 @@ LabelVerdict LabelGate::offer(const TaskLabel& label, std::int64_t now_ns) noexc
   if (verdict == LabelVerdict::accepted && valid_label(now_ns) != nullptr) {
     if (label.classifier_instance == last_.classifier_instance) {
       if (label.sequence <= last_.sequence) verdict = LabelVerdict::not_newer;
-    } else if (label.source_event_sequence < last_.source_event_sequence) {
+    } else if (label.source_kind == last_.source_kind
+                   ? label.source_event_sequence < last_.source_event_sequence
+                   : label.source_event_timestamp_ns < last_.source_event_timestamp_ns) {
+      // Events and samples count in sequences of their own; across kinds, the RT clock orders.
       verdict = LabelVerdict::older_instance;
     }
   }
@@ -109,7 +112,11 @@ const TaskLabel* LabelGate::valid_label(std::int64_t now_ns) const noexcept {
 }
 
 bool LabelGate::was_sent(const TaskLabel& label) const noexcept {
-  const SentEvent& e = sent_[label.source_event_sequence & (kSentEventCapacity - 1)];
+  const auto source = static_cast<LabelSource>(label.source_kind);
+  if (source != LabelSource::feature_event && source != LabelSource::signal_sample) return false;
+  const SentEvent& e = source == LabelSource::feature_event
+                           ? sent_[label.source_event_sequence & (kSentEventCapacity - 1)]
+                           : sent_samples_[label.source_event_sequence & (kSentSampleCapacity - 1)];
   return e.used && e.sequence == label.source_event_sequence &&
          e.timestamp_ns == label.source_event_timestamp_ns;
 }

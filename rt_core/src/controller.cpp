@@ -251,7 +251,9 @@ void Controller::read_label(std::int64_t now) noexcept {
     if (gate_.offer(label, now) == ipc::LabelVerdict::accepted) {
       counters_.labels_accepted.fetch_add(1, std::memory_order_relaxed);
       last_rejected_ = false;
-      if (label.source_event_timestamp_ns > 0 && label.source_event_timestamp_ns <= now) {
+      // Event to label only: a republished label answers a sample, not a symbol.
+      if (label.source_kind == static_cast<std::uint8_t>(ipc::LabelSource::feature_event) &&
+          label.source_event_timestamp_ns > 0 && label.source_event_timestamp_ns <= now) {
         event_to_label_.add(static_cast<std::uint64_t>(now - label.source_event_timestamp_ns));
       }
     } else {
@@ -355,7 +357,9 @@ void Controller::publish(std::int64_t now) noexcept {
       r.signal_count = static_cast<std::uint8_t>(out_.signal_count);
       r.active_assistance = assist;
       r.current_label = current_label_;
-      if (!events_->push_sample(r)) {
+      if (events_->push_sample(r)) {
+        gate_.note_sample_sent(r.sequence, r.timestamp_ns);  // a republished label answers these
+      } else {
         counters_.samples_dropped.fetch_add(1, std::memory_order_relaxed);
       }
     }

@@ -322,6 +322,66 @@ TEST(ServiceClassifierService, OptionsFromTheShippedConfigurationAndModelFile) {
   EXPECT_FALSE(service_options(r, models, 9).adaptation_enabled);
 }
 
+ipc::SignalSampleRecord sample_at(std::uint64_t seq, std::int64_t timestamp_ns) {
+  ipc::SignalSampleRecord s;
+  s.sequence = seq;
+  s.timestamp_ns = timestamp_ns;
+  s.signal_count = 4;
+  return s;
+}
+
+// docs/ipc.md "Label validity": while no symbol arrives, the ranking in force is republished
+// against the newest sample every republish_period_ns of RT time; never before the first label,
+// never after a writer restart, never when the period is 0.
+TEST(ServiceClassifierService, RepublishesTheRankingInForceWhileNoSymbolArrives) {
+  const ModelSet models = hard_drive_models();
+  ClassifierServiceOptions o = pooled_options();
+  o.republish_period_ns = 100'000'000;
+  ClassifierService service(models.classifiers, o);
+  EXPECT_FALSE(service.republish(sample_at(0, 500'000'000), 0));  // no label yet
+  const auto first = service.on_event(event(0, 17), 0);
+  ASSERT_TRUE(first);
+  const std::int64_t t0 = first->source_event_timestamp_ns;
+  std::vector<ipc::TaskLabel> republished;
+  for (std::uint64_t k = 1; k <= 1000; ++k) {  // 1 s of 1 kHz samples
+    if (auto l = service.republish(sample_at(k, t0 + static_cast<std::int64_t>(k) * 1'000'000),
+                                   static_cast<std::int64_t>(k))) {
+      republished.push_back(*l);
+    }
+  }
+  ASSERT_EQ(republished.size(), 10U);
+  for (std::size_t i = 0; i < republished.size(); ++i) {
+    const auto& l = republished[i];
+    EXPECT_EQ(l.source_kind, static_cast<std::uint8_t>(ipc::LabelSource::signal_sample));
+    EXPECT_EQ(l.source_event_sequence, 100 * (i + 1));
+    EXPECT_EQ(l.source_event_timestamp_ns,
+              t0 + static_cast<std::int64_t>(100 * (i + 1)) * 1'000'000);
+    EXPECT_EQ(l.sequence, first->sequence + 1 + i);
+    EXPECT_EQ(l.ranking, first->ranking);
+    EXPECT_EQ(l.scores, first->scores);
+  }
+  EXPECT_EQ(service.stats().republished, 10U);
+  // A new symbol's label restarts the period; a writer restart forgets the ranking.
+  const auto next = service.on_event(event(2000, 3), 0);
+  ASSERT_TRUE(next);
+  EXPECT_FALSE(service.republish(sample_at(2000, next->source_event_timestamp_ns + 99'000'000), 0));
+  EXPECT_TRUE(service.republish(sample_at(2001, next->source_event_timestamp_ns + 100'000'000), 0));
+  service.writer_restarted(77);
+  EXPECT_FALSE(
+      service.republish(sample_at(5000, next->source_event_timestamp_ns + 900'000'000), 0));
+  ClassifierService never(models.classifiers, pooled_options());  // republish_period_ns 0
+  ASSERT_TRUE(never.on_event(event(0, 17), 0));
+  EXPECT_FALSE(never.republish(sample_at(1, 10'000'000'000), 0));
+}
+
+TEST(ServiceClassifierService, TheRepublishPeriodComesFromIpcLabels) {
+  config::Configuration c;
+  c.ipc.labels.republish_period_s = 0.25;
+  const auto o = service_options(c, hard_drive_models(), 9);
+  EXPECT_EQ(o.republish_period_ns, 250'000'000);
+  EXPECT_EQ(o.classifier_instance, 9u);
+}
+
 TEST(ServiceClassifierService, TheInitialThresholdsArePublishableWithAndWithoutAdaptation) {
   // The RT side extracts no features before its first ThresholdUpdate, so the service must be
   // able to publish the model's thresholds before any adaptation has happened.

@@ -23,8 +23,9 @@ TEST(ConfigIpc, ShippedConfigsUseTheLoopbackProfileAndDefaults) {
     EXPECT_EQ(c.ipc.dds.profile,
               (shipped_config("dds") / "cyclonedds-loopback.xml").lexically_normal());
     EXPECT_EQ(c.ipc.event_stream, EventStreamParameters{});
-    // hard_drive: 2 s, the event-triggered labels' gap in the CP phase (docs/decisions.md).
-    EXPECT_EQ(c.ipc.labels.timeout_s, std::string(name) == "hard_drive.yaml" ? 2.0 : 0.5);
+    // A label is valid while the classifier republishes it (docs/ipc.md "Label validity").
+    EXPECT_EQ(c.ipc.labels.timeout_s, 0.5);
+    EXPECT_EQ(c.ipc.labels.republish_period_s, 0.1);
     EXPECT_EQ(c.ipc.classifier.priority, 40);
     EXPECT_TRUE(c.ipc.classifier.cpu_affinity.empty());
   }
@@ -39,7 +40,7 @@ TEST(ConfigIpc, AllKeysLoadAndRoundTrip) {
                               "  event_stream: {transport: dds, name: /ta-ev, event_capacity: 64, "
                               "sample_capacity: 1024, access: group, group: video}\n"
                               "  dds: {domain_id: 17, profile: profile.xml, status_rate_hz: 2.5}\n"
-                              "  labels: {timeout_s: 0.25}\n"
+                              "  labels: {timeout_s: 0.25, republish_period_s: 0.05}\n"
                               "  classifier: {priority: 30, cpu_affinity: [1, 3]}\n");
   const Configuration c = load_configuration(file);
   EXPECT_EQ(c.ipc.event_stream.transport, EventStreamTransport::dds);
@@ -52,6 +53,7 @@ TEST(ConfigIpc, AllKeysLoadAndRoundTrip) {
   EXPECT_EQ(c.ipc.dds.profile, dir.path() / "profile.xml");
   EXPECT_EQ(c.ipc.dds.status_rate_hz, 2.5);
   EXPECT_EQ(c.ipc.labels.timeout_s, 0.25);
+  EXPECT_EQ(c.ipc.labels.republish_period_s, 0.05);
   EXPECT_EQ(c.ipc.classifier.priority, 30);
   EXPECT_EQ(c.ipc.classifier.cpu_affinity, (std::vector<int>{1, 3}));
   const std::string text = to_yaml(c);
@@ -106,6 +108,14 @@ INSTANTIATE_TEST_SUITE_P(
                "ipc.dds.status_rate_hz: expected a number in (0, 1000], got 0"},
         BadIpc{"  labels: {timeout_s: 61}\n",
                "ipc.labels.timeout_s: expected a number in (0, 60], got 61"},
+        BadIpc{"  labels: {republish_period_s: 0}\n",
+               "ipc.labels.republish_period_s: expected a number in (0, 60], got 0"},
+        BadIpc{"  labels: {timeout_s: 0.5, republish_period_s: 0.5}\n",
+               "ipc.labels.republish_period_s: expected republish_period_s (0.5 s) below "
+               "timeout_s (0.5 s), so a live classifier's label never lapses"},
+        BadIpc{"  labels: {timeout_s: 0.05}\n",
+               "ipc.labels.timeout_s: expected republish_period_s (0.1 s) below timeout_s "
+               "(0.05 s)"},
         BadIpc{"  classifier: {priority: 0}\n",
                "ipc.classifier.priority: expected an integer in [1, 99], got 0"},
         BadIpc{"  classifier: {cpu_affinity: [1, 1]}\n",

@@ -10,6 +10,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -115,6 +116,34 @@ TEST(LockstepTrial, SlidingObjectTrialLabelsEveryEventAndLosesNoRecord) {
   }
   EXPECT_GT(fresh, r.rows.size() / 2);
   EXPECT_GT(with_truth, r.rows.size() / 2);
+}
+
+// THMS §IV-B2, AGR §2.4: the last ranking stays in force until the next symbol. A label is valid
+// while the classifier lives (it republishes the ranking against the signal samples), not for a
+// fixed time after the last symbol: a quiet phase longer than ipc.labels.timeout_s keeps its label.
+TEST(LockstepTrial, AQuietPhaseKeepsItsLabelWhileTheClassifierLives) {
+  const config::Configuration config = shipped("sliding_object_1dof.yaml");
+  LockstepTrial trial(config, sliding_options(7, 120.0));
+  while (trial.tick()) {
+  }
+  const TrialResult r = trial.take_result();
+  std::size_t first_fresh = r.rows.size();
+  for (std::size_t i = 0; i < r.rows.size() && first_fresh == r.rows.size(); ++i) {
+    if (r.rows[i].label_status == ipc::RecordedLabelStatus::fresh) first_fresh = i;
+  }
+  ASSERT_LT(first_fresh, r.rows.size());
+  double longest_quiet_s = 0.0;
+  double last_symbol_s = r.rows[first_fresh].time_s;
+  std::size_t without_label = 0;
+  for (std::size_t i = first_fresh; i < r.rows.size(); ++i) {
+    if (r.rows[i].symbol_count > 0) last_symbol_s = r.rows[i].time_s;
+    longest_quiet_s = std::max(longest_quiet_s, r.rows[i].time_s - last_symbol_s);
+    without_label += r.rows[i].label_status != ipc::RecordedLabelStatus::fresh ? 1U : 0U;
+  }
+  // The trial has a phase without symbols longer than the label timeout (else this proves nothing).
+  EXPECT_GT(longest_quiet_s, 2.0 * config.ipc.labels.timeout_s);
+  EXPECT_EQ(without_label, 0U) << "of " << r.rows.size() - first_fresh << " cycles after the first "
+                               << "label; longest quiet phase " << longest_quiet_s << " s";
 }
 
 TEST(LockstepTrial, SameSeedSameRowsDifferentSeedDifferentRows) {

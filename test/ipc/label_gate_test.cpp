@@ -216,6 +216,53 @@ TEST(IpcLabelGate, ALabelMustAnswerAnEventThisRunSentExactly) {
   EXPECT_EQ(g.valid_label(kNow)->sequence, 1U);
 }
 
+// docs/ipc.md "Label validity": a republished label answers a signal sample the RT side sent and
+// keeps the ranking in force for as long as such labels arrive; without them it lapses.
+TEST(IpcLabelGate, ARepublishedLabelAnswersASampleThisRunSentAndKeepsTheLabelValid) {
+  auto g = gate();
+  ASSERT_EQ(offer_sent(g, label(1, kNow), kNow), LabelVerdict::accepted);
+  std::int64_t t = kNow;
+  std::uint64_t sequence = 2;
+  for (std::uint64_t sample = 0; sample < 30; ++sample, t += 100 * kMs) {
+    g.note_sample_sent(5000 + sample, t);
+    auto republished = label(sequence++, t);
+    republished.source_kind = static_cast<std::uint8_t>(LabelSource::signal_sample);
+    republished.source_event_sequence = 5000 + sample;
+    ASSERT_EQ(g.offer(republished, t), LabelVerdict::accepted) << sample;
+    ASSERT_NE(g.valid_label(t + 90 * kMs), nullptr) << sample;  // 3 s after the last event
+  }
+  // A sample sequence it never sent, a sample named as an event, an unknown source kind.
+  auto invented = label(sequence++, t);
+  invented.source_kind = static_cast<std::uint8_t>(LabelSource::signal_sample);
+  invented.source_event_sequence = 9999;
+  EXPECT_EQ(g.offer(invented, t), LabelVerdict::unknown_event);
+  g.note_sample_sent(6000, t);
+  auto as_event = label(sequence++, t);
+  as_event.source_event_sequence = 6000;
+  EXPECT_EQ(g.offer(as_event, t), LabelVerdict::unknown_event);
+  auto bad_kind = as_event;
+  bad_kind.sequence = sequence++;
+  bad_kind.source_kind = 2;
+  EXPECT_EQ(g.offer(bad_kind, t), LabelVerdict::unknown_event);
+  // The classifier died: nothing republishes, the label lapses after the timeout.
+  const std::int64_t last = t - 100 * kMs;
+  EXPECT_NE(g.valid_label(last + 500 * kMs), nullptr);
+  EXPECT_EQ(g.valid_label(last + 501 * kMs), nullptr);
+}
+
+TEST(IpcLabelGate, AcrossSourceKindsARestartedInstanceIsOrderedByTheRtClock) {
+  auto g = gate();
+  g.note_sample_sent(7000, kNow - 5 * kMs);
+  auto republished = label(1, kNow - 5 * kMs);
+  republished.source_kind = static_cast<std::uint8_t>(LabelSource::signal_sample);
+  republished.source_event_sequence = 7000;
+  ASSERT_EQ(g.offer(republished, kNow), LabelVerdict::accepted);
+  // Another instance answering an older event (sequence 101 < 7000 would pass a sequence
+  // comparison across kinds) is a straggler; one answering a newer event is a restart.
+  EXPECT_EQ(offer_sent(g, label(1, kNow - 10 * kMs, 8), kNow), LabelVerdict::older_instance);
+  EXPECT_EQ(offer_sent(g, label(2, kNow - 1 * kMs, 8), kNow), LabelVerdict::accepted);
+}
+
 TEST(IpcLabelGate, ALabelOfAnotherRtRunsEpochIsRefused) {
   auto g = gate();
   g.set_epoch(42);

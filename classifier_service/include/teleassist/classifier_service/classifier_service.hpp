@@ -43,6 +43,12 @@ struct ClassifierServiceOptions {
   std::size_t min_samples_per_task = 5000;
   // Least time between two threshold updates, measured on the samples' RT clock.
   std::int64_t update_period_ns = 10'000'000'000;
+  // ipc.labels.republish_period_s: while no symbol arrives, the ranking in force is republished
+  // against the newest signal sample once this much RT time has passed since the record the
+  // last label answered (THMS §IV-B2, AGR §2.4: the last result holds until the next symbol;
+  // docs/ipc.md "Label validity"). 0 = never (the label then lapses ipc.labels.timeout_s after
+  // the last symbol).
+  std::int64_t republish_period_ns = 0;
 };
 
 struct ClassifierServiceStats {
@@ -54,6 +60,7 @@ struct ClassifierServiceStats {
   std::uint64_t samples = 0;             // signal samples consumed
   std::uint64_t samples_unlabelled = 0;  // samples without a usable label (not adapted on)
   std::uint64_t threshold_updates = 0;   // ThresholdUpdate messages produced
+  std::uint64_t republished = 0;         // labels republished against a signal sample
 };
 
 // A random non-zero instance id (random_device mixed with the clock and the PID).
@@ -63,6 +70,10 @@ struct ClassifierServiceStats {
 // adaptation come from the model file's features, else from recognition.features.thresholds;
 // without either, adaptation stays off (`adaptation_enabled` false).
 [[nodiscard]] ClassifierServiceOptions service_options(const config::RecognitionParameters& r,
+                                                       const ModelSet& models,
+                                                       std::uint64_t classifier_instance);
+// The same plus what the service takes from outside `recognition` (ipc.labels.republish_period_s).
+[[nodiscard]] ClassifierServiceOptions service_options(const config::Configuration& c,
                                                        const ModelSet& models,
                                                        std::uint64_t classifier_instance);
 
@@ -86,6 +97,12 @@ class ClassifierService {
   // One signal sample. Returns a ThresholdUpdate when the adaptation produced new thresholds.
   std::optional<ipc::ThresholdUpdate> on_sample(const ipc::SignalSampleRecord& sample,
                                                 std::int64_t now_ns);
+  // The label-publishing side of one signal sample: the last label's ranking republished against
+  // `sample` (source_kind signal_sample, a new sequence number) when republish_period_ns of RT
+  // time have passed since the record the last label answered; nullopt otherwise, before the
+  // first label, after a writer restart and while the active assistance has no classifier.
+  std::optional<ipc::TaskLabel> republish(const ipc::SignalSampleRecord& sample,
+                                          std::int64_t now_ns);
   // The RT writer restarted (new epoch, or a replaced segment): the symbol history and the
   // sequence expectation are reset; models, thresholds and the label sequence are kept.
   // `epoch`: the new writer's stream epoch, stamped into every label as source_epoch (the RT
@@ -114,7 +131,9 @@ class ClassifierService {
   ScoreMode score_;
   std::uint64_t instance_;
   std::uint64_t label_sequence_ = 0;
-  std::uint64_t epoch_ = 0;  // source_epoch of the labels
+  std::int64_t republish_period_ns_ = 0;
+  std::optional<ipc::TaskLabel> last_label_;  // the ranking in force, for republish()
+  std::uint64_t epoch_ = 0;                   // source_epoch of the labels
   std::optional<std::uint64_t> expected_sequence_;
   ClassifierServiceStats stats_;
   std::vector<Task> adaptation_tasks_;

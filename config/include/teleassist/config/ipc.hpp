@@ -51,9 +51,13 @@ struct DdsParameters {
 };
 
 struct LabelParameters {
-  // A label older than this (source event time to now) is not used: assistance falls back to
-  // none. THMS labels follow each event; 0.5 s is many events at the seeds' symbol rates. (0, 60].
+  // A label older than this (the time of the record it answers, to now) is not used: assistance
+  // falls back to none. (0, 60].
   double timeout_s = 0.5;
+  // While no symbol arrives the classifier republishes the ranking in force this often (RT time
+  // since the record the last label answered), so a label stays valid while the classifier lives
+  // (THMS §IV-B2, AGR §2.4; docs/ipc.md "Label validity"). (0, timeout_s).
+  double republish_period_s = 0.1;
   friend bool operator==(const LabelParameters&, const LabelParameters&) = default;
 };
 

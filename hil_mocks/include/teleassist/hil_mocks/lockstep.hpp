@@ -93,8 +93,9 @@ struct TrialCounters {
   std::uint64_t events = 0;           // feature events sent by the controller
   std::uint64_t events_dropped = 0;   // sink full (never in a lock-step run: the sink is drained)
   std::uint64_t samples_dropped = 0;  // signal samples the sink could not take
-  std::uint64_t labels_produced = 0;  // TaskLabels the classifier answered with
-  std::uint64_t labels_accepted = 0;  // by the controller's LabelGate
+  std::uint64_t labels_produced = 0;  // TaskLabels the classifier answered events with
+  std::uint64_t labels_republished = 0;  // the ranking in force republished against samples
+  std::uint64_t labels_accepted = 0;     // by the controller's LabelGate
   std::uint64_t labels_rejected = 0;
   std::uint64_t events_unclassified = 0;  // per_assistance without a classifier for the law
   std::uint64_t threshold_updates = 0;    // ThresholdUpdates published (incl. the initial one)

@@ -1,10 +1,16 @@
 #pragma once
 // Label safety on the RT side [DESIGN §4, §6]: a TaskLabel drives the assistance only if it is
-// fresh, well-formed, answers an event this RT run actually sent (same epoch, and a
-// (sequence, timestamp) pair the gate recorded when the event was pushed) and is newer than the
-// last one accepted; anything else is counted by reason and ignored. When no valid label is left
-// (none yet, or the last one grew stale) the assistance falls back to none — a bad label is never a
-// stop.
+// fresh, well-formed, answers a record this RT run actually sent (same epoch, and a
+// (sequence, timestamp) pair the gate recorded when the feature event or the signal sample was
+// pushed, by the label's source_kind) and is newer than the last one accepted; anything else is
+// counted by reason and ignored. When no valid label is left (none yet, or the last one grew
+// stale) the assistance falls back to none — a bad label is never a stop.
+//
+// Label validity (THMS §IV-B2, AGR §2.4; docs/ipc.md "Label validity"): the classifier answers
+// every feature event and, while no symbol arrives, republishes the ranking in force against the
+// newest signal sample it read (LabelSource::signal_sample). So a label stays valid for as long
+// as the classifier lives and keeps up with the stream, however long a quiet phase lasts, and a
+// dead or stalled classifier's label is stale `timeout` after the last record it answered.
 //
 // Restart of the classifier: the label carries `classifier_instance` (chosen at the classifier's
 // start, never 0). Within one instance the sequence number must strictly increase. A label from
@@ -35,9 +41,10 @@ enum class LabelVerdict : std::uint8_t {
   not_a_permutation,  // ranking repeats a task
   non_finite_score,   // a score is NaN or ±inf
   not_newer,          // same instance, sequence ≤ last accepted (duplicate or reordered)
-  older_instance,     // other instance, but its source event is older than the last accepted
+  older_instance,     // other instance, but its source is older than the last accepted one's
   wrong_epoch,        // source_epoch is not this RT run's event-stream epoch
-  unknown_event,      // (source sequence, source timestamp) is no event this run recorded
+  unknown_event,      // (source sequence, source timestamp) is no event (or, by source_kind,
+                      // sample) this run recorded, or source_kind is no LabelSource
 };
 inline constexpr std::size_t kLabelVerdictCount = 11;
 [[nodiscard]] std::string_view to_string(LabelVerdict verdict) noexcept;
@@ -59,6 +66,10 @@ class LabelGate {
   // fewer events than one per cycle; an older event's label is stale at the default timeout).
   static constexpr std::size_t kSentEventCapacity = 4096;
   static_assert((kSentEventCapacity & (kSentEventCapacity - 1)) == 0);
+  // Signal samples remembered for republished labels: 4096 samples are 4 s at 1 kHz, far more
+  // than a classifier that keeps up lags behind (it republishes against the newest it read).
+  static constexpr std::size_t kSentSampleCapacity = 4096;
+  static_assert((kSentSampleCapacity & (kSentSampleCapacity - 1)) == 0);
 
   explicit LabelGate(Options options) noexcept : options_(options) {}
 
@@ -71,6 +82,11 @@ class LabelGate {
   // exactly such a pair are accepted. RT-safe.
   void note_event_sent(std::uint64_t sequence, std::int64_t timestamp_ns) noexcept {
     sent_[sequence & (kSentEventCapacity - 1)] = {sequence, timestamp_ns, true};
+  }
+  // The RT side pushed the signal sample (sequence, timestamp_ns); a republished label
+  // (source_kind signal_sample) must name exactly such a pair. RT-safe.
+  void note_sample_sent(std::uint64_t sequence, std::int64_t timestamp_ns) noexcept {
+    sent_samples_[sequence & (kSentSampleCapacity - 1)] = {sequence, timestamp_ns, true};
   }
 
   // Offers a label received at `now_ns`; returns why it was accepted or rejected.
@@ -98,6 +114,7 @@ class LabelGate {
   Options options_;
   std::uint64_t epoch_ = 0;
   std::array<SentEvent, kSentEventCapacity> sent_{};
+  std::array<SentEvent, kSentSampleCapacity> sent_samples_{};
   TaskLabel last_{};
   bool has_last_ = false;
   std::uint64_t instance_changes_ = 0;

@@ -53,7 +53,14 @@ struct SignalSampleRecord {
   std::uint8_t reserved[5] = {};
 };
 
-// Classifier → RT: the ranking of the four tasks after one event [THMS §IV-C].
+// What a TaskLabel answers: a feature event (a new ranking after a symbol, THMS §IV-C), or a
+// signal sample (the ranking in force republished while no symbol arrives: THMS §IV-B2 and AGR
+// §2.4 keep the last result until the next symbol, and the republish shows the RT side that the
+// classifier is alive and reading the stream; docs/ipc.md "Label validity").
+enum class LabelSource : std::uint8_t { feature_event = 0, signal_sample = 1 };
+
+// Classifier → RT: the ranking of the four tasks after one event [THMS §IV-C], or the same
+// ranking republished against the newest signal sample (LabelSource::signal_sample).
 struct TaskLabel {
   // Identifies one run of the classifier (chosen at its start, never 0). The sequence number
   // restarts with a new instance; LabelGate uses the instance to tell a restart from a replay.
@@ -62,11 +69,14 @@ struct TaskLabel {
   // The epoch of the event stream the source event came from (EventStreamWriter::epoch(), or the
   // DDS forwarder's): the RT side refuses a label of another run (LabelGate wrong_epoch).
   std::uint64_t source_epoch = 0;
-  std::uint64_t source_event_sequence = 0;         // FeatureEventRecord::sequence it answers
-  std::int64_t source_event_timestamp_ns = 0;      // FeatureEventRecord::timestamp_ns (RT clock)
+  // The record it answers (RT clock): a FeatureEventRecord's sequence and timestamp_ns, or with
+  // source_kind signal_sample a SignalSampleRecord's. Freshness is measured from this timestamp.
+  std::uint64_t source_event_sequence = 0;
+  std::int64_t source_event_timestamp_ns = 0;
   std::int64_t publish_timestamp_ns = 0;           // classifier host clock, informational
   std::array<std::uint8_t, kTaskCount> ranking{};  // TaskId, best first; a permutation
-  std::uint8_t reserved[4] = {};
+  std::uint8_t source_kind = 0;                    // LabelSource
+  std::uint8_t reserved[3] = {};
   std::array<double, kTaskCount> scores{};  // per TaskId (index = id), log P per symbol
 
   [[nodiscard]] constexpr TaskId best() const noexcept { return static_cast<TaskId>(ranking[0]); }
