@@ -127,6 +127,39 @@ def plot_task_performance(report, out):
     plt.close(fig)
 
 
+def plot_confusion(report, out):
+    """confusion.png: per group, rows ground truth, columns label, shares of each row [%]."""
+    recognition = report.get("recognition") or {}
+    groups = [g for g in ("classical", "correction") if recognition.get(g)]
+    if not groups:
+        return
+    columns = ["idle"] + TASKS + ["none"]
+    fig, axes = plt.subplots(1, len(groups), figsize=(5.2 * len(groups), 4.2), squeeze=False)
+    for ax, group in zip(axes[0], groups):
+        matrix = recognition[group]["confusion"]
+        rows = [t for t in ["idle"] + TASKS if sum(matrix[t].values()) > 0]
+        shares = []
+        for t in rows:
+            total = sum(matrix[t].values())
+            shares.append([100.0 * matrix[t][c] / total for c in columns])
+        ax.imshow(shares, cmap="Blues", vmin=0, vmax=100)
+        for i, row in enumerate(shares):
+            for j, v in enumerate(row):
+                ax.text(j, i, f"{v:.1f}", ha="center", va="center",
+                        color="white" if v > 60 else "black", fontsize="small")
+        ax.set_xticks(range(len(columns)))
+        ax.set_xticklabels(columns, rotation=30)
+        ax.set_yticks(range(len(rows)))
+        ax.set_yticklabels(rows)
+        ax.set_xlabel("label")
+        ax.set_ylabel("ground truth")
+        ax.set_title(f"{group} [% of the row]")
+    fig.suptitle("Confusion matrix (samples outside the exclusion windows)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "confusion.png"), dpi=120)
+    plt.close(fig)
+
+
 def plot_timeline(path, name, out):
     columns = {k: [] for k in ("time_s", "ground_truth", "raw_label", "corrected_label", "dc",
                                "f_i_z_n", "a_i_norm_m_per_s2")}
@@ -196,6 +229,7 @@ def main():
     plot_rates(report, args.out)
     plot_intentions(report, args.out)
     plot_task_performance(report, args.out)
+    plot_confusion(report, args.out)
     if args.timeline:
         plot_timeline(args.timeline, args.timeline_name, args.out)
     return 0

@@ -315,4 +315,18 @@ double hysteresis_from_steady_state(std::span<const double> samples, HysteresisS
   throw std::invalid_argument("hysteresis_from_steady_state: unknown statistic");
 }
 
+double hysteresis_within_bands(double hysteresis, std::span<const double> thresholds,
+                               double signal_min) {
+  if (thresholds.empty() || !std::isfinite(hysteresis) || hysteresis < 0.0 ||
+      !std::isfinite(signal_min)) {
+    throw std::invalid_argument(
+        "hysteresis_within_bands: needs thresholds, a finite hysteresis >= 0 and a finite minimum");
+  }
+  double narrowest = thresholds[0] - signal_min;
+  for (std::size_t g = 1; g < thresholds.size(); ++g) {
+    narrowest = std::min(narrowest, thresholds[g] - thresholds[g - 1]);
+  }
+  return std::clamp(hysteresis, 0.0, std::max(0.0, kHysteresisBandShare * narrowest));
+}
+
 }  // namespace teleassist::classifier

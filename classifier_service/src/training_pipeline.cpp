@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 
@@ -317,10 +318,27 @@ SequenceCut cut_sequences(std::span<const TrainingTrial> trials, const FeatureMo
       }
       cut.sequences.push_back(
           {seg.task, per_assistance ? classifier_assistance(seg.assistance) : Assistance::any, t,
-           seg.begin, std::move(segment_symbols[s])});
+           seg.begin, seg.end - seg.begin, std::move(segment_symbols[s])});
     }
   }
   return cut;
+}
+
+std::vector<SequenceSummary> summarise_sequences(std::span<const LabelledSequence> sequences) {
+  std::vector<SequenceSummary> out;
+  for (const auto& q : sequences) {
+    auto it = std::find_if(out.begin(), out.end(), [&](const SequenceSummary& s) {
+      return s.task == q.task && s.assistance == q.assistance;
+    });
+    if (it == out.end()) it = out.insert(out.end(), {q.task, q.assistance, 0, 0, 0});
+    ++it->sequences;
+    it->symbols += q.symbols.size();
+    it->rows += q.segment_rows;
+  }
+  std::sort(out.begin(), out.end(), [](const SequenceSummary& a, const SequenceSummary& b) {
+    return std::pair{a.assistance, a.task} < std::pair{b.assistance, b.task};
+  });
+  return out;
 }
 
 std::optional<SeparatingThreshold> separating_threshold(std::span<const double> correct,
@@ -521,9 +539,31 @@ ModelSet train_models(std::span<const TrainingTrial> trials,
     }
   }
 
+  // Step 3b: no δ larger than its signal's bands (hysteresis_within_bands).
+  rep.hysteresis_before_bounds = features.hysteresis;
+  for (std::size_t d = 0; d < features.hysteresis.size() && d < features.thresholds.size(); ++d) {
+    double signal_min = std::numeric_limits<double>::infinity();
+    for (const auto& trial : trials) {
+      for (std::size_t i = 0; i < trial.rows(); ++i) {
+        const double u = trial.sample(i)[d];
+        if (std::isfinite(u)) signal_min = std::min(signal_min, u);
+      }
+    }
+    if (!std::isfinite(signal_min)) signal_min = 0.0;
+    signal_min = std::min(signal_min, features.thresholds[d].front());
+    const double bounded =
+        hysteresis_within_bands(features.hysteresis[d], features.thresholds[d], signal_min);
+    if (bounded < features.hysteresis[d]) {
+      say(fmt::format("hysteresis {}: {:.6g} bounded to {:.6g} ({} of the narrowest band)",
+                      features.signals[d], features.hysteresis[d], bounded, kHysteresisBandShare));
+      features.hysteresis[d] = bounded;
+    }
+  }
+
   // Step 4: sequences.
   const bool per_assistance = options.mode == ClassifierMode::per_assistance;
   rep.cut = cut_sequences(trials, features, rep.tasks, per_assistance, options.min_sequence_length);
+  rep.sequence_summary = summarise_sequences(rep.cut.sequences);
   say(
       fmt::format("sequences: {} from {} task segments ({} shorter than {} symbols skipped, {} "
                   "segments of unmodelled tasks skipped)",

@@ -61,25 +61,6 @@ struct Ratio {
   }
 };
 
-// Marks the samples inside [t_c − w, t_c + w) of every ground-truth change t_c [AGR §3.2].
-std::vector<bool> exclusion_mask(const std::vector<ipc::RecordingRow>& rows, double window_s) {
-  std::vector<bool> excluded(rows.size(), false);
-  if (window_s <= 0.0) return excluded;
-  const auto time_less = [](const ipc::RecordingRow& r, double t) { return r.time_s < t; };
-  for (std::size_t i = 1; i < rows.size(); ++i) {
-    if (rows[i].ground_truth == rows[i - 1].ground_truth) continue;
-    const double t_c = rows[i].time_s;
-    const auto first =
-        std::lower_bound(rows.begin(), rows.end(), t_c - window_s - kTimeTolerance_s, time_less);
-    const auto last =
-        std::lower_bound(rows.begin(), rows.end(), t_c + window_s - kTimeTolerance_s, time_less);
-    for (auto it = first; it != last; ++it) {
-      excluded[static_cast<std::size_t>(it - rows.begin())] = true;
-    }
-  }
-  return excluded;
-}
-
 // The majority label of rows [begin, end), kNoLabel when the top count is shared [OIR §3].
 std::uint8_t majority(const std::vector<ipc::RecordingRow>& rows, std::size_t begin,
                       std::size_t end, LabelSource source) {
@@ -299,6 +280,25 @@ TrialMetrics evaluate_trial(const Trial& trial, LabelSource label,
   return m;
 }
 
+// exclusion_mask: evaluation.hpp.
+std::vector<bool> exclusion_mask(const std::vector<ipc::RecordingRow>& rows, double window_s) {
+  std::vector<bool> excluded(rows.size(), false);
+  if (window_s <= 0.0) return excluded;
+  const auto time_less = [](const ipc::RecordingRow& r, double t) { return r.time_s < t; };
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    if (rows[i].ground_truth == rows[i - 1].ground_truth) continue;
+    const double t_c = rows[i].time_s;
+    const auto first =
+        std::lower_bound(rows.begin(), rows.end(), t_c - window_s - kTimeTolerance_s, time_less);
+    const auto last =
+        std::lower_bound(rows.begin(), rows.end(), t_c + window_s - kTimeTolerance_s, time_less);
+    for (auto it = first; it != last; ++it) {
+      excluded[static_cast<std::size_t>(it - rows.begin())] = true;
+    }
+  }
+  return excluded;
+}
+
 std::optional<GroupResult> evaluate_group(const std::vector<Trial>& trials, LabelSource label,
                                           const EvaluationOptions& options) {
   if (trials.empty()) return std::nullopt;
@@ -339,6 +339,12 @@ EvaluationResult evaluate(const EvaluationInput& input, const EvaluationOptions&
   r.correction = evaluate_group(input.correction, LabelSource::corrected, options);
   r.assisted = evaluate_group(input.assisted, LabelSource::corrected, options);
   r.unassisted = evaluate_group(input.unassisted, LabelSource::raw, options);
+  if (r.classical)
+    r.classical->recognition = recognition_metrics(input.classical, LabelSource::raw, options);
+  if (r.correction) {
+    r.correction->recognition =
+        recognition_metrics(input.correction, LabelSource::corrected, options);
+  }
 
   const auto& paper = PaperReference::kAgrCorrection;
   r.goals.correction_beats_classical_all = greater(r.correction, r.classical, Rate::all);

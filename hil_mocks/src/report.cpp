@@ -196,6 +196,53 @@ Json jgroup(const std::optional<GroupResult>& g, const EvaluationOptions& option
   return {std::move(o)};
 }
 
+// ---- Recognition metrics (recognition_metrics.hpp): their own block of report.json ----
+Json jdurations(const DurationSummary& d) {
+  return {JsonObject{{"count", {d.count}},
+                     {"median_s", jnum(d.median_s)},
+                     {"p90_s", jnum(d.p90_s)},
+                     {"mean_s", jnum(d.mean_s)},
+                     {"max_s", jnum(d.max_s)}}};
+}
+
+std::string confusion_column_key(std::size_t column) {
+  return column < kTasks ? task_key(column) : std::string("none");
+}
+
+Json jrecognition(const RecognitionMetrics& m) {
+  const CorrectionEpisodes& e = m.episodes;
+  JsonObject episodes{{"count", {e.count}},
+                      {"right", {e.right}},
+                      {"wrong", {e.wrong}},
+                      {"neither", {e.neither}},
+                      {"durations", jdurations(e.durations)},
+                      {"right_durations", jdurations(e.right_durations)},
+                      {"wrong_durations", jdurations(e.wrong_durations)}};
+  JsonObject confusion;
+  for (std::size_t truth = 0; truth < kTasks; ++truth) {
+    JsonObject row;
+    for (std::size_t c = 0; c < kConfusionColumns; ++c)
+      row.emplace_back(confusion_column_key(c), Json{m.confusion[truth][c]});
+    confusion.emplace_back(task_key(truth), Json{std::move(row)});
+  }
+  JsonArray delays;
+  for (const TransitionDelay& d : m.delays) {
+    delays.push_back({JsonObject{{"from", {task_key(d.from)}},
+                                 {"to", {task_key(d.to)}},
+                                 {"transitions", {d.transitions}},
+                                 {"missed", {d.missed}},
+                                 {"delay", jdurations(d.delay)}}});
+  }
+  return {JsonObject{{"correction_episodes", Json{std::move(episodes)}},
+                     {"confusion", Json{std::move(confusion)}},
+                     {"label_delay", Json{std::move(delays)}}}};
+}
+
+Json jrecognition(const std::optional<GroupResult>& g) {
+  if (!g || !g->recognition) return {nullptr};
+  return jrecognition(*g->recognition);
+}
+
 Json jpaper() {
   const auto table = [](const std::array<PaperRate, 5>& rates) {
     JsonObject o;
@@ -277,6 +324,58 @@ std::string group_count(const std::optional<GroupResult>& g) {
   return g ? fmt::format("{}", g->trials.size()) : std::string("none");
 }
 
+std::string seconds(const std::optional<double>& v) {
+  return v ? fmt::format("{:.2f}", *v) : std::string("—");
+}
+
+// report.md's recognition section: correction episodes, confusion matrices, label delays.
+std::string recognition_markdown(const EvaluationResult& r) {
+  std::string md;
+  const std::array<std::pair<const char*, const std::optional<GroupResult>*>, 2> groups = {
+      {{"classical", &r.classical}, {"correction", &r.correction}}};
+  md += "## Correction episodes (runs of corrected ≠ raw label)\n\n";
+  md +=
+      "| group | episodes | right (T(1) wrong, T(2) = truth) | wrong (T(1) was right) | "
+      "neither | duration median / p90 / max [s] |\n|---|---|---|---|---|---|\n";
+  for (const auto& [name, g] : groups) {
+    if (!*g || !(*g)->recognition) continue;
+    const CorrectionEpisodes& e = (*g)->recognition->episodes;
+    md += fmt::format("| {} | {} | {} | {} | {} | {} / {} / {} |\n", name, e.count, e.right,
+                      e.wrong, e.neither, seconds(e.durations.median_s), seconds(e.durations.p90_s),
+                      seconds(e.durations.max_s));
+  }
+  for (const auto& [name, g] : groups) {
+    if (!*g || !(*g)->recognition) continue;
+    const RecognitionMetrics& m = *(*g)->recognition;
+    md += fmt::format(
+        "\n## Confusion matrix, {} (samples outside the exclusion windows; rows ground truth, "
+        "columns label)\n\n| truth \\ label |",
+        name);
+    for (std::size_t c = 0; c < kConfusionColumns; ++c) md += " " + confusion_column_key(c) + " |";
+    md += "\n|---|";
+    for (std::size_t c = 0; c < kConfusionColumns; ++c) md += "---|";
+    md += "\n";
+    for (std::size_t truth = 0; truth < kTasks; ++truth) {
+      std::size_t total = 0;
+      for (const std::size_t n : m.confusion[truth]) total += n;
+      if (total == 0) continue;
+      md += "| " + task_key(truth) + " |";
+      for (const std::size_t n : m.confusion[truth]) {
+        md += fmt::format(" {} ({:.1f} %) |", n,
+                          100.0 * static_cast<double>(n) / static_cast<double>(total));
+      }
+      md += "\n";
+    }
+    md += fmt::format("\n## Label delay, {} (ground-truth change → first correct label)\n\n", name);
+    md += "| transition | changes | missed | median [s] | p90 [s] |\n|---|---|---|---|---|\n";
+    for (const TransitionDelay& d : m.delays) {
+      md += fmt::format("| {} → {} | {} | {} | {} | {} |\n", task_key(d.from), task_key(d.to),
+                        d.transitions, d.missed, seconds(d.delay.median_s), seconds(d.delay.p90_s));
+    }
+  }
+  return md + "\n";
+}
+
 }  // namespace
 
 std::string report_json(const EvaluationResult& r) {
@@ -292,6 +391,9 @@ std::string report_json(const EvaluationResult& r) {
       {"correction", jgroup(r.correction, o)},
       {"assisted", jgroup(r.assisted, o)},
       {"unassisted", jgroup(r.unassisted, o)},
+      {"recognition",
+       {JsonObject{{"classical", jrecognition(r.classical)},
+                   {"correction", jrecognition(r.correction)}}}},
       {"goals",
        {JsonObject{
            {"correction_beats_classical_all", jbool(r.goals.correction_beats_classical_all)},
@@ -434,6 +536,7 @@ std::string report_markdown(const EvaluationResult& r, const std::vector<std::st
           cell(m.intentions_overall.rate_pct()));
     }
   }
+  md += "\n" + recognition_markdown(r);
   if (!plots.empty()) {
     md += "\n## Plots\n\n";
     for (const std::string& p : plots)
@@ -585,8 +688,8 @@ ReportFiles write_report(const EvaluationResult& result, const fs::path& out_dir
 
   std::optional<PlotError> plot_error;
   std::vector<std::string> plot_names;
-  constexpr std::array<const char*, 4> kPlots = {"rates.png", "intentions.png",
-                                                 "task_performance.png", "timeline.png"};
+  constexpr std::array<const char*, 5> kPlots = {
+      "rates.png", "intentions.png", "task_performance.png", "timeline.png", "confusion.png"};
   if (options.plots) {
     // A previous report's plots must not pass for this one's.
     for (const char* name : kPlots) fs::remove(out_dir / name, ec);

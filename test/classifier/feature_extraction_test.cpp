@@ -512,6 +512,22 @@ TEST(FeatureHysteresis, RejectsInvalidInput) {
 // ---------------------------------------------------------------------------------------------
 // RT safety
 
+TEST(FeatureHysteresis, IsBoundedToHalfTheNarrowestBand) {
+  const std::vector<double> th = {6.5, 20.0, 30.0};
+  // Bands: [0, 6.5], [6.5, 20], [20, 30] → at most 3.25.
+  EXPECT_EQ(hysteresis_within_bands(6.6, th, 0.0), 3.25);
+  EXPECT_EQ(hysteresis_within_bands(1.0, th, 0.0), 1.0);
+  EXPECT_EQ(hysteresis_within_bands(9.0, th, 5.0), 0.75);  // lowest band [5, 6.5]
+  EXPECT_EQ(hysteresis_within_bands(9.0, std::vector<double>{1.0, 1.5}, 0.0), 0.25);
+  // With the bounded δ a level is left again downwards: 6.6 > th_1 never came back to 0.
+  SignalQuantizer bounded(th, hysteresis_within_bands(6.6, th, 0.0));
+  EXPECT_EQ(bounded.update(12.0), 1);
+  EXPECT_EQ(bounded.update(2.0), 0);
+  EXPECT_THROW((void)hysteresis_within_bands(1.0, std::vector<double>{}, 0.0),
+               std::invalid_argument);
+  EXPECT_THROW((void)hysteresis_within_bands(-1.0, th, 0.0), std::invalid_argument);
+}
+
 TEST(FeatureRtSafety, AllocationCounterCountsAllocations) {
   // Positive control: the counter must see an allocation inside an armed scope, otherwise a
   // zero count below would prove nothing.

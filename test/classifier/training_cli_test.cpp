@@ -77,6 +77,9 @@ TEST_F(TrainCli, TrainsPooledByDefaultAndRerunsByteIdentically) {
   EXPECT_THAT(r.out, HasSubstr("seed: 1\n"));
   EXPECT_THAT(r.out, HasSubstr("classifier any: states/sequences transportation="));
   EXPECT_THAT(r.out, HasSubstr("agreement transportation: "));
+  // Training data per task and assistance, with its symbol rate.
+  EXPECT_THAT(r.out, ::testing::ContainsRegex("sequences transportation any: [0-9]+, symbols "
+                                              "[0-9]+, [0-9.]+ symbols/s\n"));
   EXPECT_THAT(r.err, HasSubstr("train: hysteresis: "));
   EXPECT_THAT(r.err, HasSubstr("train: thresholds human_force_norm: "));
   EXPECT_THAT(r.err, HasSubstr("trained transportation with 3 states"));

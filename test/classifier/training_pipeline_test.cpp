@@ -398,6 +398,22 @@ TEST(TrainingPipeline, ExplicitConfigValuesAreUsedAsGiven) {
   EXPECT_EQ(set.features->hysteresis, cfg.recognition.features.hysteresis.values);
 }
 
+// THMS eq. 1–2 with a δ wider than a band: a level once left could never be re-entered from the
+// other side. The trained δ is at most half of its signal's narrowest band, the lowest band
+// [signal minimum ≥ 0, th_1] included, however it was obtained.
+TEST(TrainingPipeline, HysteresisNeverExceedsHalfOfItsSignalsNarrowestBand) {
+  auto cfg = test_config();
+  cfg.recognition.features.thresholds = {{4.0, 16.0}, {6.0, 14.0}};
+  cfg.recognition.features.hysteresis.values = {20.0, 0.25};
+  TrainingReport report;
+  const auto set = train_models(mixed_trials(), cfg, test_options(), &report);
+  ASSERT_EQ(set.features->hysteresis.size(), 2U);
+  EXPECT_LE(set.features->hysteresis[0], 0.5 * 4.0);  // [min ≥ 0, 4] is the narrowest band
+  EXPECT_GT(set.features->hysteresis[0], 0.0);
+  EXPECT_EQ(set.features->hysteresis[1], 0.25);  // within its bands: unchanged
+  EXPECT_EQ(report.hysteresis_before_bounds, (std::vector<double>{20.0, 0.25}));
+}
+
 class TrainingFiles : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -225,8 +225,9 @@ TEST_F(ReportFilesTest, PlotScriptDrawsNonEmptyPngs) {
   o.timeline = timeline.rows;
   o.timeline_name = timeline.name;
   const ReportFiles f = write_report(evaluate(in), dir_, o);
-  ASSERT_EQ(f.plots.size(), 4U);
-  for (const char* name : {"rates.png", "intentions.png", "task_performance.png", "timeline.png"}) {
+  ASSERT_EQ(f.plots.size(), 5U);
+  for (const char* name :
+       {"rates.png", "intentions.png", "task_performance.png", "timeline.png", "confusion.png"}) {
     EXPECT_TRUE(is_png(dir_ / name)) << name;
   }
   ASSERT_TRUE(f.timeline_csv.has_value());

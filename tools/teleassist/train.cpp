@@ -22,6 +22,17 @@ struct TrainArgs {
   classifier::TrainingOptions options;
 };
 
+// "sequences <task> <assistance>: N, symbols M, S symbols/s" per (task, assistance).
+void print_sequence_summary(const classifier::TrainingReport& report, double sample_period_s) {
+  for (const auto& s : report.sequence_summary) {
+    const double seconds = static_cast<double>(s.rows) * sample_period_s;
+    std::cout << fmt::format("sequences {} {}: {}, symbols {}, {:.2f} symbols/s\n",
+                             classifier::to_string(s.task), classifier::to_string(s.assistance),
+                             s.sequences, s.symbols,
+                             seconds > 0.0 ? static_cast<double>(s.symbols) / seconds : 0.0);
+  }
+}
+
 int run_train(const TrainArgs& a) {
   const auto configuration = config::load_configuration(a.config);
   classifier::TrainingOptions options = a.options;
@@ -42,6 +53,7 @@ int run_train(const TrainArgs& a) {
                            report.rows, config::to_string(options.mode), options.seed);
   std::cout << fmt::format("sequences: {}\nskipped_short_sequences: {}\n",
                            report.cut.sequences.size(), report.cut.skipped_short);
+  print_sequence_summary(report, configuration.scenario.sample_period_s());
   for (const auto& c : report.classifiers) {
     const auto& chosen = c.selection.combinations[c.selection.chosen];
     std::string states;

@@ -192,4 +192,14 @@ using HysteresisStatistic = config::HysteresisStatistic;
 [[nodiscard]] double hysteresis_from_steady_state(std::span<const double> samples,
                                                   HysteresisStatistic statistic, double factor);
 
+// The share of a band the hysteresis may take (hysteresis_within_bands).
+inline constexpr double kHysteresisBandShare = 0.5;
+// δ bounded by kHysteresisBandShare × the narrowest threshold band of the signal: the lowest
+// level's band [signal_min, th_1] and every [th_g, th_g+1]. With δ ≥ a band a level can never
+// be left downwards (u < th_1 − δ ≤ signal_min, THMS eq. 1) or never be entered (th_g + δ ≥
+// th_g+1), and the quantiser moves only on swings of several bands. Not RT-safe (training).
+// Throws std::invalid_argument for no thresholds, a non-finite input or δ < 0.
+[[nodiscard]] double hysteresis_within_bands(double hysteresis, std::span<const double> thresholds,
+                                             double signal_min);
+
 }  // namespace teleassist::classifier

@@ -122,8 +122,22 @@ struct LabelledSequence {
   Assistance assistance = Assistance::any;  // classifier it trains (any in pooled mode)
   std::size_t trial = 0;
   std::size_t segment_begin = 0;  // first row of its segment
+  std::size_t segment_rows = 0;   // rows of its segment
   SymbolSequence symbols;
 };
+
+// Training data per (task, assistance) before training takes the sequences (`teleassist train`
+// prints it: too few sequences of a task, or too few symbols per second, explain a weak model).
+struct SequenceSummary {
+  Task task = Task::idle;
+  Assistance assistance = Assistance::any;
+  std::size_t sequences = 0;
+  std::size_t symbols = 0;
+  std::size_t rows = 0;  // rows of their segments (symbols per second = symbols / (rows · T_s))
+};
+// One entry per (task, assistance) present, ordered by assistance then task.
+[[nodiscard]] std::vector<SequenceSummary> summarise_sequences(
+    std::span<const LabelledSequence> sequences);
 
 struct SequenceCut {
   std::vector<LabelledSequence> sequences;
@@ -191,7 +205,11 @@ struct TrainingReport {
   bool hysteresis_from_config = false;
   bool thresholds_from_config = false;
   HysteresisResult hysteresis;
+  // δ per signal before hysteresis_within_bands; the model's δ is bounded to half the narrowest
+  // threshold band of its signal.
+  std::vector<double> hysteresis_before_bounds;
   SequenceCut cut;  // sequences are moved out into training; counts stay
+  std::vector<SequenceSummary> sequence_summary;  // of cut.sequences, before training
   std::vector<ClassifierTrainingReport> classifiers;
   std::vector<std::string> skipped_assistances;  // per_assistance: why each was skipped
   AgreementResult agreement;

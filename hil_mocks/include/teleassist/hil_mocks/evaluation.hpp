@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "teleassist/hil_mocks/recognition_metrics.hpp"
 #include "teleassist/ipc/recording.hpp"
 
 namespace teleassist::hil_mocks {
@@ -120,6 +121,9 @@ struct GroupResult {
   std::array<IntentionCounts, kTasks> intentions{};
   IntentionCounts intentions_overall;
   Statistic intention_rate_pct;  // mean / std of the per-trial overall intention rate
+  // Correction episodes, confusion matrix, label delays (recognition_metrics.hpp); set by
+  // evaluate() for the classical and correction groups.
+  std::optional<RecognitionMetrics> recognition;
 };
 
 // Groups a caller evaluates together; any may be empty (its results are then absent).
@@ -167,6 +171,11 @@ struct EvaluationResult {
   // The largest group's trial count (`teleassist eval` runs N trials per group).
   [[nodiscard]] std::size_t trials() const noexcept;
 };
+
+// Marks the samples inside [t_c − window_s, t_c + window_s) of every ground-truth change t_c
+// (time of the first sample of the new phase) [AGR §3.2].
+[[nodiscard]] std::vector<bool> exclusion_mask(const std::vector<ipc::RecordingRow>& rows,
+                                               double window_s);
 
 // Metrics of one trial judged by `label`. Throws std::invalid_argument naming the trial when
 // its rows are empty or time_s does not increase.
