@@ -5,8 +5,11 @@
 #                               (the configs name both relative to their own file)
 #   lib/systemd/system/         teleassist-rt, teleassist-classifier, teleassist-hil units
 #   share/doc/teleassist/       README.md and docs/*.md
-#   share/teleassist/           plot_report.py (the report plots of `teleassist report|eval`)
-# Components: programs, config, systemd, docs (`cmake --install B --component config`).
+#   share/teleassist/           plot_report.py (the report plots of `teleassist report|eval`),
+#                               udev/70-teleassist-can.rules (CAN interface names, docs/can.md)
+# Components: programs, config, systemd, docs (`cmake --install B --component config`), and hil:
+# teleassist-hil and its unit, for HIL benches only. A robot PC installs every component but hil
+# (docs/deploy.md): the simulator must not be on the robot (docs/hil.md).
 
 set(TELEASSIST_SYSTEMD_UNITDIR "lib/systemd/system" CACHE STRING
     "systemd unit directory, relative to the install prefix")
@@ -19,7 +22,11 @@ set(TELEASSIST_CONFIG_NAME "hard_drive.yaml" CACHE STRING
 set(TELEASSIST_MODELS_NAME "hard_drive.yaml" CACHE STRING
     "model file (in etc/teleassist/models) teleassist-classifier.service starts with")
 
-set(_teleassist_programs teleassist teleassist-classifier teleassist-hil)
+set(TELEASSIST_HIL_CONFIG_NAME "hard_drive.yaml" CACHE STRING
+    "HIL bench configuration (in etc/teleassist) teleassist-hil.service starts with")
+
+set(_teleassist_programs teleassist teleassist-classifier)
+install(TARGETS teleassist-hil RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT hil)
 if(TARGET teleassist-rt)
   list(APPEND _teleassist_programs teleassist-rt)
 endif()
@@ -38,6 +45,10 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/dds/ DESTINATION ${_teleassist_co
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/models/ DESTINATION ${_teleassist_confdir}/models
         COMPONENT config FILES_MATCHING PATTERN "*.yaml")
 
+# Persistent CAN interface names per arm and joint (docs/can.md): an example to fill in.
+install(FILES ${PROJECT_SOURCE_DIR}/scripts/udev/70-teleassist-can.rules
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/teleassist/udev COMPONENT systemd)
+
 file(GLOB _teleassist_docs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/docs/*.md)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${_teleassist_docs}
         DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT docs)
@@ -50,6 +61,11 @@ if(TARGET teleassist-rt)
   list(APPEND _teleassist_units teleassist-rt.service)
 endif()
 foreach(_unit IN LISTS _teleassist_units)
+  if(_unit STREQUAL "teleassist-hil.service")
+    set(_component hil)
+  else()
+    set(_component systemd)
+  endif()
   install(CODE "
     set(TELEASSIST_PREFIX \"\${CMAKE_INSTALL_PREFIX}\")
     if(NOT IS_ABSOLUTE \"\${TELEASSIST_PREFIX}\")
@@ -59,6 +75,7 @@ foreach(_unit IN LISTS _teleassist_units)
     set(TELEASSIST_CONFDIR \"\${TELEASSIST_PREFIX}/${_teleassist_confdir}\")
     set(TELEASSIST_CONFIG_NAME \"${TELEASSIST_CONFIG_NAME}\")
     set(TELEASSIST_MODELS_NAME \"${TELEASSIST_MODELS_NAME}\")
+    set(TELEASSIST_HIL_CONFIG_NAME \"${TELEASSIST_HIL_CONFIG_NAME}\")
     set(TELEASSIST_RT_CPUS \"${TELEASSIST_RT_CPUS}\")
     set(TELEASSIST_CLASSIFIER_CPUS \"${TELEASSIST_CLASSIFIER_CPUS}\")
     configure_file(\"${PROJECT_SOURCE_DIR}/scripts/systemd/${_unit}.in\"
@@ -66,5 +83,5 @@ foreach(_unit IN LISTS _teleassist_units)
     file(INSTALL DESTINATION \"\${TELEASSIST_PREFIX}/${TELEASSIST_SYSTEMD_UNITDIR}\"
          TYPE FILE PERMISSIONS OWNER_READ OWNER_WRITE GROUP_READ WORLD_READ
          FILES \"${PROJECT_BINARY_DIR}/systemd/${_unit}\")
-  " COMPONENT systemd)
+  " COMPONENT ${_component})
 endforeach()

@@ -151,6 +151,10 @@ safety:                           # safety supervisor, DESIGN §4; behaviour in 
   max_consecutive_overruns: 10    # periods missed by RT-loop overruns in a row that stop the robot
   require_deadman: true           # DESIGN §4: a released deadman is a latched safe stop
   fault_reset_timeout_s: 0.5      # recovery waits this long for the drives' fault reset
+  operator_input_lease_s: 0.1     # deadman/E-stop count this long after their last sample
+  # A HIL bench: only teleassist-hil's operator input is accepted. On the robot:
+  # teleassist-console, and the site's own ipc.dds.domain_id (docs/safety.md).
+  console_writer: teleassist-hil
 
 runtime:                          # RT thread set-up, DESIGN §4; docs/realtime.md
   policy: warn                    # enforce: refuse to start when a step fails (--rt-policy)

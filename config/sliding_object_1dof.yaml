@@ -126,6 +126,10 @@ safety:                           # safety supervisor, DESIGN §4; docs/safety.m
   max_consecutive_overruns: 10
   require_deadman: true
   fault_reset_timeout_s: 0.5
+  operator_input_lease_s: 0.1     # deadman/E-stop count this long after their last sample
+  # A HIL bench: only teleassist-hil's operator input is accepted. On the robot:
+  # teleassist-console, and the site's own ipc.dds.domain_id (docs/safety.md).
+  console_writer: teleassist-hil
 
 runtime:                          # docs/realtime.md
   policy: warn

@@ -36,14 +36,15 @@ if [[ $(cat /sys/kernel/realtime 2>/dev/null || echo 0) != 1 ]]; then
   sed -e 's/^\(  stale_sensor_cycles:\) *10 /\1 100 /' \
     -e 's/^\(  stale_drive_cycles:\) *10 /\1 100 /' \
     -e 's/^\(  max_consecutive_overruns:\) *10 /\1 100 /' \
+    -e 's/^\(  operator_input_lease_s:\) *0.1 /\1 0.5 /' \
     -e "s#^\(    models:\) models/#\1 $here/models/#" \
     -e "s#^\(    profile:\) dds/#\1 $here/dds/#" "$config" >"$demo_config"
   if [[ $(grep -cE '^  (stale_sensor_cycles|stale_drive_cycles|max_consecutive_overruns): 100 ' \
-    "$demo_config") != 3 ]]; then
+    "$demo_config") != 3 ]] || ! grep -qE '^  operator_input_lease_s: 0.5 ' "$demo_config"; then
     echo "demo.sh: could not derive the non-PREEMPT_RT config from $config" >&2
     exit 1
   fi
-  echo "== this kernel is not PREEMPT_RT: stall limits 100 periods instead of 10 ($demo_config)"
+  echo "== this kernel is not PREEMPT_RT: stall limits 100 periods instead of 10, operator input lease 0.5 s ($demo_config)"
   config=$demo_config
 fi
 

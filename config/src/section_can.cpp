@@ -120,6 +120,9 @@ void load_can(MapReader& m, Configuration& c, const LoadContext&) {
     // CiA 301 sets no limit on pre-operational → operational; docs/cia402.md.
     d.get("nmt_start_timeout_s", drive.nmt_start_timeout_s, Range::open_closed(0.0, 60.0));
     d.get("stale_cycles", drive.stale_cycles, kStaleCycles);
+    d.get("vendor_id", drive.vendor_id, Range::closed(0, 4294967295.0));
+    d.get("product_code", drive.product_code, Range::closed(0, 4294967295.0));
+    d.get("serial_number", drive.serial_number, Range::closed(0, 4294967295.0));
     for (const auto& other : can.drives) {
       if (node_ok && other.bus == drive.bus && other.node_id == drive.node_id) {
         d.error("node_id",
@@ -196,6 +199,31 @@ void load_can(MapReader& m, Configuration& c, const LoadContext&) {
     can.jr3.push_back(std::move(jr3));
   }
 
+  // The controller's heartbeat (CiA 301 §7.2.8.3.2.1: COB-ID 0x700 + node ID; the producer
+  // time 0x1017 is a uint16 in ms). Its node ID must be free on every bus it is sent on.
+  if (m.get("controller_node_id", can.controller_node_id, kNodeId)) {
+    for (const auto& drive : can.drives) {
+      if (drive.node_id == can.controller_node_id) {
+        m.error("controller_node_id",
+                fmt::format("a node ID no drive or JR3 uses (the {} joint {} drive on bus '{}' "
+                            "has it)",
+                            to_string(drive.device), drive.joint, drive.bus),
+                fmt::format("{}", can.controller_node_id));
+        break;
+      }
+    }
+    for (const auto& jr3 : can.jr3) {
+      if (jr3.node_id == can.controller_node_id) {
+        m.error("controller_node_id",
+                fmt::format("a node ID no drive or JR3 uses (the {} JR3 on bus '{}' has it)",
+                            to_string(jr3.device), jr3.bus),
+                fmt::format("{}", can.controller_node_id));
+        break;
+      }
+    }
+  }
+  m.get("heartbeat_producer_ms", can.heartbeat_producer_ms, Range::closed(10, 1000));
+
   for (auto& map : bus_maps) map.finish();
   for (auto& map : drive_maps) map.finish();
   for (auto& map : jr3_maps) map.finish();
@@ -233,6 +261,12 @@ void write_can(const Configuration& c, YamlWriter& w) {
       w.value("sdo_timeout_s", number(d.sdo_timeout_s), "s, (0, 10]");
       w.value("nmt_start_timeout_s", number(d.nmt_start_timeout_s), "s, (0, 60]");
       w.value("stale_cycles", integer(d.stale_cycles), "[1, 1000]");
+      const auto identity = [&](std::string_view key, std::int64_t v) {
+        if (v >= 0) w.value(key, fmt::format("0x{:08X}", v), "0x1018, checked at start-up");
+      };
+      identity("vendor_id", d.vendor_id);
+      identity("product_code", d.product_code);
+      identity("serial_number", d.serial_number);
       w.end_item();
     }
     w.end();
@@ -261,6 +295,9 @@ void write_can(const Configuration& c, YamlWriter& w) {
     }
     w.end();
   }
+  w.value("controller_node_id", integer(can.controller_node_id),
+          "[1, 127], the controller's heartbeat 0x700 + id");
+  w.value("heartbeat_producer_ms", integer(can.heartbeat_producer_ms), "ms, [10, 1000]");
 }
 
 }  // namespace teleassist::config::detail

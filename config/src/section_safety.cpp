@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
+#include <cctype>
 #include <string>
 #include <vector>
 
@@ -70,7 +72,25 @@ void load_safety(MapReader& m, Configuration& c, const LoadContext& /*context*/)
   m.get("stop_deceleration_m_per_s2", s.stop_deceleration_m_per_s2, kPositive);
   m.get("max_consecutive_overruns", s.max_consecutive_overruns, Range::closed(1, 100000));
   m.get("require_deadman", s.require_deadman);
+  m.get("operator_input_lease_s", s.operator_input_lease_s, Range::closed(0.002, 10.0));
+  std::string writer;
+  if (m.get("console_writer", writer)) {
+    const bool valid = !writer.empty() && writer.size() <= 64 &&
+                       std::all_of(writer.begin(), writer.end(), [](char ch) {
+                         return std::isalnum(static_cast<unsigned char>(ch)) != 0 || ch == '.' ||
+                                ch == '_' || ch == '-';
+                       });
+    if (valid) {
+      s.console_writer = writer;
+    } else {
+      m.error("console_writer",
+              "the accepted OperatorInput writer's identity: 1-64 characters of [A-Za-z0-9._-] "
+              "(teleassist-console, teleassist-hil)",
+              fmt::format("'{}'", writer));
+    }
+  }
   m.get("fault_reset_timeout_s", s.fault_reset_timeout_s, Range::open_closed(0.0, 10.0));
+  m.get("startup_timeout_s", s.startup_timeout_s, Range::closed(1.0, 3600.0));
 }
 
 void write_safety(const Configuration& c, YamlWriter& w) {
@@ -87,7 +107,10 @@ void write_safety(const Configuration& c, YamlWriter& w) {
   w.value("stop_deceleration_m_per_s2", number(s.stop_deceleration_m_per_s2), "m/s^2, > 0");
   w.value("max_consecutive_overruns", fmt::format("{}", s.max_consecutive_overruns), "[1, 100000]");
   w.value("require_deadman", boolean(s.require_deadman));
+  w.value("operator_input_lease_s", number(s.operator_input_lease_s), "s, [0.002, 10]");
+  w.value("console_writer", s.console_writer, "accepted OperatorInput writer");
   w.value("fault_reset_timeout_s", number(s.fault_reset_timeout_s), "s, (0, 10]");
+  w.value("startup_timeout_s", number(s.startup_timeout_s), "s, [1, 3600]");
 }
 
 }  // namespace teleassist::config::detail

@@ -7,6 +7,7 @@
 #include <initializer_list>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 namespace teleassist::drivers {
 
@@ -132,6 +133,16 @@ Cia402Drive::Cia402Drive(const config::DriveParameters& parameters, double cycle
   }
   using Kind = ConfigStep::Kind;
   steps_[step_count_++] = {Kind::check_profile, 0x1000, 0, 4, 0};
+  // The identity object (CiA 301 §7.5.2.20): the drive on this bus and node is the one the
+  // configuration names (a swapped cable or a re-enumerated adapter drives the other arm).
+  const std::pair<std::uint8_t, std::int64_t> identity[] = {
+      {1, parameters.vendor_id}, {2, parameters.product_code}, {4, parameters.serial_number}};
+  for (const auto& [sub, expected] : identity) {
+    if (expected >= 0) {
+      steps_[step_count_++] = {Kind::check_identity, 0x1018, sub, 4,
+                               static_cast<std::uint32_t>(expected)};
+    }
+  }
   steps_[step_count_++] = {Kind::read_name, 0x1008, 0, 0, 0};
   // PDO mapping, CiA 301 §7.5.2.36: make the PDO invalid (COB-ID bit 31), clear sub-index 0,
   // write the entries, set sub-index 0 to their number, make the PDO valid again.
@@ -511,6 +522,17 @@ bool Cia402Drive::finish_step() noexcept {
         return false;
       }
       break;
+    case ConfigStep::Kind::check_identity:
+      if (data.size() != 4 || canopen::read_le(data) != s.value) {
+        status_.identity_expected = s.value;
+        status_.identity_read = data.size() == 4 ? canopen::read_le(data) : 0;
+        fail(
+            "identity 0x1018 differs from the configuration (another drive on this bus and "
+            "node: check the cabling and the interface names)",
+            s.index, s.sub);
+        return false;
+      }
+      break;
     case ConfigStep::Kind::read_name: {
       const std::size_t n = std::min(data.size(), status_.device_name.size() - 1);
       std::fill(status_.device_name.begin(), status_.device_name.end(), '\0');
@@ -661,6 +683,10 @@ std::string Cia402Drive::describe_failure() const {
   std::string s = fmt::format("drive node {} on bus '{}': {}", node_, params_.bus, status_.failure);
   if (status_.failed_index != 0) {
     s += fmt::format(" at object 0x{:04X}:{:02X}", status_.failed_index, status_.failed_sub_index);
+  }
+  if (status_.failed_index == 0x1018 && status_.last_sdo_abort == 0) {
+    s += fmt::format(" (expected 0x{:08X}, the drive answered 0x{:08X})", status_.identity_expected,
+                     status_.identity_read);
   }
   if (status_.last_sdo_abort != 0) {
     s += fmt::format(" (abort 0x{:08X}: {})", status_.last_sdo_abort,

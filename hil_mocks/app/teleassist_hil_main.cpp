@@ -36,6 +36,7 @@
 #include "teleassist/hil_mocks/hil_fault.hpp"
 #include "teleassist/hil_mocks/hil_node_host.hpp"
 #include "teleassist/hil_mocks/plant.hpp"
+#include "teleassist/hil_mocks/simulated_bus_guard.hpp"
 #include "teleassist/ipc/dds.hpp"
 #include "teleassist/ipc/mailbox.hpp"
 
@@ -68,6 +69,7 @@ struct Args {
   bool until_finished = false;
   bool verbose = false;
   bool keep_shm = false;
+  bool allow_real_can = false;
 };
 
 [[noreturn]] void bad(const std::string& what) {
@@ -123,6 +125,17 @@ int run(const Args& a) {
   if (config.can.buses.empty()) {
     bad(fmt::format("{}: can.buses: expected at least one bus to host nodes on, got none",
                     a.config));
+  }
+  // Never simulated nodes on a robot's real bus (docs/hil.md "Real hardware is refused").
+  if (!a.allow_real_can) {
+    const auto problems = teleassist::hil_mocks::real_can_buses(config);
+    if (!problems.empty()) {
+      std::string text;
+      for (const auto& p : problems) text += "\n  " + p;
+      bad(fmt::format(
+          "{}: refusing to host simulated nodes on interfaces that are not virtual CAN:{}",
+          a.config, text));
+    }
   }
   for (const auto& f : faults) {
     if (f.bus.empty()) continue;
@@ -205,7 +218,10 @@ int run(const Args& a) {
   }
 
   // The operator's panel over DDS (deadman, gripper, ground truth): the tick writes the latest
-  // value into a seqlock mailbox, this non-RT thread publishes it on change and every 100 ms.
+  // value into a seqlock mailbox, this non-RT thread publishes it on change and at a fifth of
+  // safety.operator_input_lease_s (20 ms for 100 ms), so the controller's lease never lapses
+  // while the simulator runs (docs/safety.md "Operator input lease"). The writer identifies as
+  // teleassist-hil: a controller whose safety.console_writer is a console rejects it.
   teleassist::ipc::SeqlockMailbox<teleassist::ipc::OperatorInput> operator_mailbox;
   std::thread publisher;
   std::unique_ptr<teleassist::ipc::dds::Domain> domain;
@@ -218,8 +234,11 @@ int run(const Args& a) {
     domain = std::make_unique<dds::Domain>(static_cast<std::uint32_t>(config.ipc.dds.domain_id),
                                            profile);
     participant = std::make_unique<dds::Participant>(*domain);
-    operator_writer = std::make_unique<dds::Writer<teleassist::ipc::OperatorInput>>(*participant);
-    publisher = std::thread([&] {
+    operator_writer = std::make_unique<dds::Writer<teleassist::ipc::OperatorInput>>(
+        *participant, dds::kHilWriterIdentity);
+    const auto refresh = std::chrono::nanoseconds(
+        static_cast<std::int64_t>(config.safety.operator_input_lease_s * 1e9 / 5.0));
+    publisher = std::thread([&, refresh] {
       std::uint64_t seen = 0;
       std::uint64_t published_sequence = 0;
       bool any = false;
@@ -232,8 +251,7 @@ int run(const Args& a) {
         const auto r = operator_mailbox.read(value, seen);
         if (r == teleassist::ipc::MailboxRead::fresh || r == teleassist::ipc::MailboxRead::same) {
           const auto now = std::chrono::steady_clock::now();
-          if (!any || value.sequence != published_sequence ||
-              now - last >= std::chrono::milliseconds(100)) {
+          if (!any || value.sequence != published_sequence || now - last >= refresh) {
             try {
               operator_writer->write(value);
             } catch (const std::exception& e) {
@@ -379,6 +397,9 @@ int main(int argc, char** argv) {
                "scenario plant: exit when the scenario's last phase is done");
   app.add_flag("--verbose,-v", a.verbose, "status line every second even when not on a terminal");
   app.add_flag("--keep-shm", a.keep_shm, "leave the shm: segments in place at exit");
+  app.add_flag("--allow-real-can", a.allow_real_can,
+               "host the simulated nodes on socketcan: interfaces that are not vcan (a bench "
+               "without a robot only; docs/hil.md)");
   return teleassist::config::run_program("teleassist-hil", app, argc, argv, [&] {
     a.push_given = amplitude->count() > 0 || frequency->count() > 0 || delay->count() > 0;
     return run(a);

@@ -122,6 +122,10 @@ HilNodeHost::HilNodeHost(const config::Configuration& config, drivers::CanClock&
     SimulatedDriveParameters p;
     p.node_id = d.node_id;
     p.counts_per_unit = d.counts_per_unit;
+    // The identity the configuration expects (0x1018), as the real drive would answer it.
+    if (d.vendor_id >= 0) p.vendor_id = static_cast<std::uint32_t>(d.vendor_id);
+    if (d.product_code >= 0) p.product_code = static_cast<std::uint32_t>(d.product_code);
+    if (d.serial_number >= 0) p.serial_number = static_cast<std::uint32_t>(d.serial_number);
     const auto& dev = device_of(config, d.device);
     const auto joint = static_cast<std::size_t>(d.joint);
     if (joint < dev.kinematics.joints.size()) {

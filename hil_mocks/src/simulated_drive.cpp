@@ -42,6 +42,13 @@ SimulatedDrive::SimulatedDrive(const SimulatedDriveParameters& parameters) : par
   if (p.follow_delay_syncs < 0 || p.follow_delay_syncs > 1000) {
     throw std::invalid_argument("SimulatedDrive: follow_delay_syncs outside [0, 1000]");
   }
+  if (p.heartbeat_consumer_node < 0 || p.heartbeat_consumer_node > co::kMaxNodeId ||
+      p.heartbeat_consumer_ms < 0 || p.heartbeat_consumer_ms > 0xFFFF ||
+      p.abort_connection_option < 0 || p.abort_connection_option > 3) {
+    throw std::invalid_argument(
+        "SimulatedDrive: heartbeat_consumer_node outside [0, 127], heartbeat_consumer_ms outside "
+        "[0, 65535] or abort_connection_option outside [0, 3]");
+  }
   build_dictionary();
   position_ = std::clamp(p.initial_position, p.min_position, p.max_position);
   hold_position_ = position_;
@@ -58,7 +65,18 @@ void SimulatedDrive::build_dictionary() {
   add(0x1000, 0, Type::u32, Access::constant, kDeviceType);
   add(0x1001, 0, Type::u8, Access::ro, 0);
   add(0x1008, 0, Type::visible_string, Access::constant, 0);
+  add(0x1016, 0, Type::u8, Access::constant, 1);
+  add(0x1016, 1, Type::u32, Access::rw,
+      (static_cast<std::uint32_t>(
+           static_cast<std::uint32_t>(params_.heartbeat_consumer_node & 0x7F))
+       << 16U) |
+          static_cast<std::uint32_t>(params_.heartbeat_consumer_ms & 0xFFFF));
   add(0x1017, 0, Type::u16, Access::rw, 0);
+  add(0x1018, 0, Type::u8, Access::constant, 4);
+  add(0x1018, 1, Type::u32, Access::constant, params_.vendor_id);
+  add(0x1018, 2, Type::u32, Access::constant, params_.product_code);
+  add(0x1018, 3, Type::u32, Access::constant, params_.revision_number);
+  add(0x1018, 4, Type::u32, Access::constant, params_.serial_number);
   for (int k = 1; k <= co::kPdoCount; ++k) {
     const auto off = static_cast<std::uint16_t>(k - 1);
     add(static_cast<std::uint16_t>(kRpdoComm + off), 0, Type::u8, Access::constant, 2);
@@ -87,6 +105,8 @@ void SimulatedDrive::build_dictionary() {
   add(c402::kPositionActual, 0, Type::i32, Access::ro, 0, true);
   add(c402::kVelocityActual, 0, Type::i32, Access::ro, 0, true);
   add(c402::kTargetPosition, 0, Type::i32, Access::rw, 0, true);
+  add(0x6007, 0, Type::u16, Access::rw,
+      static_cast<std::uint16_t>(static_cast<std::int16_t>(params_.abort_connection_option)));
   add(c402::kInterpolationTimePeriod, 0, Type::u8, Access::constant, 2);
   add(c402::kInterpolationTimePeriod, 1, Type::u8, Access::rw, 1);
   add(c402::kInterpolationTimePeriod, 2, Type::i8, Access::rw,
@@ -318,6 +338,7 @@ bool SimulatedDrive::accepts(const CanFrame& frame) const noexcept {
   const std::uint32_t id = frame.identifier();
   if (id == co::kCobNmt || id == co::kCobSync) return true;
   if (id == co::cob_sdo_request(params_.node_id)) return true;
+  if (consumer_time_ns() > 0 && id == co::cob_heartbeat(consumed_node())) return true;
   for (int k = 1; k <= co::kPdoCount; ++k) {
     const std::uint32_t cob = get(static_cast<std::uint16_t>(kRpdoComm + k - 1), 1);
     if (pdo_valid(cob) && (cob & 0x7FFU) == id) return true;
@@ -326,10 +347,18 @@ bool SimulatedDrive::accepts(const CanFrame& frame) const noexcept {
   return false;
 }
 
-void SimulatedDrive::on_frame(const CanFrame& frame, std::int64_t /*now_ns*/) noexcept {
+void SimulatedDrive::on_frame(const CanFrame& frame, std::int64_t now_ns) noexcept {
   const std::uint32_t id = frame.identifier();
   if (id == co::kCobNmt) {
     on_nmt(frame);
+    return;
+  }
+  if (consumer_time_ns() > 0 && id == co::cob_heartbeat(consumed_node())) {
+    // CiA 301 §7.2.8.3.2.2: monitoring starts with the first heartbeat received.
+    if (co::decode_heartbeat(frame).error == co::Malformed::none) {
+      consumer_armed_ = true;
+      consumer_last_ns_ = now_ns;
+    }
     return;
   }
   if (!booted_ || nmt_ == co::NmtState::stopped) return;  // only NMT while initialising/stopped
@@ -631,6 +660,40 @@ std::int32_t SimulatedDrive::target_counts() const noexcept {
 std::int8_t SimulatedDrive::mode_of_operation() const noexcept {
   return static_cast<std::int8_t>(get(c402::kModesOfOperation, 0) & 0xFFU);
 }
+int SimulatedDrive::consumed_node() const noexcept {
+  return static_cast<int>((get(0x1016, 1) >> 16U) & 0x7FU);
+}
+std::int64_t SimulatedDrive::consumer_time_ns() const noexcept {
+  if (consumed_node() == 0) return 0;
+  return static_cast<std::int64_t>(get(0x1016, 1) & 0xFFFFU) * 1'000'000;
+}
+
+void SimulatedDrive::check_heartbeat_consumer(std::int64_t now_ns) noexcept {
+  const std::int64_t time_ns = consumer_time_ns();
+  if (!consumer_armed_ || time_ns <= 0 || now_ns - consumer_last_ns_ <= time_ns) return;
+  // Heartbeat event: EMCY 0x8130 (life guard / heartbeat error, CiA 301 Table 21), then the
+  // 0x6007 reaction (CiA 402 §6.2.1). Re-armed by the next heartbeat.
+  consumer_armed_ = false;
+  ++counters_.heartbeat_losses;
+  const auto option = static_cast<std::int16_t>(get(0x6007, 0) & 0xFFFFU);
+  if (option == 1) {
+    inject_fault(0x8130, false);  // sends the EMCY itself
+    return;
+  }
+  set(0x1001, 0, get(0x1001, 0) | 0x11U);  // generic | communication
+  send(co::encode_emcy(params_.node_id, 0x8130, static_cast<std::uint8_t>(get(0x1001, 0))));
+  ++counters_.emcys;
+  if (state_ == c402::State::fault || state_ == c402::State::fault_reaction_active) return;
+  if (option == 2) {
+    state_ = c402::State::switch_on_disabled;  // disable voltage: the motor is free
+    velocity_ = 0.0;
+  } else if (option == 3 && state_ == c402::State::operation_enabled) {
+    state_ = c402::State::quick_stop_active;
+    hold_position_ = position_;
+  }
+  update_statusword();
+}
+
 std::uint16_t SimulatedDrive::heartbeat_ms() const noexcept {
   return static_cast<std::uint16_t>(get(0x1017, 0));
 }
@@ -808,6 +871,7 @@ void SimulatedDrive::on_cycle(std::int64_t now_ns, drivers::CanPort& tx) noexcep
     state_ = c402::State::fault;
     velocity_ = 0.0;
   }
+  check_heartbeat_consumer(now_ns);
   step_servo(dt);
   const std::uint16_t hb = heartbeat_ms();
   if (heartbeat_enabled_ && hb > 0 && now_ns >= next_heartbeat_ns_) {

@@ -6,6 +6,7 @@
 #include <array>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "FeatureEvent.h"
 #include "OperatorInput.h"
@@ -129,6 +130,23 @@ struct Binding<RtStatus> {
     s.label_valid = m.label_valid;
     s.active_task = m.active_task;
     s.active_assistance = m.active_assistance;
+    s.first_stop_cause = m.first_stop_cause;
+    s.stop_causes_at_latch = m.stop_causes_at_latch;
+    s.stop_causes_seen = m.stop_causes_seen;
+    s.stop_cycle = m.stop_cycle;
+    s.stop_cause_index = m.stop_cause_index;
+    s.safety_state = m.safety_state;
+    s.recovery_result = m.recovery_result;
+    s.recovery_blocking_causes = m.recovery_blocking_causes;
+    s.recovery_cycle = m.recovery_cycle;
+    s.drives_enabled = m.drives_enabled;
+    s.drives_configured = m.drives_configured;
+    s.agreement_dc = m.agreement_dc;
+    s.agreement_mode = m.agreement_mode;
+    s.max_wakeup_latency_ns = m.max_wakeup_latency_ns;
+    s.operator_input_lease_valid = m.operator_input_lease_valid;
+    s.operator_input_rejected = m.operator_input_rejected;
+    s.console_instance = m.console_instance;
   }
   static void from_dds(const Sample& s, RtStatus& m) {
     m = RtStatus{};
@@ -145,6 +163,23 @@ struct Binding<RtStatus> {
     m.label_valid = s.label_valid;
     m.active_task = s.active_task;
     m.active_assistance = s.active_assistance;
+    m.first_stop_cause = s.first_stop_cause;
+    m.stop_causes_at_latch = s.stop_causes_at_latch;
+    m.stop_causes_seen = s.stop_causes_seen;
+    m.stop_cycle = s.stop_cycle;
+    m.stop_cause_index = s.stop_cause_index;
+    m.safety_state = s.safety_state;
+    m.recovery_result = s.recovery_result;
+    m.recovery_blocking_causes = s.recovery_blocking_causes;
+    m.recovery_cycle = s.recovery_cycle;
+    m.drives_enabled = s.drives_enabled;
+    m.drives_configured = s.drives_configured;
+    m.agreement_dc = s.agreement_dc;
+    m.agreement_mode = s.agreement_mode;
+    m.max_wakeup_latency_ns = s.max_wakeup_latency_ns;
+    m.operator_input_lease_valid = s.operator_input_lease_valid;
+    m.operator_input_rejected = s.operator_input_rejected;
+    m.console_instance = s.console_instance;
   }
 };
 
@@ -268,6 +303,10 @@ class Qos {
   Qos(Qos&&) = delete;
   Qos& operator=(Qos&&) = delete;
   [[nodiscard]] const dds_qos_t* get() const noexcept { return qos_; }
+  // The writer's identity (dds.hpp kConsoleWriterIdentity, ...) as USER_DATA.
+  void set_user_data(std::string_view data) noexcept {
+    dds_qset_userdata(qos_, data.data(), data.size());
+  }
 
  private:
   dds_qos_t* qos_;
@@ -373,8 +412,10 @@ Participant::~Participant() {
 }
 
 template <class Msg>
-Writer<Msg>::Writer(const Participant& participant) : topic_(create_topic<Msg>(participant)) {
+Writer<Msg>::Writer(const Participant& participant, std::string_view identity)
+    : topic_(create_topic<Msg>(participant)) {
   Qos qos(Binding<Msg>::qos);
+  if (!identity.empty()) qos.set_user_data(identity);
   writer_ = dds_create_writer(participant.handle(), topic_, qos.get(), nullptr);
   if (writer_ < 0) {
     dds_delete(topic_);
@@ -437,7 +478,26 @@ Reader<Msg>::~Reader() {
 }
 
 template <class Msg>
-std::size_t Reader<Msg>::take(std::span<Msg> out) {
+std::optional<std::string> Reader<Msg>::writer_identity(dds_instance_handle_t writer) const {
+  dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(reader_, writer);
+  if (endpoint == nullptr) return std::nullopt;
+  std::string identity;
+  void* data = nullptr;
+  std::size_t size = 0;
+  if (endpoint->qos != nullptr && dds_qget_userdata(endpoint->qos, &data, &size) &&
+      data != nullptr) {
+    identity.assign(static_cast<const char*>(data), size);
+    dds_free(data);
+  }
+  dds_builtintopic_free_endpoint(endpoint);
+  return identity;
+}
+
+template <class Msg>
+std::size_t Reader<Msg>::take(std::span<Msg> out, std::span<dds_instance_handle_t> writers) {
+  if (!writers.empty() && writers.size() < out.size()) {
+    throw std::invalid_argument("Reader::take: writers is shorter than out");
+  }
   constexpr std::size_t kBatch = 16;
   using Sample = typename Binding<Msg>::Sample;
   std::array<Sample, kBatch> samples{};
@@ -455,7 +515,9 @@ std::size_t Reader<Msg>::take(std::span<Msg> out) {
     }
     if (got == 0) break;
     for (std::size_t i = 0; i < static_cast<std::size_t>(got); ++i) {
-      if (infos[i].valid_data) Binding<Msg>::from_dds(samples[i], out[n++]);
+      if (!infos[i].valid_data) continue;
+      if (!writers.empty()) writers[n] = infos[i].publication_handle;
+      Binding<Msg>::from_dds(samples[i], out[n++]);
     }
   }
   return n;
@@ -479,6 +541,17 @@ std::uint32_t Reader<Msg>::matched_writers() const {
 template <class Msg>
 Subscription<Msg>::Subscription(const Participant& participant, Sink sink)
     : reader_(participant), sink_(std::move(sink)) {
+  start(participant);
+}
+
+template <class Msg>
+Subscription<Msg>::Subscription(const Participant& participant, Sink sink, WriterFilter filter)
+    : reader_(participant), sink_(std::move(sink)), filter_(std::move(filter)) {
+  start(participant);
+}
+
+template <class Msg>
+void Subscription<Msg>::start(const Participant& participant) {
   waitset_ = check(dds_create_waitset(participant.handle()), "creating a waitset");
   guard_ = check(dds_create_guardcondition(participant.handle()), "creating a guard condition");
   condition_ =
@@ -486,6 +559,18 @@ Subscription<Msg>::Subscription(const Participant& participant, Sink sink)
   check(dds_waitset_attach(waitset_, guard_, guard_), "attaching the guard condition");
   check(dds_waitset_attach(waitset_, condition_, condition_), "attaching the read condition");
   thread_ = std::thread([this] { run(); });
+}
+
+template <class Msg>
+bool Subscription<Msg>::accepted(dds_instance_handle_t writer) {
+  if (const auto known = writer_accepted_.find(writer); known != writer_accepted_.end()) {
+    return known->second;
+  }
+  const std::optional<std::string> identity = reader_.writer_identity(writer);
+  if (!identity) return false;  // not matched (any more): nothing to remember
+  const bool ok = *identity == filter_->accepted_identity;
+  writer_accepted_.emplace(writer, ok);
+  return ok;
 }
 
 template <class Msg>
@@ -500,6 +585,7 @@ Subscription<Msg>::~Subscription() {
 template <class Msg>
 void Subscription<Msg>::run() noexcept {
   std::array<Msg, 16> batch{};
+  std::array<dds_instance_handle_t, 16> writers{};
   for (;;) {
     std::array<dds_attach_t, 2> triggered{};
     const dds_return_t n =
@@ -514,12 +600,20 @@ void Subscription<Msg>::run() noexcept {
       std::size_t got = 0;
       // A failing take is counted and retried at the next wake-up; the thread never ends early
       // (a dead subscription would freeze the RT side's mailbox at its last value).
-      if (!faults_.run([&] { got = reader_.take(batch); })) {
+      if (!faults_.run(
+              [&] { got = filter_ ? reader_.take(batch, writers) : reader_.take(batch); })) {
         std::this_thread::sleep_for(std::chrono::milliseconds(10));  // no busy retry loop
         break;
       }
       for (std::size_t i = 0; i < got; ++i) {
-        (void)faults_.run([&] { sink_(batch[i]); });
+        (void)faults_.run([&] {
+          if (!filter_ || accepted(writers[i])) {
+            sink_(batch[i]);
+          } else {
+            rejected_.fetch_add(1, std::memory_order_relaxed);
+            if (filter_->rejected) filter_->rejected();
+          }
+        });
       }
       received_.fetch_add(got, std::memory_order_relaxed);
       if (got < batch.size()) break;

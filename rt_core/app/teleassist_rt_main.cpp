@@ -4,16 +4,23 @@
 // set-up. Then the RT thread runs RtApp::operator() once per period until --duration elapses or
 // SIGINT/SIGTERM; afterwards the drives are quick-stopped and disabled for a few cycles.
 // Exit codes: 0 success, 2 bad input (arguments, configuration), 1 any other failure (an RT
-// set-up step under --rt-policy enforce, a bus that cannot be opened, DDS).
+// set-up step under --rt-policy enforce, a bus that cannot be opened, DDS, drives or JR3s
+// missing after safety.startup_timeout_s).
 
 #include <fmt/format.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <csignal>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -22,6 +29,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -164,14 +172,16 @@ class Recorder {
       fs::rename(tmp_, path_);
     }
   }
-  [[nodiscard]] std::uint64_t records() const noexcept { return records_; }
+  [[nodiscard]] std::uint64_t records() const noexcept {
+    return records_.load(std::memory_order_relaxed);
+  }
   [[nodiscard]] const ipc::ThreadFaults& faults() const noexcept { return faults_; }
 
  private:
   void drain() {
     rt::TelemetryRecord r;
     while (reader_.pop(r)) {
-      if (records_++ == 0) start_ns_ = r.time_ns;
+      if (records_.fetch_add(1, std::memory_order_relaxed) == 0) start_ns_ = r.time_ns;
       // Degraded after a write failure: the ring is still drained (and counted), the file is
       // left as .part and stop() reports it.
       if (writer_ && faults_.count() == 0) {
@@ -192,11 +202,128 @@ class Recorder {
   std::string tmp_;
   std::ofstream out_;
   std::optional<ipc::RecordingWriter> writer_;
-  std::uint64_t records_ = 0;
+  std::atomic<std::uint64_t> records_{0};  // read by the statistics writer while running
   std::int64_t start_ns_ = 0;
   ipc::ThreadFaults faults_{"recorder"};
   std::atomic<bool> done_{false};
   std::thread thread_;
+};
+
+// Non-RT (the main thread, every 10 ms): logs to stderr (the journal under systemd) every
+// latched stop with its first cause, every change of the causes seen since, and every recovery
+// decision with its blocking causes, from the controller's counters (docs/safety.md "Latching
+// and the stop record"). Two decisions within one poll are logged as the later one.
+class StopLog {
+ public:
+  void poll(const rt::ControllerCounters& k) {
+    constexpr auto relaxed = std::memory_order_relaxed;
+    const std::uint32_t first = k.first_cause.load(relaxed);
+    const std::uint64_t stop_cycle = k.stop_cycle.load(relaxed);
+    const rt::SafetyCauseMask seen = k.stop_causes_seen.load(relaxed);
+    if (first != 0 && (stop_cycle != stop_cycle_ || first != first_)) {
+      std::cerr << fmt::format(
+          "teleassist-rt: safe stop latched at cycle {}: first cause {} (index {}), causes at the "
+          "latch {}\n",
+          stop_cycle, rt::to_string(static_cast<rt::SafetyCause>(first)),
+          k.stop_cause_index.load(relaxed),
+          rt::describe_causes(k.stop_causes_at_latch.load(relaxed)));
+      stop_cycle_ = stop_cycle;
+      first_ = first;
+      seen_ = k.stop_causes_at_latch.load(relaxed);
+    }
+    if (first != 0 && (seen | seen_) != seen_) {
+      std::cerr << fmt::format("teleassist-rt: causes seen since the stop at cycle {}: {}\n",
+                               stop_cycle_, rt::describe_causes(seen));
+      seen_ |= seen;
+    }
+    const auto result = static_cast<rt::RecoveryResult>(k.recovery_result.load(relaxed));
+    const std::uint64_t recovery_cycle = k.recovery_cycle.load(relaxed);
+    if (result != rt::RecoveryResult::none &&
+        (recovery_cycle != recovery_cycle_ || result != recovery_)) {
+      const rt::SafetyCauseMask blocking = k.recovery_blocking_causes.load(relaxed);
+      std::cerr << fmt::format("teleassist-rt: recovery request at cycle {}: {}{}\n",
+                               recovery_cycle, rt::to_string(result),
+                               result == rt::RecoveryResult::refused
+                                   ? " (still present: " + rt::describe_causes(blocking) + ")"
+                                   : std::string());
+      recovery_cycle_ = recovery_cycle;
+      recovery_ = result;
+    }
+  }
+
+ private:
+  std::uint32_t first_ = 0;
+  std::uint64_t stop_cycle_ = 0;
+  rt::SafetyCauseMask seen_ = 0;
+  rt::RecoveryResult recovery_ = rt::RecoveryResult::none;
+  std::uint64_t recovery_cycle_ = 0;
+};
+
+// systemd's notification protocol (sd_notify(3)), spoken directly: one datagram per message
+// to the AF_UNIX socket in $NOTIFY_SOCKET ('@' = abstract namespace). No-op without it.
+// Non-RT (main thread).
+class SystemdNotifier {
+ public:
+  SystemdNotifier() {
+    const char* path = std::getenv("NOTIFY_SOCKET");  // NOLINT(concurrency-mt-unsafe)
+    if (path == nullptr || path[0] == '\0' || std::strlen(path) >= sizeof(address_.sun_path)) {
+      return;
+    }
+    address_.sun_family = AF_UNIX;
+    std::strncpy(address_.sun_path, path, sizeof(address_.sun_path) - 1);
+    length_ = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + std::strlen(path));
+    if (address_.sun_path[0] == '@') address_.sun_path[0] = '\0';
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    // WatchdogSec= of the unit, as WATCHDOG_USEC (for this process only: WATCHDOG_PID).
+    const char* usec = std::getenv("WATCHDOG_USEC");  // NOLINT(concurrency-mt-unsafe)
+    const char* pid = std::getenv("WATCHDOG_PID");    // NOLINT(concurrency-mt-unsafe)
+    if (usec != nullptr && (pid == nullptr || std::atoll(pid) == ::getpid())) {
+      watchdog_ = std::chrono::microseconds(std::atoll(usec));
+    }
+  }
+  SystemdNotifier(const SystemdNotifier&) = delete;
+  SystemdNotifier& operator=(const SystemdNotifier&) = delete;
+  SystemdNotifier(SystemdNotifier&&) = delete;
+  SystemdNotifier& operator=(SystemdNotifier&&) = delete;
+  ~SystemdNotifier() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  void notify(std::string_view message) const {
+    if (fd_ < 0) return;
+    (void)::sendto(fd_, message.data(), message.size(), MSG_NOSIGNAL,
+                   reinterpret_cast<const sockaddr*>(&address_), length_);
+  }
+  // The watchdog interval (WatchdogSec=), zero when systemd does not watch this process.
+  [[nodiscard]] std::chrono::microseconds watchdog() const noexcept { return watchdog_; }
+
+ private:
+  int fd_ = -1;
+  sockaddr_un address_{};
+  socklen_t length_ = 0;
+  std::chrono::microseconds watchdog_{0};
+};
+
+// Pets systemd's watchdog only while the RT loop advances: at half the interval, and only if
+// the cycle counter moved since the previous pet. A hung RT thread (or a hung process) thus
+// lets WatchdogSec= run out, and systemd kills the process; the drives' heartbeat consumers
+// (0x1016) then see the controller's heartbeat stop (docs/deploy.md, docs/can.md).
+class LoopWatchdog {
+ public:
+  explicit LoopWatchdog(const SystemdNotifier& notifier) : notifier_(notifier) {}
+  void poll(std::uint64_t cycles) {
+    if (notifier_.watchdog().count() <= 0) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < notifier_.watchdog() / 2) return;
+    if (cycles == last_cycles_) return;  // not advancing: no pet
+    notifier_.notify("WATCHDOG=1");
+    last_ = now;
+    last_cycles_ = cycles;
+  }
+
+ private:
+  const SystemdNotifier& notifier_;
+  std::chrono::steady_clock::time_point last_{};
+  std::uint64_t last_cycles_ = 0;
 };
 
 struct Args {
@@ -292,8 +419,11 @@ int run(const Args& a) {
       });
   ipc::dds::Subscription<ipc::ThresholdUpdate> thresholds(
       participant, [&inbox](const ipc::ThresholdUpdate& u) { inbox.thresholds.write(u); });
+  // Only the configured console's samples (docs/safety.md "Operator input lease").
   ipc::dds::Subscription<ipc::OperatorInput> operator_input(
-      participant, [&inbox](const ipc::OperatorInput& o) { inbox.operator_input.write(o); });
+      participant, [&inbox](const ipc::OperatorInput& o) { inbox.operator_input.write(o); },
+      ipc::dds::WriterFilter{config.safety.console_writer,
+                             [&controller] { controller.note_operator_input_rejected(); }});
 
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
@@ -322,19 +452,126 @@ int run(const Args& a) {
   if (!report.all_ok()) std::cerr << "teleassist-rt: warning: " << report.failures() << '\n';
   std::uint64_t status_published = 0;
   std::uint64_t status_errors = 0;
+  bool startup_failed = false;
+  const auto& k = controller.counters();
+  // The statistics JSON (docs/realtime.md): every second while the loop runs (so a crash leaves
+  // a recent one, with this run's pid) and once more at the end. Non-RT (main thread).
+  // While running, values only the stepping thread may read (the label gate's reasons) are null.
+  auto write_stats = [&](bool final) {
+    const rt::StatisticsSnapshot snap = statistics.snapshot();
+    const std::uint64_t stream_faults = stream ? stream->segment_faults() : 0;
+    rt::HistogramSnapshot e2l;
+    label_arrival.copy_to(e2l);
+    rt::HistogramSnapshot e2l_applied;
+    controller.event_to_label().copy_to(e2l_applied);
+    std::string json = rt::statistics_json(snap);
+    const auto close = json.rfind('}');
+    std::string extra = fmt::format(
+        ",\n  \"pid\": {},\n  \"final\": {},\n  \"labels_received\": {},\n  \"labels_accepted\": "
+        "{},\n"
+        "  \"labels_rejected\": {},\n"
+        "  \"events_sent\": {},\n  \"events_dropped\": {},\n  \"samples_dropped\": {},\n"
+        "  \"event_to_label_us\": {},\n  \"event_to_label_applied_us\": {},\n  \"faults\": {},\n  "
+        "\"safe_stop_cycles\": {},\n"
+        "  \"safe_stop_cause\": \"{}\",\n  \"stop_causes_seen\": \"{}\",\n"
+        "  \"recovery_result\": \"{}\",\n  \"recovery_blocking_causes\": \"{}\",\n"
+        "  \"drives\": {},\n  \"drives_enabled\": {},\n"
+        "  \"cycle_started\": {},\n  \"telemetry_records\": {},\n  \"telemetry_dropped\": {},\n"
+        "  \"status_published\": {},\n  \"labels_rejected_by_reason\": {},\n"
+        "  \"event_stream_transport\": \"{}\",\n  \"event_stream_epoch\": {},\n"
+        "  \"events_published\": {},\n  \"samples_published\": {},\n"
+        "  \"publish_errors\": {},\n  \"status_publish_errors\": {},\n"
+        "  \"recorder_errors\": {},\n  \"subscription_errors\": {},\n"
+        "  \"operator_input_rejected\": {},\n  \"event_stream_faults\": {}\n",
+        ::getpid(), final ? "true" : "false", labels.received(), k.labels_accepted.load(),
+        k.labels_rejected.load(), k.events_sent.load(), k.events_dropped.load(),
+        k.samples_dropped.load(), latency_json(e2l), latency_json(e2l_applied), k.faults.load(),
+        k.stopped_cycles.load(), rt::to_string(static_cast<rt::SafetyCause>(k.first_cause.load())),
+        rt::describe_causes(k.stop_causes_seen.load()),
+        rt::to_string(static_cast<rt::RecoveryResult>(k.recovery_result.load())),
+        rt::describe_causes(k.recovery_blocking_causes.load()), controller.drive_count(),
+        controller.drives_enabled(), controller.started() ? "true" : "false", recorder.records(),
+        k.telemetry_dropped.load(), status_published,
+        final ? rejected_by_reason(controller.label_gate()) : "null",
+        cfg::to_string(config.ipc.event_stream.transport),
+        forwarder ? forwarder->epoch() : stream->epoch(),
+        forwarder ? forwarder->counters().events_published.load() : 0,
+        forwarder ? forwarder->counters().samples_published.load() : 0,
+        forwarder ? forwarder->counters().publish_errors.load() : 0, status_errors,
+        recorder.faults().count(),
+        labels.faults().count() + thresholds.faults().count() + operator_input.faults().count(),
+        k.operator_input_rejected.load(), stream_faults);
+    // Append before the closing brace (the runtime's keys stay first and unchanged).
+    auto body_end = json.find_last_not_of(" \n", close - 1);
+    json = json.substr(0, body_end + 1) + extra + "}\n";
+    const fs::path path(a.stats_json);
+    const fs::path tmp = path.string() + ".tmp";
+    {
+      std::ofstream f(tmp, std::ios::trunc);
+      if (!f) throw std::runtime_error("--stats-json: cannot write " + tmp.string());
+      f << json;
+      if (!f.flush()) throw std::runtime_error("--stats-json: write failed on " + tmp.string());
+    }
+    fs::rename(tmp, path);
+  };
   {
     ipc::dds::Writer<ipc::RtStatus> status_writer(participant);
     rt::StatusPublisher status([&status_writer](const ipc::RtStatus& m) { status_writer.write(m); },
                                controller, statistics, config.ipc.dds.status_rate_hz);
+    StopLog stop_log;
+    SystemdNotifier systemd;
+    LoopWatchdog watchdog(systemd);
+    systemd.notify("READY=1");
+    auto next_stats = std::chrono::steady_clock::now();
+    const auto startup_deadline =
+        next_stats +
+        std::chrono::nanoseconds(static_cast<std::int64_t>(config.safety.startup_timeout_s * 1e9));
+    bool stats_error_reported = false;
     while (loop.running()) {
       if (g_stop.load(std::memory_order_relaxed)) loop.request_stop();
+      stop_log.poll(k);
+      watchdog.poll(k.cycles.load(std::memory_order_relaxed));
+      if (!startup_failed && !controller.started() &&
+          std::chrono::steady_clock::now() > startup_deadline) {
+        // Drives or JR3s absent: never wait for ever (docs/safety.md "Start-up timeout").
+        std::string missing;
+        for (const auto& node : controller.missing_nodes()) {
+          missing += (missing.empty() ? "" : ", ") + node;
+        }
+        std::cerr << fmt::format(
+            "teleassist-rt: start-up timeout: after {} s (safety.startup_timeout_s) the start-up "
+            "hold still waits for {}; check their power, wiring, node IDs and the bus bit rate "
+            "(docs/can.md)\n",
+            config.safety.startup_timeout_s, missing.empty() ? "the nodes" : missing);
+        startup_failed = true;
+        loop.request_stop();
+      }
+      if (!a.stats_json.empty() && std::chrono::steady_clock::now() >= next_stats) {
+        next_stats += std::chrono::seconds(1);
+        status_published = status.published();
+        status_errors = status.faults().count();
+        try {
+          write_stats(false);
+        } catch (const std::exception& e) {
+          // Reported once; the run goes on (the final write reports a persisting error).
+          if (!stats_error_reported) std::cerr << "teleassist-rt: " << e.what() << '\n';
+          stats_error_reported = true;
+        }
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
+    systemd.notify("STOPPING=1");
     loop.wait();
+    stop_log.poll(k);
     status_published = status.published();
     status_errors = status.faults().count();
   }
   safe_stop(controller, options.period_ns);
+  if (startup_failed) {
+    for (const auto& why : controller.drive_failures()) {
+      std::cerr << "teleassist-rt: " << why << '\n';
+    }
+  }
   recorder.stop();
   if (forwarder) forwarder->stop();  // publishes what the rings still hold
 
@@ -345,59 +582,13 @@ int run(const Args& a) {
         "absorbed); the classifier lost the stream for this run\n",
         stream->name(), stream_faults);
   }
+  if (!a.stats_json.empty()) write_stats(true);
   const rt::StatisticsSnapshot snap = statistics.snapshot();
-  const auto& k = controller.counters();
-  rt::HistogramSnapshot e2l;
-  label_arrival.copy_to(e2l);
-  rt::HistogramSnapshot e2l_applied;
-  controller.event_to_label().copy_to(e2l_applied);
-  if (!a.stats_json.empty()) {
-    std::string json = rt::statistics_json(snap);
-    const auto close = json.rfind('}');
-    std::string extra = fmt::format(
-        ",\n  \"labels_received\": {},\n  \"labels_accepted\": {},\n  \"labels_rejected\": {},\n"
-        "  \"events_sent\": {},\n  \"events_dropped\": {},\n  \"samples_dropped\": {},\n"
-        "  \"event_to_label_us\": {},\n  \"event_to_label_applied_us\": {},\n  \"faults\": {},\n  "
-        "\"safe_stop_cycles\": {},\n"
-        "  \"safe_stop_cause\": \"{}\",\n  \"drives\": {},\n  \"drives_enabled\": {},\n"
-        "  \"cycle_started\": {},\n  \"telemetry_records\": {},\n  \"telemetry_dropped\": {},\n"
-        "  \"status_published\": {},\n  \"labels_rejected_by_reason\": {},\n"
-        "  \"event_stream_transport\": \"{}\",\n  \"event_stream_epoch\": {},\n"
-        "  \"events_published\": {},\n  \"samples_published\": {},\n"
-        "  \"publish_errors\": {},\n  \"status_publish_errors\": {},\n"
-        "  \"recorder_errors\": {},\n  \"subscription_errors\": {},\n"
-        "  \"event_stream_faults\": {}\n",
-        labels.received(), k.labels_accepted.load(), k.labels_rejected.load(), k.events_sent.load(),
-        k.events_dropped.load(), k.samples_dropped.load(), latency_json(e2l),
-        latency_json(e2l_applied), k.faults.load(), k.stopped_cycles.load(),
-        rt::to_string(static_cast<rt::SafetyCause>(k.first_cause.load())), controller.drive_count(),
-        controller.drives_enabled(), controller.started() ? "true" : "false", recorder.records(),
-        k.telemetry_dropped.load(), status_published, rejected_by_reason(controller.label_gate()),
-        cfg::to_string(config.ipc.event_stream.transport),
-        forwarder ? forwarder->epoch() : stream->epoch(),
-        forwarder ? forwarder->counters().events_published.load() : 0,
-        forwarder ? forwarder->counters().samples_published.load() : 0,
-        forwarder ? forwarder->counters().publish_errors.load() : 0, status_errors,
-        recorder.faults().count(),
-        labels.faults().count() + thresholds.faults().count() + operator_input.faults().count(),
-        stream_faults);
-    // Append before the closing brace (the runtime's keys stay first and unchanged).
-    auto body_end = json.find_last_not_of(" \n", close - 1);
-    json = json.substr(0, body_end + 1) + extra + "}\n";
-    const fs::path path(a.stats_json);
-    const fs::path tmp = path.string() + ".tmp";
-    {
-      std::ofstream f(tmp, std::ios::trunc);
-      if (!f) throw std::runtime_error("--stats-json: cannot write " + tmp.string());
-      f << json;
-    }
-    fs::rename(tmp, path);
-  }
   std::printf("teleassist-rt: %llu cycles, %llu overruns, %d/%zu drives enabled\n",
               static_cast<unsigned long long>(snap.cycles),
               static_cast<unsigned long long>(snap.overruns), controller.drives_enabled(),
               controller.drive_count());
-  return 0;
+  return startup_failed ? 1 : 0;
 }
 
 }  // namespace
@@ -413,7 +604,8 @@ int main(int argc, char** argv) {
                  "(default: runtime.policy of the configuration)");
   cli.add_option("--duration", a.duration_s, "seconds to run; 0 = until SIGINT/SIGTERM")
       ->default_val(0.0);
-  cli.add_option("--stats-json", a.stats_json, "write the cycle statistics to FILE at exit");
+  cli.add_option("--stats-json", a.stats_json,
+                 "write the cycle statistics to FILE every second and at exit");
   cli.add_option("--record", a.record,
                  "write every cycle's telemetry as a recording CSV (docs/recording.md) to FILE");
   return cfg::run_program("teleassist-rt", cli, argc, argv, [&] { return run(a); });

@@ -2,11 +2,13 @@
 
 #include "teleassist/rt_core/controller.hpp"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
 #include "teleassist/drivers/can_port_factory.hpp"
+#include "teleassist/drivers/heartbeat_producer.hpp"
 #include "teleassist/ipc/from_config.hpp"
 
 namespace teleassist::rt_core {
@@ -55,6 +57,8 @@ struct Controller::Bus {
   std::unique_ptr<drv::CanPort> port;
   std::unique_ptr<drv::CanNodeRouter<kRouterCapacity>> router;
   drv::SyncProducer sync;
+  // The controller's heartbeat for the drives' consumers (0x1016), on buses with drives.
+  std::unique_ptr<drv::HeartbeatProducer> heartbeat;
 };
 
 Controller::Controller(const cfg::Configuration& config, drv::CanClock& clock, EventSink* events,
@@ -64,7 +68,9 @@ Controller::Controller(const cfg::Configuration& config, drv::CanClock& clock, E
       gate_(ipc::label_gate_options(config.ipc.labels)),
       events_(events),
       telemetry_(telemetry_capacity),
-      telemetry_writer_(telemetry_.writer()) {
+      telemetry_writer_(telemetry_.writer()),
+      operator_lease_ns_(
+          static_cast<std::int64_t>(std::llround(config.safety.operator_input_lease_s * 1e9))) {
   if (events_ != nullptr) gate_.set_epoch(events_->epoch());
   const double period_s = config.scenario.sample_period_s();
   if (config.can.buses.size() > kMaxCycleBuses) {
@@ -89,6 +95,8 @@ Controller::Controller(const cfg::Configuration& config, drv::CanClock& clock, E
     slot->node = std::make_unique<drv::Cia402Drive>(d, period_s);
     slot->device = device_index(d.device);
     slot->joint = static_cast<std::size_t>(d.joint);
+    slot->name = std::string(cfg::to_string(d.device)) + " joint " + std::to_string(d.joint) +
+                 " drive (bus " + d.bus + ", node " + std::to_string(d.node_id) + ")";
     const std::size_t b = bus_of(d.bus);
     has_drives[b] = true;
     if (!buses_[b]->router->attach(*slot->node)) bad("can.drives: too many nodes on bus " + d.bus);
@@ -98,13 +106,22 @@ Controller::Controller(const cfg::Configuration& config, drv::CanClock& clock, E
     Jr3 slot;
     slot.node = std::make_unique<drv::Jr3Sensor>(j);
     slot.device = device_index(j.device);
+    slot.name = std::string(cfg::to_string(j.device)) + " JR3 (bus " + j.bus + ", node " +
+                std::to_string(j.node_id) + ")";
     if (!buses_[bus_of(j.bus)]->router->attach(*slot.node)) {
       bad("can.jr3: too many nodes on bus " + j.bus);
     }
     jr3_.push_back(std::move(slot));
   }
+  const std::int64_t heartbeat_ns = std::int64_t{config.can.heartbeat_producer_ms} * 1'000'000;
   for (std::size_t b = 0; b < buses_.size(); ++b) {
-    if (has_drives[b]) (void)buses_[b]->router->attach(buses_[b]->sync);
+    if (!has_drives[b]) continue;
+    (void)buses_[b]->router->attach(buses_[b]->sync);
+    buses_[b]->heartbeat =
+        std::make_unique<drv::HeartbeatProducer>(config.can.controller_node_id, heartbeat_ns);
+    if (!buses_[b]->router->attach(*buses_[b]->heartbeat)) {
+      bad("can.drives: too many nodes on bus " + config.can.buses[b].name);
+    }
   }
 }
 
@@ -142,9 +159,14 @@ void Controller::step(std::int64_t now, bool overrun_limit_reached) noexcept {
         command(*d, drv::Cia402Request::enable);
       }
       if (s.live) (void)d->node->set_target(d->node->joint_state().position);
-      ready = ready && s.live && d->node->joint_state().valid;
+      const bool drive_ready = s.live && d->node->joint_state().valid;
+      d->ready.store(drive_ready, std::memory_order_relaxed);
+      ready = ready && drive_ready;
     }
-    for (const auto& j : jr3_) ready = ready && j.node->wrench_valid();
+    for (const auto& j : jr3_) {
+      j.ready->store(j.node->wrench_valid(), std::memory_order_relaxed);
+      ready = ready && j.node->wrench_valid();
+    }
     if (ready && cycle_.reset(in_)) {
       // Once per process: the JR3s were just zeroed with the tool mounted (Jr3Sensor start-up);
       // their reading now is the zero reference of the gravity compensation. A reset after a
@@ -177,9 +199,35 @@ void Controller::step(std::int64_t now, bool overrun_limit_reached) noexcept {
       d->reached_operation.store(true, std::memory_order_relaxed);
     }
   }
+  publish_safety();
   for (auto& b : buses_) b->router->transmit_all(now);
   if (events_ != nullptr) events_->heartbeat(now);
   counters_.cycles.fetch_add(1, std::memory_order_relaxed);
+}
+
+void Controller::note_operator_input_rejected() noexcept {
+  counters_.operator_input_rejected.fetch_add(1, std::memory_order_relaxed);
+}
+
+void Controller::publish_safety() noexcept {
+  const SafetySupervisor& supervisor = cycle_.supervisor();
+  const SafeStopRecord& record = supervisor.stop_record();
+  const RecoveryStatus& recovery = supervisor.outputs().recovery;
+  constexpr auto relaxed = std::memory_order_relaxed;
+  counters_.stop_causes_at_latch.store(record.causes_at_latch, relaxed);
+  counters_.stop_causes_seen.store(record.causes_seen, relaxed);
+  counters_.stop_cycle.store(record.cycle, relaxed);
+  counters_.stop_cause_index.store(record.first_cause_index, relaxed);
+  counters_.safety_state.store(static_cast<std::uint8_t>(supervisor.state()), relaxed);
+  counters_.recovery_result.store(static_cast<std::uint8_t>(recovery.result), relaxed);
+  counters_.recovery_blocking_causes.store(recovery.blocking_causes, relaxed);
+  counters_.recovery_cycle.store(recovery.cycle, relaxed);
+  // DC is evaluated for the active assistance only (AGR eq. 2); with none there is no DC.
+  const bool assisting = started() && out_.assistance != cfg::AssistanceLaw::none;
+  counters_.agreement_dc.store(
+      assisting ? (out_.disagreement ? 1.0 : 0.0) : std::numeric_limits<double>::quiet_NaN(),
+      relaxed);
+  counters_.agreement_mode.store(static_cast<std::uint8_t>(cycle_.correction().mode()), relaxed);
 }
 
 void Controller::safe_stop_step(std::int64_t now, bool disable) noexcept {
@@ -190,6 +238,26 @@ void Controller::safe_stop_step(std::int64_t now, bool disable) noexcept {
     if (d->node->status().live) (void)d->node->set_target(d->node->joint_state().position);
   }
   for (auto& b : buses_) b->router->transmit_all(now);
+}
+
+std::vector<std::string> Controller::missing_nodes() const {
+  std::vector<std::string> missing;
+  if (started()) return missing;
+  for (const auto& d : drives_) {
+    if (!d->ready.load(std::memory_order_relaxed)) missing.push_back(d->name);
+  }
+  for (const auto& j : jr3_) {
+    if (!j.ready->load(std::memory_order_relaxed)) missing.push_back(j.name);
+  }
+  return missing;
+}
+
+std::vector<std::string> Controller::drive_failures() const {
+  std::vector<std::string> failures;
+  for (const auto& d : drives_) {
+    if (auto why = d->node->describe_failure(); !why.empty()) failures.push_back(std::move(why));
+  }
+  return failures;
 }
 
 int Controller::drives_enabled() const noexcept {
@@ -242,7 +310,7 @@ void Controller::fill_inputs(std::int64_t now, bool overrun_limit) noexcept {
   } else {
     in_.thresholds.pending = false;
   }
-  read_operator();
+  read_operator(now);
 }
 
 void Controller::read_label(std::int64_t now) noexcept {
@@ -291,11 +359,18 @@ void Controller::read_thresholds() noexcept {
   }
 }
 
-void Controller::read_operator() noexcept {
+void Controller::read_operator(std::int64_t now) noexcept {
   ipc::OperatorInput op;
   const auto r = inbox_.operator_input.read(op, operator_seen_);
-  if (r == ipc::MailboxRead::fresh || r == ipc::MailboxRead::same) {
-    in_.operator_input.deadman_held = op.deadman_pressed != 0;
+  // The lease (docs/safety.md "Operator input lease"): the deadman of the last sample counts
+  // only while a fresh sample arrived within safety.operator_input_lease_s. A console that died
+  // (or a network that dropped it) with the deadman held thus releases it.
+  if (r == ipc::MailboxRead::fresh) last_operator_ns_ = now;
+  const bool received = r == ipc::MailboxRead::fresh || r == ipc::MailboxRead::same;
+  const bool lease_valid = received && now - last_operator_ns_ <= operator_lease_ns_;
+  counters_.operator_input_lease_valid.store(lease_valid, std::memory_order_relaxed);
+  if (received) {
+    in_.operator_input.deadman_held = lease_valid && op.deadman_pressed != 0;
     in_.operator_input.estop_active = op.estop_pressed != 0;
     in_.operator_input.grasp = op.gripper_closed != 0;
     in_.operator_input.ground_truth_task = op.ground_truth_task;
@@ -309,6 +384,7 @@ void Controller::read_operator() noexcept {
       operator_baseline_ = true;
       console_instance_ = op.console_instance;
       recovery_seen_ = op.recovery_requests;
+      counters_.console_instance.store(console_instance_, std::memory_order_relaxed);
     } else if (op.recovery_requests > recovery_seen_) {
       recovery_seen_ = op.recovery_requests;
       counters_.recovery_requests.fetch_add(1, std::memory_order_relaxed);

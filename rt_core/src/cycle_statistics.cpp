@@ -99,7 +99,25 @@ void CycleStatistics::begin_record(const CycleSample& sample) noexcept {
   }
   if (sample.overrun_limit_reached) bump(limit_events_);
   allocations_.store(sample.allocations_after_start, std::memory_order_release);
-  wake_.add(static_cast<std::uint64_t>(std::max<std::int64_t>(0, sample.wake_latency_ns)));
+  const auto wake_ns =
+      static_cast<std::uint64_t>(std::max<std::int64_t>(0, sample.wake_latency_ns));
+  wake_.add(wake_ns);
+  const std::uint64_t requested = window_requested_.load(std::memory_order_acquire);
+  const bool new_window = requested != window_opened_.load(std::memory_order_relaxed);
+  if (new_window || wake_ns > window_max_wake_.load(std::memory_order_relaxed)) {
+    window_max_wake_.store(wake_ns, std::memory_order_release);
+  }
+  // After the maximum: a reader that sees the window opened sees this window's maximum.
+  if (new_window) window_opened_.store(requested, std::memory_order_release);
+}
+
+std::int64_t CycleStatistics::take_window_max_wake_latency_ns() noexcept {
+  const std::uint64_t requested = window_requested_.load(std::memory_order_relaxed);
+  // Acquire: the maximum read below is at least as new as the window the RT thread opened.
+  const bool recorded_since = window_opened_.load(std::memory_order_acquire) == requested;
+  const std::uint64_t window_max = window_max_wake_.load(std::memory_order_acquire);
+  window_requested_.store(requested + 1, std::memory_order_release);
+  return recorded_since ? static_cast<std::int64_t>(window_max) : 0;
 }
 
 void CycleStatistics::finish_record(std::int64_t compute_ns) noexcept {

@@ -233,6 +233,53 @@ TEST(CanSection, NmtStartTimeout) {
               ElementsAre(HasSubstr("can.drives[0].nmt_start_timeout_s")));
 }
 
+// Issue 17: the 0x1018 identity each drive is checked against (hex or decimal, 32 bits).
+TEST(CanSection, DriveIdentity) {
+  const std::string buses = kBuses;
+  const Configuration c = load_configuration_from_string(
+      std::string(kHead) + buses + "  drives:\n" +
+          drive(", vendor_id: 0x9A, product_code: 199972, serial_number: 0xFFFFFFFF"),
+      "can.yaml");
+  ASSERT_EQ(c.can.drives.size(), 1u);
+  EXPECT_EQ(c.can.drives[0].vendor_id, 0x9A);
+  EXPECT_EQ(c.can.drives[0].product_code, 199972);
+  EXPECT_EQ(c.can.drives[0].serial_number, 0xFFFFFFFFLL);
+  const Configuration unchecked = load_configuration_from_string(
+      std::string(kHead) + buses + "  drives:\n" + drive(""), "can.yaml");
+  EXPECT_EQ(unchecked.can.drives[0].serial_number, -1);
+  const Configuration reloaded = load_configuration_from_string(to_yaml(c), "round_trip.yaml");
+  EXPECT_EQ(reloaded, c);
+  EXPECT_THAT(errors_of(buses + "  drives:\n" + drive(", serial_number: 0x100000000")),
+              ElementsAre(HasSubstr("can.drives[0].serial_number: expected an integer in [0, "
+                                    "4294967295]")));
+  EXPECT_THAT(errors_of(buses + "  drives:\n" + drive(", vendor_id: -1")),
+              ElementsAre(HasSubstr("can.drives[0].vendor_id")));
+}
+
+// Issue 17: the controller's heartbeat node ID is free on the buses, the producer time in range.
+TEST(CanSection, ControllerHeartbeat) {
+  const std::string buses = kBuses;
+  const Configuration c =
+      load_configuration_from_string(std::string(kHead) + buses + "  drives:\n" + drive("") +
+                                         "  controller_node_id: 100\n  heartbeat_producer_ms: 20\n",
+                                     "can.yaml");
+  EXPECT_EQ(c.can.controller_node_id, 100);
+  EXPECT_EQ(c.can.heartbeat_producer_ms, 20);
+  const Configuration defaults =
+      load_configuration_from_string(std::string(kHead) + buses, "can.yaml");
+  EXPECT_EQ(defaults.can.controller_node_id, 127);
+  EXPECT_EQ(defaults.can.heartbeat_producer_ms, 50);
+  EXPECT_EQ(load_configuration_from_string(to_yaml(c), "round_trip.yaml"), c);
+  EXPECT_THAT(
+      errors_of(buses + "  drives:\n" + drive("") +
+                "  controller_node_id: " + std::to_string(c.can.drives[0].node_id) + "\n"),
+      ElementsAre(HasSubstr("can.controller_node_id: expected a node ID no drive or JR3 uses")));
+  EXPECT_THAT(errors_of(buses + "  controller_node_id: 0\n  heartbeat_producer_ms: 5\n"),
+              ElementsAre(HasSubstr("can.controller_node_id: expected an integer in [1, 127]"),
+                          HasSubstr("can.heartbeat_producer_ms: expected an integer in [10, "
+                                    "1000]")));
+}
+
 // Issue 16 item 2: sync acquisition on a bus with drives (their SYNC producer), async without.
 TEST(CanSection, Jr3AcquisitionFollowsTheSyncOfTheBus) {
   const std::string buses = kBuses;

@@ -34,6 +34,9 @@ TEST(ConfigSafety, ShippedFilesHaveTheDocumentedValues) {
     w->center_m = {0.4, 0.0, 0.5};
     w->half_extent_m = {0.4, 0.5, 0.45};
   }
+  // The shipped configurations are HIL benches (shm: buses): they accept the simulator's
+  // operator input only (docs/safety.md "Operator input lease").
+  expected.console_writer = "teleassist-hil";
   EXPECT_EQ(c.safety, expected);
   EXPECT_EQ(c.runtime, RuntimeParameters{});
   const Configuration s = load_configuration(shipped_config("sliding_object_1dof.yaml"));
@@ -41,6 +44,8 @@ TEST(ConfigSafety, ShippedFilesHaveTheDocumentedValues) {
   EXPECT_EQ(s.safety.master_workspace.half_extent_m, (std::array<double, 3>{0.3, 0.01, 0.01}));
   EXPECT_EQ(s.safety.stop_deceleration_m_per_s2, 2.5);
   EXPECT_EQ(s.runtime.priority, 80);
+  EXPECT_EQ(s.safety.console_writer, "teleassist-hil");
+  EXPECT_EQ(s.safety.operator_input_lease_s, 0.1);
 }
 
 TEST(ConfigSafety, NonDefaultValuesRoundTrip) {
@@ -56,6 +61,8 @@ TEST(ConfigSafety, NonDefaultValuesRoundTrip) {
       "  max_consecutive_overruns: 1\n"
       "  require_deadman: false\n"
       "  fault_reset_timeout_s: 2\n"
+      "  operator_input_lease_s: 0.25\n"
+      "  console_writer: bench-panel.2\n"
       "runtime: {policy: enforce, priority: 99, cpu_affinity: [1, 3], lock_memory: false,\n"
       "          tune_malloc: false, prefault_stack_kib: 0, prefault_heap_mib: 1,\n"
       "          cpu_dma_latency: false}\n",
@@ -65,6 +72,8 @@ TEST(ConfigSafety, NonDefaultValuesRoundTrip) {
   EXPECT_EQ(c.safety.master_workspace.center_m, (std::array<double, 3>{0.1, -0.2, 0.3}));
   EXPECT_EQ(c.safety.slave_workspace.half_extent_m, (std::array<double, 3>{0.4, 0.3, 0.2}));
   EXPECT_FALSE(c.safety.require_deadman);
+  EXPECT_EQ(c.safety.operator_input_lease_s, 0.25);
+  EXPECT_EQ(c.safety.console_writer, "bench-panel.2");
   EXPECT_EQ(c.runtime.policy, RtPolicy::enforce);
   EXPECT_EQ(c.runtime.cpu_affinity, (std::vector<int>{1, 3}));
   const std::string text = to_yaml(c);
@@ -98,6 +107,28 @@ TEST(ConfigSafety, CycleCountsAndTimeout) {
                   "100000], got 100001",
                   "inline.yaml:3:67: safety.fault_reset_timeout_s: expected a number in (0, 10], "
                   "got 0"));
+}
+
+TEST(ConfigSafety, OperatorInputLeaseAndConsoleWriter) {
+  EXPECT_THAT(
+      errors_of("safety: {operator_input_lease_s: 0.001, console_writer: ''}\n"),
+      ElementsAre("inline.yaml:2:34: safety.operator_input_lease_s: expected a number in [0.002, "
+                  "10], got 0.001",
+                  "inline.yaml:2:57: safety.console_writer: expected the accepted OperatorInput "
+                  "writer's identity: 1-64 characters of [A-Za-z0-9._-] (teleassist-console, "
+                  "teleassist-hil), got ''"));
+  EXPECT_THAT(errors_of("safety: {operator_input_lease_s: 11, console_writer: 'my console'}\n"),
+              ElementsAre(::testing::HasSubstr("operator_input_lease_s: expected a number in "
+                                               "[0.002, 10], got 11"),
+                          ::testing::HasSubstr("console_writer: expected the accepted "
+                                               "OperatorInput writer's identity")));
+  const Configuration defaults =
+      load_configuration_from_string("scenario: {name: hard_drive}\n", "inline.yaml");
+  EXPECT_EQ(defaults.safety.console_writer, "teleassist-console");
+  EXPECT_EQ(defaults.safety.startup_timeout_s, 30.0);
+  EXPECT_THAT(errors_of("safety: {startup_timeout_s: 0.5}\n"),
+              ElementsAre(::testing::HasSubstr("safety.startup_timeout_s: expected a number in "
+                                               "[1, 3600], got 0.5")));
 }
 
 TEST(ConfigSafety, WorkspaceVectorsAndShape) {

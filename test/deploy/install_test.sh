@@ -58,12 +58,21 @@ for u in "${units[@]}"; do
   [[ $binary == "$prefix/bin/"* && -x $binary ]] || fail "$u: ExecStart '$binary' is not a program of the prefix"
   expect "$u" "User=teleassist"
   expect "$u" "Group=teleassist"
-  expect "$u" "Environment=TELEASSIST_CONFIG=$conf/hard_drive.yaml"
+  if [[ $u == teleassist-hil.service ]]; then
+    # Its own configuration and environment file, never the robot's.
+    expect "$u" "Environment=TELEASSIST_HIL_CONFIG=$conf/hard_drive.yaml"
+    expect "$u" "EnvironmentFile=-/etc/default/teleassist-hil"
+    ! grep -q 'TELEASSIST_CONFIG=\|/etc/default/teleassist$' "$unitdir/$u" ||
+      fail "$u: reads the robot's configuration or environment file"
+  else
+    expect "$u" "Environment=TELEASSIST_CONFIG=$conf/hard_drive.yaml"
+  fi
   grep -q '^CPUAffinity=[0-9]' "$unitdir/$u" || fail "$u: no CPUAffinity="
 done
 if [[ $has_rt == 1 ]]; then
   u=teleassist-rt.service
-  expect $u "Type=simple"
+  expect $u "Type=notify"
+  expect $u "WatchdogSec=1s"
   expect $u "LimitRTPRIO=99"
   expect $u "LimitMEMLOCK=infinity"
   expect $u "Restart=no"
@@ -78,6 +87,18 @@ expect $u "LimitRTPRIO=40"
 expect $u "Nice=5"
 grep -q -- "--models $conf/models/\|TELEASSIST_MODELS=$conf/models/" "$unitdir/$u" ||
   fail "$u: models not from the installed etc/teleassist/models"
+
+# A robot PC installs every component but hil: no simulator, no HIL unit.
+robot=$(mktemp -d "${TMPDIR:-/tmp}/teleassist-robot.XXXXXX")
+for component in programs config systemd docs; do
+  "$cmake_cmd" --install "$build" --prefix "$robot" --component $component > /dev/null 2>&1 ||
+    fail "cmake --install --component $component"
+done
+[[ ! -e $robot/bin/teleassist-hil ]] || fail "teleassist-hil installed without the hil component"
+[[ ! -e $robot/lib/systemd/system/teleassist-hil.service ]] ||
+  fail "teleassist-hil.service installed without the hil component"
+[[ -x $robot/bin/teleassist ]] || fail "component programs: bin/teleassist missing"
+rm -rf "$robot"
 
 if command -v systemd-analyze > /dev/null; then
   # Units of the prefix first, so their cross references resolve; the trailing ':' keeps the

@@ -4,6 +4,7 @@
 // peers") and the supervisor during the start-up hold (docs/cycle.md).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -13,6 +14,7 @@
 #include "teleassist/hil_mocks/hil_node_host.hpp"
 #include "teleassist/hil_mocks/lockstep.hpp"
 #include "teleassist/rt_core/controller.hpp"
+#include "teleassist/rt_core/status_publisher.hpp"
 
 namespace teleassist::hil_mocks {
 namespace {
@@ -44,7 +46,7 @@ struct Rig {
     clock.set_ns(now);
     host->step(now);
     ++op.sequence;
-    controller->inbox().operator_input.write(op);
+    if (publishing) controller->inbox().operator_input.write(op);
     controller->step(now, false);
     // Drain the telemetry ring (the recorder's job in teleassist-rt).
     rt::TelemetryRecord r;
@@ -74,6 +76,7 @@ struct Rig {
   std::unique_ptr<rt::Controller> controller;
   ipc::SpscRingReader<rt::TelemetryRecord> telemetry{controller->telemetry().reader()};
   ipc::OperatorInput op{};
+  bool publishing = true;  // false: the console is dead, its last sample stays in the mailbox
 };
 
 // Starts the cycle, latches an E-stop stop, releases the E-stop and waits until the ramp has
@@ -189,6 +192,108 @@ TEST(ControllerStartUpHold, ACleanStartRuns) {
   rig.ticks(50);
   EXPECT_FALSE(rig.latched());
   EXPECT_EQ(rig.controller->drives_enabled(), static_cast<int>(rig.controller->drive_count()));
+}
+
+// ---- The operator input lease (docs/safety.md "Operator input lease") -------------------------
+
+// A console that dies with the deadman held: its last sample says "held" for ever. Before, the
+// robot stayed enabled; now the deadman is released once the lease has run out.
+TEST(ControllerOperatorLease, AConsoleThatStopsPublishingReleasesTheDeadmanAfterTheLease) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until([&] { return rig.controller->started(); }, 3000));
+  rig.ticks(50);
+  ASSERT_EQ(rig.state(), rt::SafetyState::running);
+  ASSERT_TRUE(rig.controller->counters().operator_input_lease_valid.load());
+  const auto lease_ticks = static_cast<int>(std::llround(
+      rig.configuration.safety.operator_input_lease_s * 1e9 / static_cast<double>(rig.period_ns)));
+  rig.publishing = false;  // deadman_pressed = 1 stays in the mailbox
+  rig.ticks(lease_ticks - 1);
+  EXPECT_EQ(rig.state(), rt::SafetyState::running) << "within the lease";
+  EXPECT_TRUE(rig.controller->counters().operator_input_lease_valid.load());
+  rig.ticks(2);
+  EXPECT_TRUE(rig.latched()) << "the lease ran out";
+  EXPECT_FALSE(rig.controller->counters().operator_input_lease_valid.load());
+  EXPECT_EQ(static_cast<rt::SafetyCause>(rig.controller->counters().first_cause.load()),
+            rt::SafetyCause::deadman);
+  // The console is back: the deadman counts again, and the stop recovers on request.
+  rig.publishing = true;
+  ASSERT_TRUE(rig.run_until([&] { return rig.state() == rt::SafetyState::stopped; }, 5000));
+  rig.op.recovery_requests = 1;
+  EXPECT_TRUE(rig.run_until([&] { return rig.state() == rt::SafetyState::running; }, 500));
+}
+
+// A sample every tick keeps the lease: a long run never stops on the deadman.
+TEST(ControllerOperatorLease, AFreshSampleEveryPeriodKeepsTheLease) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until([&] { return rig.controller->started(); }, 3000));
+  rig.ticks(1000);
+  EXPECT_EQ(rig.state(), rt::SafetyState::running);
+  EXPECT_FALSE(rig.latched());
+}
+
+// ---- RtStatus: why the robot stopped and why a recovery was refused -----------------------------
+
+// The stop record, the supervisor's state, the refused recovery with its blocking causes, the
+// drives and the accepted console are all in the RtStatus (before: safe_stop_latched only).
+TEST(ControllerStatus, RtStatusCarriesTheStopRecordTheRefusedRecoveryAndTheConsole) {
+  Rig rig;
+  rt::CycleStatistics statistics(rig.period_ns);
+  rt::StatisticsSnapshot scratch;
+  ASSERT_TRUE(rig.run_until([&] { return rig.controller->started(); }, 3000));
+  rig.ticks(50);
+  const auto running = rt::build_status(*rig.controller, statistics, scratch, 1);
+  EXPECT_EQ(running.safety_state, static_cast<std::uint8_t>(rt::SafetyState::running));
+  EXPECT_EQ(running.first_stop_cause, 0U);
+  EXPECT_EQ(running.drives_configured, rig.controller->drive_count());
+  EXPECT_EQ(running.drives_enabled, rig.controller->drive_count());
+  EXPECT_EQ(running.operator_input_lease_valid, 1);
+  EXPECT_EQ(running.console_instance, kConsoleA);
+  EXPECT_EQ(running.operator_input_rejected, 0U);
+  EXPECT_EQ(running.agreement_mode, 0);
+  // The 1-DOF scenario starts with assistance none (no label yet): no DC.
+  EXPECT_TRUE(std::isnan(running.agreement_dc));
+
+  // An E-stop held through the stop: the recovery request is refused with estop blocking.
+  rig.op.estop_pressed = 1;
+  ASSERT_TRUE(rig.run_until([&] { return rig.state() == rt::SafetyState::stopped; }, 5000));
+  rig.op.recovery_requests = 1;
+  ASSERT_TRUE(rig.run_until(
+      [&] { return rig.controller->last_outputs().recovery == rt::RecoveryResult::refused; }, 100));
+  rig.ticks(2);
+  const auto stopped = rt::build_status(*rig.controller, statistics, scratch, 2);
+  const auto estop = rt::mask(rt::SafetyCause::estop);
+  EXPECT_EQ(stopped.safe_stop_latched, 1);
+  EXPECT_EQ(stopped.safety_state, static_cast<std::uint8_t>(rt::SafetyState::stopped));
+  EXPECT_EQ(stopped.first_stop_cause, estop);
+  EXPECT_EQ(stopped.stop_causes_at_latch & estop, estop);
+  EXPECT_EQ(stopped.stop_causes_seen & estop, estop);
+  EXPECT_GT(stopped.stop_cycle, 0U);
+  EXPECT_EQ(stopped.recovery_result, static_cast<std::uint8_t>(rt::RecoveryResult::refused));
+  EXPECT_EQ(stopped.recovery_blocking_causes, estop);
+  EXPECT_GT(stopped.recovery_cycle, stopped.stop_cycle);
+  EXPECT_EQ(stopped.console_instance, kConsoleA);
+}
+
+// max_wakeup_latency_ns is the largest wake-up latency of the cycles since the previous status.
+TEST(ControllerStatus, TheWakeUpLatencyIsTheMaximumSinceThePreviousStatus) {
+  Rig rig;
+  rt::CycleStatistics statistics(rig.period_ns);
+  rt::StatisticsSnapshot scratch;
+  auto record = [&](std::int64_t wake_ns) {
+    rt::CycleSample sample;
+    sample.wake_latency_ns = wake_ns;
+    statistics.record(sample);
+  };
+  record(40'000);
+  record(120'000);
+  record(7'000);
+  EXPECT_EQ(rt::build_status(*rig.controller, statistics, scratch, 1).max_wakeup_latency_ns,
+            120'000);
+  record(9'000);
+  record(3'000);
+  EXPECT_EQ(rt::build_status(*rig.controller, statistics, scratch, 2).max_wakeup_latency_ns, 9'000);
+  // No cycle since: nothing to report (not the previous window's value again).
+  EXPECT_EQ(rt::build_status(*rig.controller, statistics, scratch, 3).max_wakeup_latency_ns, 0);
 }
 
 }  // namespace

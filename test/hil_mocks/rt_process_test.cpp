@@ -111,6 +111,10 @@ TEST_F(RtProcess, AnInjectedJr3FreezeEndsInAStaleSensorStop) {
   EXPECT_GT(std::stoull(*stopped), 0U) << json;
   // Running for seconds before the stop: it came with the freeze, not at start-up.
   EXPECT_GT(std::stoull(*cycles) - std::stoull(*stopped), 2000U) << json;
+  // The journal says why (issue 17 item 5): logged by the main thread, not the RT thread.
+  EXPECT_NE(r.err.find("safe stop latched at cycle"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("first cause stale_sensor"), std::string::npos) << r.err;
+  EXPECT_NE(json.find("\"stop_causes_seen\": \""), std::string::npos) << json;
   ::kill(child_, SIGTERM);
   EXPECT_EQ(wait_child(), 0);
 }
@@ -129,6 +133,50 @@ TEST_F(RtProcess, SigtermStopsTheControllerWithExitZero) {
   const auto cycles = json_value(slurp(stats), "cycles");
   ASSERT_TRUE(cycles);
   EXPECT_GT(std::stoull(*cycles), 100U);
+}
+
+// Drives and JR3s absent (no teleassist-hil): before, the start-up hold waited for ever and a
+// SIGTERM ended it with exit 0 and 0/2 drives. Now safety.startup_timeout_s ends it with exit 1
+// naming every missing node.
+TEST_F(RtProcess, MissingNodesEndTheStartUpWithExitOneNamingThem) {
+  std::string text = slurp(config_);
+  text = replace_all(text, "  fault_reset_timeout_s: 0.5\n",
+                     "  fault_reset_timeout_s: 0.5\n  startup_timeout_s: 2\n");
+  std::ofstream(config_) << text;
+  const fs::path stats = dir_ / "stats.json";
+  const Result r = run_rt("--config " + config_.string() + " --rt-policy warn --duration 30 " +
+                          "--stats-json " + stats.string());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("start-up timeout: after 2 s (safety.startup_timeout_s)"), std::string::npos)
+      << r.err;
+  for (const char* node : {"master joint 0 drive (bus", "slave joint 0 drive (bus",
+                           "master JR3 (bus", "slave JR3 (bus"}) {
+    EXPECT_NE(r.err.find(node), std::string::npos) << node << '\n' << r.err;
+  }
+  const std::string json = slurp(stats);
+  EXPECT_EQ(json_value(json, "cycle_started"), "false") << json;
+  EXPECT_EQ(json_value(json, "final"), "true") << json;
+}
+
+// The statistics file is there while the controller runs (a crash leaves a recent one) and
+// names the process that wrote it.
+TEST_F(RtProcess, TheStatisticsFileIsWrittenWhileRunningWithThePid) {
+  spawn_hil({"--duration", "20", "--push-amplitude", "0"});
+  const fs::path stats = dir_ / "stats.json";
+  const pid_t rt = spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
+                                "--duration", "15", "--stats-json", stats.string()});
+  ASSERT_GT(rt, 0);
+  std::string json;
+  for (int i = 0; i < 200 && json_value(json, "cycle_started") != "true"; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    json = slurp(stats);
+  }
+  EXPECT_EQ(json_value(json, "pid"), std::to_string(rt)) << json;
+  EXPECT_EQ(json_value(json, "final"), "false") << json;
+  EXPECT_EQ(json_value(json, "cycle_started"), "true") << json;
+  ::kill(rt, SIGTERM);
+  EXPECT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
+  EXPECT_EQ(json_value(slurp(stats), "final"), "true");
 }
 
 TEST_F(RtProcess, BadArgumentsExitTwoNamingTheProblem) {

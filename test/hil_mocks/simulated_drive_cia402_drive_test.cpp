@@ -76,6 +76,34 @@ TEST(SimulatedDriveCia402Drive, ConfiguresTheDriveAndEnablesOperation) {
   EXPECT_NEAR(b.drive.joint_state().position, 0.25, 1e-5);
 }
 
+// Issue 17 finding 3: the drive on this bus and node must be the configured one. Master joint k
+// and slave joint k share a node ID, so a swapped cable used to drive the other arm unnoticed;
+// the 0x1018 identity (vendor, product, serial) now fails the configuration.
+TEST(SimulatedDriveCia402Drive, TheConfiguredIdentityIsCheckedAtStartUp) {
+  auto sp = bench_sim_parameters();
+  sp.vendor_id = 0x0000009A;
+  sp.product_code = 0x00030924;
+  sp.serial_number = 0x00B0A001;
+  auto dp = bench_drive_parameters();
+  dp.vendor_id = 0x0000009A;
+  dp.product_code = 0x00030924;
+  dp.serial_number = 0x00B0A001;
+  {
+    DriveBench b(dp, sp);
+    ASSERT_GT(b.configure_and_enable(), 0) << b.drive.describe_failure();
+  }
+  // The other arm's drive (same vendor and product, another serial) on this bus and node.
+  dp.serial_number = 0x00B0A002;
+  DriveBench b(dp, sp);
+  EXPECT_LT(b.configure_and_enable(), 0);
+  EXPECT_TRUE(b.drive.status().configuration_failed);
+  const std::string why = b.drive.describe_failure();
+  EXPECT_NE(why.find("identity 0x1018 differs from the configuration"), std::string::npos) << why;
+  EXPECT_NE(why.find("at object 0x1018:04"), std::string::npos) << why;
+  EXPECT_NE(why.find("expected 0x00B0A002, the drive answered 0x00B0A001"), std::string::npos)
+      << why;
+}
+
 TEST(SimulatedDriveCia402Drive, EveryCycleSendsTheRpdoBeforeTheSync) {
   DriveBench b;
   ASSERT_GT(b.configure_and_enable(), 0);

@@ -102,6 +102,67 @@ TEST(SimulatedDrive, HeartbeatProducerFollows0x1017) {
   for (int i = 0; i < 100; ++i) EXPECT_TRUE(b.tick().empty());
 }
 
+// Like real firmware with 0x1016 = node 127, 30 ms and 0x6007 = 3: the drive watches the
+// controller's heartbeat once it has seen one, and when it stops, sends EMCY 0x8130 and quick
+// stops (CiA 402 §6.2.1). Without a first heartbeat it does nothing.
+TEST(SimulatedDrive, AConsumedHeartbeatThatStopsQuickStopsTheDrive) {
+  hil_mocks::SimulatedDriveParameters p;
+  p.heartbeat_consumer_node = 127;
+  p.heartbeat_consumer_ms = 30;
+  Bench b(p);
+  b.tick();
+  const CanFrame controller = co::encode_heartbeat(127, co::NmtState::operational);
+  EXPECT_TRUE(b.sim->accepts(controller));
+  b.tick({co::encode_nmt(co::NmtCommand::start, kNode)});
+  for (const std::uint16_t cw : {0x06, 0x07, 0x0F}) b.control(cw);
+  ASSERT_EQ(b.sim->state(), State::operation_enabled);
+  // Heartbeats every 10 ms: the drive stays enabled.
+  for (int i = 0; i < 100; ++i)
+    b.tick(i % 10 == 0 ? std::vector<CanFrame>{controller} : std::vector<CanFrame>{});
+  EXPECT_EQ(b.sim->state(), State::operation_enabled);
+  EXPECT_EQ(b.sim->counters().heartbeat_losses, 0U);
+  // The controller dies: within the consumer time (+1 ms tick) the drive reacts.
+  int emcy = 0;
+  for (int i = 0; i < 40; ++i) emcy += count_id(b.tick(), co::cob_emcy(kNode));
+  EXPECT_EQ(b.sim->state(), State::quick_stop_active);
+  EXPECT_EQ(b.sim->counters().heartbeat_losses, 1U);
+  EXPECT_EQ(emcy, 1);
+}
+
+TEST(SimulatedDrive, TheHeartbeatConsumerIsConfiguredBySdoAndOffByDefault) {
+  Bench b;
+  b.tick();
+  EXPECT_FALSE(b.sim->accepts(co::encode_heartbeat(127, co::NmtState::operational)));
+  b.sdo_write(0x6007, 0, 2, 2);           // disable voltage
+  b.sdo_write(0x1016, 1, 0x007F0014, 4);  // node 127, 20 ms
+  EXPECT_TRUE(b.sim->accepts(co::encode_heartbeat(127, co::NmtState::operational)));
+  b.tick({co::encode_nmt(co::NmtCommand::start, kNode)});
+  for (const std::uint16_t cw : {0x06, 0x07, 0x0F}) b.control(cw);
+  b.tick({co::encode_heartbeat(127, co::NmtState::operational)});
+  for (int i = 0; i < 30; ++i) b.tick();
+  EXPECT_EQ(b.sim->state(), State::switch_on_disabled);
+  EXPECT_EQ(b.sim->counters().heartbeat_losses, 1U);
+}
+
+// 0x1018 answers like real firmware: vendor, product, revision, serial.
+TEST(SimulatedDrive, IdentityObject0x1018) {
+  hil_mocks::SimulatedDriveParameters p;
+  p.vendor_id = 0x0000009A;
+  p.product_code = 0x00030924;
+  p.serial_number = 0x12345678;
+  Bench b(p);
+  std::array<std::uint8_t, 4> out{};
+  std::size_t length = 0;
+  ASSERT_EQ(b.sim->od_read(0x1018, 0, out, length), 0U);
+  EXPECT_EQ(out[0], 4);
+  ASSERT_EQ(b.sim->od_read(0x1018, 1, out, length), 0U);
+  EXPECT_EQ(co::read_le(std::span<const std::uint8_t>(out)), 0x0000009AU);
+  ASSERT_EQ(b.sim->od_read(0x1018, 2, out, length), 0U);
+  EXPECT_EQ(co::read_le(std::span<const std::uint8_t>(out)), 0x00030924U);
+  ASSERT_EQ(b.sim->od_read(0x1018, 4, out, length), 0U);
+  EXPECT_EQ(co::read_le(std::span<const std::uint8_t>(out)), 0x12345678U);
+}
+
 TEST(SimulatedDrive, NmtCommandsAndResets) {
   Bench b;
   b.tick();

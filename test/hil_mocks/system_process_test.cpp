@@ -17,6 +17,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "hil_process_fixture.hpp"
@@ -37,21 +38,25 @@ using Clock = std::chrono::steady_clock;
 class SystemProcess : public test::HilProcessFixture {
  protected:
   void SetUp() override {
-    stream_ = "/ta-sys-" + std::to_string(::getpid()) + "-events";
+    // No operator station: the deadman must not be required to enable the drives.
+    prepare_system("sys", {{"require_deadman: true", "require_deadman: false"}});
+  }
+  void prepare_system(const std::string& kind,
+                      std::vector<std::pair<std::string, std::string>> edits) {
+    stream_ = "/ta-" + kind + "-" + std::to_string(::getpid()) + "-events";
     domain_ = 1 + static_cast<int>(::getpid() % 200);
-    prepare("sys", "sys.yaml",
-            {// No operator station: the deadman must not be required to enable the drives.
-             {"require_deadman: true", "require_deadman: false"},
-             {"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
-             {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
-             {"max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"},
-             // The scripted force profile has no friction: damp the rendered object, so the
-             // push moves the axis back and forth around the start for the whole test.
-             {"damping_ns_per_m: 0.0", "damping_ns_per_m: 70.0"},
-             // Labels stay fresh between the events of a slow push.
-             {"timeout_s: 0.5", "timeout_s: 1.0"},
-             {"name: /teleassist-events", "name: " + stream_},
-             {"domain_id: 0", "domain_id: " + std::to_string(domain_)}});
+    edits.insert(edits.end(),
+                 {{"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
+                  {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
+                  {"max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"},
+                  // The scripted force profile has no friction: damp the rendered object, so the
+                  // push moves the axis back and forth around the start for the whole test.
+                  {"damping_ns_per_m: 0.0", "damping_ns_per_m: 70.0"},
+                  // Labels stay fresh between the events of a slow push.
+                  {"timeout_s: 0.5", "timeout_s: 1.0"},
+                  {"name: /teleassist-events", "name: " + stream_},
+                  {"domain_id: 0", "domain_id: " + std::to_string(domain_)}});
+    prepare(kind, kind + ".yaml", edits);
     models_ = (fs::path(TELEASSIST_SOURCE_DIR) / "config/models/sliding_object_1dof.yaml").string();
   }
   void TearDown() override {
@@ -298,6 +303,90 @@ TEST_F(SystemProcess, ABogusLabelPublisherIsRejectedAndChangesNothing) {
   for (const auto& r : ipc::read_recording(dir_ / "rt.csv")) {
     ASSERT_TRUE(r.raw_label < ipc::kTaskCount || r.raw_label == ipc::kNoLabel);
   }
+}
+
+// ---- The operator input lease against the real processes (docs/safety.md) ---------------------
+
+// A robot-like setup: the deadman is required and only the console is accepted; teleassist-hil
+// still publishes its operator input (deadman held), which must be rejected.
+class OperatorLeaseProcess : public SystemProcess {
+ protected:
+  void SetUp() override {
+    prepare_system("lease",
+                   {{"console_writer: teleassist-hil", "console_writer: teleassist-console"},
+                    {"status_rate_hz: 10.0", "status_rate_hz: 100.0"}});
+  }
+  // A console in a child process (forked before this process touches DDS: Cyclone's threads do
+  // not survive fork()): deadman held, published every 10 ms until it is killed.
+  pid_t start_console() {
+    const int domain = domain_;
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      ipc::dds::Domain d(static_cast<std::uint32_t>(domain), ipc::dds::default_profile());
+      ipc::dds::Participant participant(d);
+      ipc::dds::Writer<ipc::OperatorInput> writer(participant, ipc::dds::kConsoleWriterIdentity);
+      ipc::OperatorInput held;
+      held.deadman_pressed = 1;
+      held.console_instance = kConsoleInstance;
+      for (;;) {
+        ++held.sequence;
+        writer.write(held);
+        std::this_thread::sleep_for(10ms);
+      }
+    }
+    if (pid > 0) children_.push_back(pid);
+    return pid;
+  }
+  static constexpr std::uint64_t kConsoleInstance = 0xC0C0;
+};
+
+TEST_F(OperatorLeaseProcess, KillingTheConsoleStopsTheRobotWithinTheLease) {
+  const pid_t console = start_console();
+  ASSERT_GT(console, 0);
+  StatusWatch watch(domain_);
+  start_hil(60);
+  const pid_t rt = start_rt("rt", 45);
+  ipc::RtStatus running;
+  ASSERT_TRUE(watch.until(
+      [&](const ipc::RtStatus& s) {
+        running = s;
+        return s.drives_configured > 0 && s.drives_enabled == s.drives_configured &&
+               s.operator_input_lease_valid == 1 && s.safe_stop_latched == 0;
+      },
+      40s))
+      << log("rt") << slurp(dir_ / "hil.err");
+  // Run a second with the console's deadman: no stop; teleassist-hil's samples are rejected.
+  ASSERT_FALSE(watch.until([](const ipc::RtStatus& s) { return s.safe_stop_latched == 1; }, 1s))
+      << log("rt");
+  ASSERT_TRUE(watch.until(
+      [&](const ipc::RtStatus& s) {
+        running = s;
+        return s.operator_input_rejected > 0;
+      },
+      5s));
+  EXPECT_EQ(running.console_instance, kConsoleInstance);
+
+  ::kill(console, SIGKILL);
+  const auto killed_at = Clock::now();
+  EXPECT_EQ(wait_for(console), -SIGKILL);
+  ipc::RtStatus stopped;
+  const auto took = watch.until(
+      [&](const ipc::RtStatus& s) {
+        stopped = s;
+        return s.safe_stop_latched == 1;
+      },
+      10s);
+  ASSERT_TRUE(took) << "no stop after the console was killed\n" << log("rt");
+  EXPECT_EQ(stopped.first_stop_cause, 1U << 12)
+      << "deadman; causes at the latch " << stopped.stop_causes_at_latch;
+  EXPECT_EQ(stopped.operator_input_lease_valid, 0);
+  // Reported, not asserted (shared machine): from the kill to the RtStatus showing the stop
+  // (includes up to one status period, 10 ms, and the DDS delivery of the status).
+  std::printf("console killed -> stop seen in RtStatus: %.0f ms (lease 100 ms); stop cycle %llu\n",
+              1e3 * seconds(Clock::now() - killed_at),
+              static_cast<unsigned long long>(stopped.stop_cycle));
+  ::kill(rt, SIGTERM);
+  EXPECT_EQ(wait_for(rt), 0) << log("rt");
 }
 
 }  // namespace

@@ -151,6 +151,51 @@ TEST(IpcDds, LabelRoundTripBetweenTwoParticipantsIntoAMailbox) {
   EXPECT_EQ(subscription.received(), 1U);
 }
 
+// Only the configured console's OperatorInput reaches the controller's mailbox: a second
+// publisher (teleassist-hil on the robot's domain, a stale console) is rejected and counted,
+// whatever it sends (docs/safety.md "Operator input lease").
+TEST(IpcDds, AWriterFilterPassesOnlyTheAcceptedWriter) {
+  Domain domain(test_domain(), default_profile());
+  Participant console_host(domain);
+  Participant hil_host(domain);
+  Participant rt(domain);
+  std::atomic<std::uint64_t> delivered{0};
+  std::atomic<std::uint64_t> rejected{0};
+  std::atomic<std::uint64_t> foreign_delivered{0};
+  Subscription<OperatorInput> subscription(
+      rt,
+      [&](const OperatorInput& o) {
+        delivered.fetch_add(1);
+        if (o.console_instance != 7) foreign_delivered.fetch_add(1);
+      },
+      WriterFilter{std::string(kConsoleWriterIdentity), [&] { rejected.fetch_add(1); }});
+  Writer<OperatorInput> console(console_host, kConsoleWriterIdentity);
+  Writer<OperatorInput> hil(hil_host, kHilWriterIdentity);
+  Writer<OperatorInput> anonymous(hil_host);
+  ASSERT_TRUE(console.wait_for_readers(1, 20s));
+  ASSERT_TRUE(hil.wait_for_readers(1, 20s));
+  ASSERT_TRUE(anonymous.wait_for_readers(1, 20s));
+  OperatorInput held;
+  held.deadman_pressed = 1;
+  held.console_instance = 99;
+  for (std::uint64_t i = 1; i <= 5; ++i) {
+    held.sequence = i;
+    hil.write(held);
+    anonymous.write(held);
+  }
+  OperatorInput mine;
+  mine.console_instance = 7;
+  mine.sequence = 1;
+  console.write(mine);
+  // Keep-last 1: a reader may see only the newest sample of each foreign writer.
+  ASSERT_TRUE(eventually([&] { return delivered.load() >= 1 && rejected.load() >= 2; }));
+  std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(foreign_delivered.load(), 0U);
+  EXPECT_EQ(delivered.load(), 1U);
+  EXPECT_LE(rejected.load(), 10U);
+  EXPECT_EQ(subscription.rejected(), rejected.load());
+}
+
 // A subscription's callback that throws (in teleassist-rt: anything a sink might throw) is
 // caught and counted on the subscription's own thread, which keeps delivering; an escaping
 // exception would have ended the process (std::terminate) without a safe stop.
@@ -229,6 +274,23 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   s.labels_rejected = 4;
   s.active_task = 2;
   s.safe_stop_latched = 1;
+  s.first_stop_cause = 1U << 11;
+  s.stop_causes_at_latch = (1U << 11) | (1U << 12);
+  s.stop_causes_seen = (1U << 11) | (1U << 12) | 1U;
+  s.stop_cycle = 4242;
+  s.stop_cause_index = 3;
+  s.safety_state = 2;
+  s.recovery_result = 3;
+  s.recovery_blocking_causes = 1U << 12;
+  s.recovery_cycle = 5000;
+  s.drives_enabled = 13;
+  s.drives_configured = 14;
+  s.agreement_dc = 1.0;
+  s.agreement_mode = 1;
+  s.max_wakeup_latency_ns = 23456;
+  s.operator_input_lease_valid = 1;
+  s.operator_input_rejected = 77;
+  s.console_instance = 0xC0FFEE;
   RtStatus s_got;
   // Best effort: repeat until one arrives.
   ASSERT_TRUE(eventually([&] {
@@ -241,6 +303,23 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   EXPECT_EQ(s_got.labels_rejected, 4U);
   EXPECT_EQ(s_got.active_task, 2);
   EXPECT_EQ(s_got.safe_stop_latched, 1);
+  EXPECT_EQ(s_got.first_stop_cause, s.first_stop_cause);
+  EXPECT_EQ(s_got.stop_causes_at_latch, s.stop_causes_at_latch);
+  EXPECT_EQ(s_got.stop_causes_seen, s.stop_causes_seen);
+  EXPECT_EQ(s_got.stop_cycle, 4242U);
+  EXPECT_EQ(s_got.stop_cause_index, 3U);
+  EXPECT_EQ(s_got.safety_state, 2);
+  EXPECT_EQ(s_got.recovery_result, 3);
+  EXPECT_EQ(s_got.recovery_blocking_causes, s.recovery_blocking_causes);
+  EXPECT_EQ(s_got.recovery_cycle, 5000U);
+  EXPECT_EQ(s_got.drives_enabled, 13);
+  EXPECT_EQ(s_got.drives_configured, 14);
+  EXPECT_EQ(s_got.agreement_dc, 1.0);
+  EXPECT_EQ(s_got.agreement_mode, 1);
+  EXPECT_EQ(s_got.max_wakeup_latency_ns, 23456);
+  EXPECT_EQ(s_got.operator_input_lease_valid, 1);
+  EXPECT_EQ(s_got.operator_input_rejected, 77U);
+  EXPECT_EQ(s_got.console_instance, 0xC0FFEEU);
 }
 
 TEST(IpcDds, FeatureEventsAndSignalSamplesRoundTripWithTheirEpoch) {

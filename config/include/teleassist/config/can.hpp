@@ -72,6 +72,12 @@ struct DriveParameters {
   // otherwise this long after the start latches not_operational.
   double nmt_start_timeout_s = 1.0;
   int stale_cycles = 5;  // no TPDO for this many cycles = stale
+  // Expected 0x1018 identity (CiA 301 §7.5.2.20: sub 1 vendor ID, 2 product code, 4 serial
+  // number), read by SDO at start-up; a mismatch fails the drive's configuration (the wrong
+  // arm on a bus, docs/can.md "Which drive is on which bus"). -1 = not checked; [0, 2^32 − 1].
+  std::int64_t vendor_id = -1;
+  std::int64_t product_code = -1;
+  std::int64_t serial_number = -1;
   friend bool operator==(const DriveParameters&, const DriveParameters&) = default;
 };
 
@@ -79,6 +85,12 @@ struct CanParameters {
   std::vector<CanBusParameters> buses;
   std::vector<Jr3Parameters> jr3;
   std::vector<DriveParameters> drives;
+  // The controller's own CiA 301 heartbeat (COB-ID 0x700 + controller_node_id, NMT state
+  // operational), sent on every bus with drives every heartbeat_producer_ms, so each drive's
+  // heartbeat consumer (0x1016) sees the controller die (docs/can.md "Controller heartbeat").
+  // controller_node_id [1, 127], no drive or JR3 may use it; heartbeat_producer_ms [10, 1000].
+  int controller_node_id = 127;
+  int heartbeat_producer_ms = 50;
   friend bool operator==(const CanParameters&, const CanParameters&) = default;
 };
 

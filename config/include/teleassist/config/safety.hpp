@@ -5,6 +5,7 @@
 // docs/configuration.md. What the supervisor does with them: docs/safety.md.
 
 #include <array>
+#include <string>
 #include <string_view>
 
 #include "teleassist/config/enum_names.hpp"
@@ -47,6 +48,19 @@ struct SafetyParameters {
   // DESIGN §4: a released deadman is a latched safe stop. false = the setup has no deadman
   // input (simulation, HIL without an operator panel); the input is then ignored.
   bool require_deadman = true;
+  // Operator input lease (docs/safety.md "Operator input lease"): the deadman/enable and E-stop
+  // of the last OperatorInput count only for this long after it arrived; without a fresh
+  // sample the deadman is released (a deadman stop when require_deadman). [0.002, 10] s.
+  double operator_input_lease_s = 0.1;
+  // The only OperatorInput writer accepted: the identity it carries in its DDS USER_DATA QoS
+  // (teleassist console: "teleassist-console", teleassist-hil: "teleassist-hil"). Samples of
+  // any other writer are rejected and counted (RtStatus::operator_input_rejected).
+  // 1-64 characters of [A-Za-z0-9._-].
+  std::string console_writer = "teleassist-console";
+  // teleassist-rt: how long the start-up hold may wait for every configured drive to follow
+  // targets and every JR3 to deliver wrenches; then it names the missing nodes and exits 1
+  // (docs/safety.md "Start-up timeout"). [1, 3600] s.
+  double startup_timeout_s = 30.0;
   // After a recovery request while only drive faults/EMCY remain, the drives get fault reset
   // for at most this long before the recovery is refused; (0, 10].
   double fault_reset_timeout_s = 0.5;

@@ -98,6 +98,10 @@ struct Cia402DriveStatus {
   std::uint16_t failed_index = 0;  // object of the failed configuration step
   std::uint8_t failed_sub_index = 0;
   std::string_view failure;  // static text: why configuration failed (empty if it did not)
+  // A 0x1018 identity mismatch (failure "identity 0x1018 differs from the configuration"):
+  // what the configuration expects and what the drive answered.
+  std::uint32_t identity_expected = 0;
+  std::uint32_t identity_read = 0;
   std::array<char, 48> device_name{};  // 0x1008 if the drive has one (NUL-terminated)
   int cycles_since_tpdo = 0;
   Cia402DriveCounters counters;
@@ -150,7 +154,7 @@ class Cia402Drive final : public CanNode {
 
  private:
   struct ConfigStep {
-    enum class Kind : std::uint8_t { write, check_profile, read_name, check_mode };
+    enum class Kind : std::uint8_t { write, check_profile, read_name, check_mode, check_identity };
     Kind kind = Kind::write;
     std::uint16_t index = 0;
     std::uint8_t sub = 0;

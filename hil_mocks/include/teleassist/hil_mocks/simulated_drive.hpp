@@ -53,6 +53,18 @@ struct SimulatedDriveParameters {
   // Expedited upload responses without size indication (e = 1, s = 0, all 4 data bytes sent),
   // which CiA 301 §7.2.4.3.6 allows and many drives use. false: with size indication.
   bool expedited_size_indicated = false;
+  // 0x1018 identity object (CiA 301 §7.5.2.20), as read by teleassist-rt's identity check.
+  std::uint32_t vendor_id = 0x00000000;
+  std::uint32_t product_code = 0x00000000;
+  std::uint32_t revision_number = 0x00010000;
+  std::uint32_t serial_number = 0x00000000;
+  // 0x1016 sub-index 1 (CiA 301 §7.5.2.18) as saved in the drive: consumer of node
+  // heartbeat_consumer_node's heartbeat with heartbeat_consumer_ms (0 = off, the factory
+  // default), and 0x6007 (CiA 402 §6.2.1) the reaction when it is lost: 0 none, 1 fault,
+  // 2 disable voltage, 3 quick stop.
+  int heartbeat_consumer_node = 0;
+  int heartbeat_consumer_ms = 0;
+  int abort_connection_option = 3;
 };
 
 // Malformed frames the drive can be told to send once (fault injection).
@@ -72,7 +84,8 @@ struct SimulatedDriveCounters {
   std::uint64_t heartbeats = 0;
   std::uint64_t emcys = 0;
   std::uint64_t malformed_received = 0;
-  std::uint64_t tx_dropped = 0;  // frames the port did not take (busy / bus-off)
+  std::uint64_t tx_dropped = 0;        // frames the port did not take (busy / bus-off)
+  std::uint64_t heartbeat_losses = 0;  // consumer (0x1016) timeouts
 };
 
 class SimulatedDrive final : public drivers::CanNode {
@@ -169,6 +182,10 @@ class SimulatedDrive final : public drivers::CanNode {
   void update_statusword() noexcept;
   [[nodiscard]] bool following_target() const noexcept;  // CSP and statusword bit 12 set
   void step_servo(double dt) noexcept;
+  // 0x1016 sub 1: node (bits 16–23) and time in ms (bits 0–15).
+  [[nodiscard]] int consumed_node() const noexcept;
+  [[nodiscard]] std::int64_t consumer_time_ns() const noexcept;
+  void check_heartbeat_consumer(std::int64_t now_ns) noexcept;
   void sdo_abort(std::uint16_t index, std::uint8_t sub, std::uint32_t code) noexcept;
 
   SimulatedDriveParameters params_;
@@ -183,6 +200,9 @@ class SimulatedDrive final : public drivers::CanNode {
   std::int64_t last_now_ns_ = 0;
   bool has_now_ = false;
   std::int64_t next_heartbeat_ns_ = 0;
+  // Heartbeat consumer (0x1016): armed by the first heartbeat of the consumed node.
+  bool consumer_armed_ = false;
+  std::int64_t consumer_last_ns_ = 0;
   std::int64_t fault_reaction_end_ns_ = 0;
   bool fault_pending_ = false;
   bool fault_persistent_ = false;

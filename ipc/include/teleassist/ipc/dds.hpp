@@ -21,10 +21,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
 #include <thread>
+#include <unordered_map>
 
 #include "teleassist/ipc/event_stream.hpp"
 #include "teleassist/ipc/messages.hpp"
@@ -115,10 +117,18 @@ class Participant {
   dds_entity_t handle_;
 };
 
+// Writer identities (DDS USER_DATA QoS of the writer) of the OperatorInput publishers; the
+// controller accepts only the one named by safety.console_writer (docs/safety.md "Operator
+// input lease"). An identity tells the intended writer from a mistaken one (a simulator, a second
+// console); it is not authentication (that is DDS Security's, docs/ipc.md).
+inline constexpr std::string_view kConsoleWriterIdentity = "teleassist-console";
+inline constexpr std::string_view kHilWriterIdentity = "teleassist-hil";
+
 template <class Msg>
 class Writer {
  public:
-  explicit Writer(const Participant& participant);
+  // `identity`, when not empty, is the writer's USER_DATA (what Reader::writer_identity reads).
+  explicit Writer(const Participant& participant, std::string_view identity = {});
   ~Writer();
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
@@ -145,8 +155,12 @@ class Reader {
   Reader(Reader&&) = delete;
   Reader& operator=(Reader&&) = delete;
 
-  // Takes up to out.size() samples with valid data (oldest first); returns how many.
-  std::size_t take(std::span<Msg> out);
+  // Takes up to out.size() samples with valid data (oldest first); returns how many. With
+  // `writers` (at least out.size() long), writers[i] is the publication handle of out[i].
+  std::size_t take(std::span<Msg> out, std::span<dds_instance_handle_t> writers = {});
+  // The USER_DATA of a matched writer (Writer's `identity`; "" when it has none); nullopt when
+  // no such writer is matched (any more).
+  [[nodiscard]] std::optional<std::string> writer_identity(dds_instance_handle_t writer) const;
   // Blocks until data is available or `timeout` passes.
   bool wait_for_data(std::chrono::nanoseconds timeout);
   [[nodiscard]] std::uint32_t matched_writers() const;
@@ -160,11 +174,19 @@ class Reader {
 };
 
 // A non-RT thread that waits on a Reader (waitset) and passes every sample to `sink`.
+// Only samples of the writer whose identity is `accepted_identity` reach the sink; every other
+// sample is dropped and `rejected` is called (on the subscription's thread).
+struct WriterFilter {
+  std::string accepted_identity;
+  std::function<void()> rejected;
+};
+
 template <class Msg>
 class Subscription {
  public:
   using Sink = std::function<void(const Msg&)>;
   Subscription(const Participant& participant, Sink sink);
+  Subscription(const Participant& participant, Sink sink, WriterFilter filter);
   ~Subscription();  // wakes the thread (guard condition) and joins it
   Subscription(const Subscription&) = delete;
   Subscription& operator=(const Subscription&) = delete;
@@ -175,13 +197,22 @@ class Subscription {
     return received_.load(std::memory_order_relaxed);
   }
   [[nodiscard]] std::uint32_t matched_writers() const { return reader_.matched_writers(); }
+  // Samples dropped by the WriterFilter.
+  [[nodiscard]] std::uint64_t rejected() const noexcept {
+    return rejected_.load(std::memory_order_relaxed);
+  }
   // What the thread caught (a throwing sink, a failing take); it carries on after each.
   [[nodiscard]] const ThreadFaults& faults() const noexcept { return faults_; }
 
  private:
+  void start(const Participant& participant);
   void run() noexcept;
+  [[nodiscard]] bool accepted(dds_instance_handle_t writer);
   Reader<Msg> reader_;
   Sink sink_;
+  std::optional<WriterFilter> filter_;
+  std::unordered_map<dds_instance_handle_t, bool> writer_accepted_;  // per matched writer
+  std::atomic<std::uint64_t> rejected_{0};
   ThreadFaults faults_{"DDS subscription"};
   dds_entity_t waitset_;
   dds_entity_t guard_;

@@ -121,6 +121,28 @@ struct RtStatus {
   std::uint8_t active_task = kNoLabel;  // TaskId or kNoLabel
   std::uint8_t active_assistance = 0;   // AssistanceId
   std::uint8_t reserved[4] = {};
+  // The latest latched stop (rt_core::SafeStopRecord; all zero before the first stop): its
+  // first cause (one rt_core::SafetyCause bit, 0 = none), every cause of the latching cycle,
+  // every cause seen since, the latching cycle and the index of the element that raised it.
+  std::uint32_t first_stop_cause = 0;
+  std::uint32_t stop_causes_at_latch = 0;
+  std::uint32_t stop_causes_seen = 0;
+  std::uint64_t stop_cycle = 0;
+  std::uint64_t stop_cause_index = 0;
+  std::uint8_t safety_state = 0;  // rt_core::SafetyState: running 0, stopping 1, stopped 2
+  // The last recovery decision (rt_core::RecoveryStatus): RecoveryResult value, the causes that
+  // refused it, the cycle it was decided in.
+  std::uint8_t recovery_result = 0;
+  std::uint32_t recovery_blocking_causes = 0;
+  std::uint64_t recovery_cycle = 0;
+  std::uint16_t drives_enabled = 0;             // drives that reached operation enabled
+  std::uint16_t drives_configured = 0;          // can.drives entries
+  double agreement_dc = 0.0;                    // DC of the active assistance (0/1), NaN when none
+  std::uint8_t agreement_mode = 0;              // correction state machine: normal 0, correction 1
+  std::int64_t max_wakeup_latency_ns = 0;       // largest wake-up latency since the previous status
+  std::uint8_t operator_input_lease_valid = 0;  // the accepted console's input is within its lease
+  std::uint64_t operator_input_rejected = 0;    // OperatorInput samples from a foreign writer
+  std::uint64_t console_instance = 0;           // the accepted console's instance, 0 = none
 };
 
 // The event stream over DDS (DESIGN §6 "Remote classifier", docs/ipc.md): the same records, each

@@ -16,7 +16,9 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "teleassist/config/parameters.hpp"
@@ -63,11 +65,32 @@ struct ControllerCounters {
   std::atomic<std::uint64_t> events_dropped{0};
   std::atomic<std::uint64_t> samples_dropped{0};
   std::atomic<std::uint64_t> telemetry_dropped{0};
-  std::atomic<std::uint64_t> faults{0};                  // cycles with a safety cause present
-  std::atomic<std::uint64_t> stopped_cycles{0};          // cycles not in `running`
-  std::atomic<std::uint64_t> recovery_requests{0};       // counter increases acted upon
-  std::atomic<std::uint64_t> console_changes{0};         // OperatorInput console_instance changes
-  std::atomic<std::uint32_t> first_cause{0};             // SafetyCause of the latest latched stop
+  std::atomic<std::uint64_t> faults{0};             // cycles with a safety cause present
+  std::atomic<std::uint64_t> stopped_cycles{0};     // cycles not in `running`
+  std::atomic<std::uint64_t> recovery_requests{0};  // counter increases acted upon
+  std::atomic<std::uint64_t> console_changes{0};    // OperatorInput console_instance changes
+  std::atomic<std::uint32_t> first_cause{0};        // SafetyCause of the latest latched stop
+  // The latest latched stop's record (SafeStopRecord) and the supervisor's state and last
+  // recovery decision (RecoveryStatus), copied by the stepping thread every cycle for RtStatus.
+  // Each field is atomic on its own; a reader may see two fields from neighbouring cycles.
+  std::atomic<std::uint32_t> stop_causes_at_latch{0};
+  std::atomic<std::uint32_t> stop_causes_seen{0};
+  std::atomic<std::uint64_t> stop_cycle{0};
+  std::atomic<std::uint64_t> stop_cause_index{0};
+  std::atomic<std::uint8_t> safety_state{static_cast<std::uint8_t>(SafetyState::running)};
+  std::atomic<std::uint8_t> recovery_result{0};  // RecoveryResult
+  std::atomic<std::uint32_t> recovery_blocking_causes{0};
+  std::atomic<std::uint64_t> recovery_cycle{0};
+  // DC (AGR eq. 2) of the active assistance as 0/1, NaN while the assistance is none; the
+  // correction state machine's mode (CorrectionStateMachine::Mode).
+  std::atomic<double> agreement_dc{std::numeric_limits<double>::quiet_NaN()};
+  std::atomic<std::uint8_t> agreement_mode{0};
+  // Operator input (docs/safety.md "Operator input lease"): whether the accepted console's
+  // last sample is within its lease, samples from any other writer (rejected), and the accepted
+  // console's instance (0 = none yet).
+  std::atomic<bool> operator_input_lease_valid{false};
+  std::atomic<std::uint64_t> operator_input_rejected{0};
+  std::atomic<std::uint64_t> console_instance{0};
   std::atomic<std::uint8_t> active_task{ipc::kNoLabel};  // TaskId of the valid label
   std::atomic<std::uint8_t> active_assistance{0};        // AssistanceId
   std::atomic<bool> safe_stop_latched{false};
@@ -96,6 +119,10 @@ class Controller {
 
   // Written by the non-RT threads (DDS, operator station, in-process classifier), read by step().
   [[nodiscard]] ipc::RtInbox& inbox() noexcept { return inbox_; }
+  // The operator-input subscription's thread: a sample of a writer other than
+  // safety.console_writer was dropped (counters().operator_input_rejected; the one counter not
+  // written by the stepping thread). Any thread, lock-free.
+  void note_operator_input_rejected() noexcept;
   // The recorder's side of the telemetry ring (one reader).
   [[nodiscard]] ipc::SpscRing<TelemetryRecord>& telemetry() noexcept { return telemetry_; }
   [[nodiscard]] const ControllerCounters& counters() const noexcept { return counters_; }
@@ -107,6 +134,12 @@ class Controller {
   [[nodiscard]] const CycleInputs& last_inputs() const noexcept { return in_; }
 
   [[nodiscard]] bool started() const noexcept { return started_.load(std::memory_order_relaxed); }
+  // Non-RT, any thread: the nodes the start-up hold still waits for (a drive that does not
+  // follow targets, a JR3 without wrenches), as "master joint 2 drive (bus can3, node 3)".
+  [[nodiscard]] std::vector<std::string> missing_nodes() const;
+  // Non-RT, only while nobody steps (after the loop): why each failed drive's configuration
+  // failed (Cia402Drive::describe_failure: SDO abort, wrong profile, wrong 0x1018 identity).
+  [[nodiscard]] std::vector<std::string> drive_failures() const;
   [[nodiscard]] std::size_t drive_count() const noexcept { return drives_.size(); }
   [[nodiscard]] int drives_enabled() const noexcept;
   [[nodiscard]] std::size_t bus_count() const noexcept { return buses_.size(); }
@@ -120,19 +153,24 @@ class Controller {
     std::size_t joint = 0;
     drivers::Cia402Request last_request = drivers::Cia402Request::disable;
     std::atomic<bool> reached_operation{false};
+    std::atomic<bool> ready{false};  // live with a valid joint state (the hold's condition)
+    std::string name;                // for missing_nodes()
   };
   struct Jr3 {
     std::unique_ptr<drivers::Jr3Sensor> node;
     std::size_t device = 0;
     std::uint64_t last_pairs = 0;
+    std::shared_ptr<std::atomic<bool>> ready = std::make_shared<std::atomic<bool>>(false);
+    std::string name;
   };
 
   void command(Drive& d, drivers::Cia402Request r) noexcept;
   void fill_inputs(std::int64_t now, bool overrun_limit) noexcept;
   void read_label(std::int64_t now) noexcept;
   void read_thresholds() noexcept;
-  void read_operator() noexcept;
+  void read_operator(std::int64_t now) noexcept;
   void publish(std::int64_t now) noexcept;
+  void publish_safety() noexcept;  // the supervisor's record and state into counters_
 
   const config::Configuration& config_;
   std::vector<std::unique_ptr<Bus>> buses_;
@@ -157,6 +195,8 @@ class Controller {
   std::uint64_t sample_sequence_ = 0;
   ipc::SpscRing<TelemetryRecord> telemetry_;
   ipc::SpscRingWriter<TelemetryRecord> telemetry_writer_;
+  std::int64_t operator_lease_ns_;     // safety.operator_input_lease_s
+  std::int64_t last_operator_ns_ = 0;  // when the last fresh OperatorInput was read
   LiveHistogram event_to_label_;
   ControllerCounters counters_;
 };

@@ -142,6 +142,11 @@ class CycleStatistics {
 
   [[nodiscard]] std::int64_t period_ns() const noexcept { return period_ns_; }
 
+  // Lock-free, one caller (the status publisher): the largest wake-up latency recorded since the
+  // previous call (RtStatus::max_wakeup_latency_ns), 0 when no cycle was recorded since. Each
+  // call starts a new window, which the RT thread opens at its next record().
+  [[nodiscard]] std::int64_t take_window_max_wake_latency_ns() noexcept;
+
  private:
   std::int64_t period_ns_;
   std::atomic<std::uint64_t> sequence_{0};  // odd while the writer updates
@@ -153,6 +158,11 @@ class CycleStatistics {
   std::atomic<std::uint64_t> allocations_{0};
   LiveHistogram wake_;
   LiveHistogram compute_;
+  // The wake-up latency window: the reader bumps window_requested_; the RT thread, seeing it,
+  // acknowledges it in window_opened_ and restarts window_max_wake_ from its current sample.
+  std::atomic<std::uint64_t> window_requested_{0};
+  std::atomic<std::uint64_t> window_opened_{0};
+  std::atomic<std::uint64_t> window_max_wake_{0};
   // Written outside the cycles.
   std::atomic<bool> started_{false};
   std::atomic<bool> allocation_counting_{false};

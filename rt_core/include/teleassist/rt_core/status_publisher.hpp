@@ -18,13 +18,19 @@
 
 namespace teleassist::rt_core {
 
+// One RtStatus from the controller's counters and a statistics snapshot (taken into `scratch`);
+// opens a new wake-up latency window (CycleStatistics::take_window_max_wake_latency_ns), so
+// only the status publisher calls it in teleassist-rt. Non-RT.
+[[nodiscard]] ipc::RtStatus build_status(const Controller& controller, CycleStatistics& statistics,
+                                         StatisticsSnapshot& scratch, std::uint64_t sequence);
+
 class StatusPublisher {
  public:
   using Publish = std::function<void(const ipc::RtStatus&)>;
   static constexpr std::uint64_t kDegradeAfter = 10;
 
   // Starts the thread. `controller` and `statistics` must outlive the publisher. rate_hz > 0.
-  StatusPublisher(Publish publish, const Controller& controller, const CycleStatistics& statistics,
+  StatusPublisher(Publish publish, const Controller& controller, CycleStatistics& statistics,
                   double rate_hz);
   ~StatusPublisher();  // stops and joins
   StatusPublisher(const StatusPublisher&) = delete;
@@ -45,11 +51,10 @@ class StatusPublisher {
 
  private:
   void run() noexcept;
-  [[nodiscard]] ipc::RtStatus build(StatisticsSnapshot& snap, std::uint64_t sequence) const;
 
   Publish publish_;
   const Controller& controller_;
-  const CycleStatistics& statistics_;
+  CycleStatistics& statistics_;
   std::chrono::nanoseconds period_;
   ipc::ThreadFaults faults_{"status publisher"};
   std::atomic<std::uint64_t> attempts_{0};
