@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -122,6 +123,12 @@ HilNodeHost::HilNodeHost(const config::Configuration& config, drivers::CanClock&
     SimulatedDriveParameters p;
     p.node_id = d.node_id;
     p.counts_per_unit = d.counts_per_unit;
+    // Commissioned like the real drives (docs/can.md "Controller heartbeat"): 0x1016 watches
+    // the controller's heartbeat with the drive's heartbeat_timeout_s, 0x6007 = quick stop.
+    p.heartbeat_consumer_node = config.can.controller_node_id;
+    p.heartbeat_consumer_ms =
+        static_cast<int>(std::min(65535.0, std::round(d.heartbeat_timeout_s * 1000.0)));
+    p.abort_connection_option = 3;
     // The identity the configuration expects (0x1018), as the real drive would answer it.
     if (d.vendor_id >= 0) p.vendor_id = static_cast<std::uint32_t>(d.vendor_id);
     if (d.product_code >= 0) p.product_code = static_cast<std::uint32_t>(d.product_code);

@@ -222,13 +222,17 @@ TEST(ControllerOperatorLease, AConsoleThatStopsPublishingReleasesTheDeadmanAfter
   EXPECT_TRUE(rig.run_until([&] { return rig.state() == rt::SafetyState::running; }, 500));
 }
 
-// A sample every tick keeps the lease: a long run never stops on the deadman.
+// A sample every tick keeps the lease: in a long run the lease never lapses and the deadman is
+// never a cause (the scenario's operator may well trip another limit meanwhile).
 TEST(ControllerOperatorLease, AFreshSampleEveryPeriodKeepsTheLease) {
   Rig rig;
   ASSERT_TRUE(rig.run_until([&] { return rig.controller->started(); }, 3000));
-  rig.ticks(1000);
-  EXPECT_EQ(rig.state(), rt::SafetyState::running);
-  EXPECT_FALSE(rig.latched());
+  for (int i = 0; i < 1000; ++i) {
+    rig.tick();
+    ASSERT_TRUE(rig.controller->counters().operator_input_lease_valid.load()) << "tick " << i;
+    ASSERT_EQ(rig.controller->last_outputs().safety_causes & rt::mask(rt::SafetyCause::deadman), 0U)
+        << "tick " << i;
+  }
 }
 
 // ---- RtStatus: why the robot stopped and why a recovery was refused -----------------------------

@@ -114,7 +114,7 @@ TEST(SimulatedDrive, AConsumedHeartbeatThatStopsQuickStopsTheDrive) {
   const CanFrame controller = co::encode_heartbeat(127, co::NmtState::operational);
   EXPECT_TRUE(b.sim->accepts(controller));
   b.tick({co::encode_nmt(co::NmtCommand::start, kNode)});
-  for (const std::uint16_t cw : {0x06, 0x07, 0x0F}) b.control(cw);
+  for (const int cw : {0x06, 0x07, 0x0F}) b.control(static_cast<std::uint16_t>(cw));
   ASSERT_EQ(b.sim->state(), State::operation_enabled);
   // Heartbeats every 10 ms: the drive stays enabled.
   for (int i = 0; i < 100; ++i)
@@ -137,7 +137,7 @@ TEST(SimulatedDrive, TheHeartbeatConsumerIsConfiguredBySdoAndOffByDefault) {
   b.sdo_write(0x1016, 1, 0x007F0014, 4);  // node 127, 20 ms
   EXPECT_TRUE(b.sim->accepts(co::encode_heartbeat(127, co::NmtState::operational)));
   b.tick({co::encode_nmt(co::NmtCommand::start, kNode)});
-  for (const std::uint16_t cw : {0x06, 0x07, 0x0F}) b.control(cw);
+  for (const int cw : {0x06, 0x07, 0x0F}) b.control(static_cast<std::uint16_t>(cw));
   b.tick({co::encode_heartbeat(127, co::NmtState::operational)});
   for (int i = 0; i < 30; ++i) b.tick();
   EXPECT_EQ(b.sim->state(), State::switch_on_disabled);

@@ -10,6 +10,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -344,6 +345,29 @@ TEST_F(OperatorLeaseProcess, KillingTheConsoleStopsTheRobotWithinTheLease) {
   const pid_t console = start_console();
   ASSERT_GT(console, 0);
   StatusWatch watch(domain_);
+  // A second OperatorInput writer holding the deadman the whole time (teleassist-hil's identity,
+  // as a simulator started by mistake on the robot's domain): it must be rejected, before and
+  // after the console dies; if it were accepted, the kill below would not stop the robot.
+  std::atomic<bool> foreign_done{false};
+  std::thread foreign([&] {
+    ipc::dds::Writer<ipc::OperatorInput> writer(watch.participant, ipc::dds::kHilWriterIdentity);
+    ipc::OperatorInput held;
+    held.deadman_pressed = 1;
+    held.console_instance = 0xF0F0;
+    while (!foreign_done.load()) {
+      ++held.sequence;
+      writer.write(held);
+      std::this_thread::sleep_for(10ms);
+    }
+  });
+  struct Join {
+    std::atomic<bool>& done;
+    std::thread& thread;
+    ~Join() {
+      done.store(true);
+      thread.join();
+    }
+  } join{foreign_done, foreign};
   start_hil(60);
   const pid_t rt = start_rt("rt", 45);
   ipc::RtStatus running;
@@ -355,7 +379,7 @@ TEST_F(OperatorLeaseProcess, KillingTheConsoleStopsTheRobotWithinTheLease) {
       },
       40s))
       << log("rt") << slurp(dir_ / "hil.err");
-  // Run a second with the console's deadman: no stop; teleassist-hil's samples are rejected.
+  // Run a second with the console's deadman: no stop; the foreign samples are rejected.
   ASSERT_FALSE(watch.until([](const ipc::RtStatus& s) { return s.safe_stop_latched == 1; }, 1s))
       << log("rt");
   ASSERT_TRUE(watch.until(

@@ -175,24 +175,28 @@ TEST(IpcDds, AWriterFilterPassesOnlyTheAcceptedWriter) {
   ASSERT_TRUE(console.wait_for_readers(1, 20s));
   ASSERT_TRUE(hil.wait_for_readers(1, 20s));
   ASSERT_TRUE(anonymous.wait_for_readers(1, 20s));
+  // Keep-last 1 on a keyless topic: one sample at a time, each taken before the next.
   OperatorInput held;
   held.deadman_pressed = 1;
   held.console_instance = 99;
-  for (std::uint64_t i = 1; i <= 5; ++i) {
-    held.sequence = i;
-    hil.write(held);
-    anonymous.write(held);
-  }
+  held.sequence = 1;
+  hil.write(held);
+  ASSERT_TRUE(eventually([&] { return rejected.load() >= 1; }));
+  held.sequence = 2;
+  anonymous.write(held);
+  ASSERT_TRUE(eventually([&] { return rejected.load() >= 2; }));
   OperatorInput mine;
   mine.console_instance = 7;
   mine.sequence = 1;
   console.write(mine);
-  // Keep-last 1: a reader may see only the newest sample of each foreign writer.
-  ASSERT_TRUE(eventually([&] { return delivered.load() >= 1 && rejected.load() >= 2; }));
-  std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(eventually([&] { return delivered.load() >= 1; }))
+      << "received " << subscription.received() << ", rejected " << rejected.load();
+  held.sequence = 3;
+  hil.write(held);
+  ASSERT_TRUE(eventually([&] { return rejected.load() >= 3; }));
   EXPECT_EQ(foreign_delivered.load(), 0U);
   EXPECT_EQ(delivered.load(), 1U);
-  EXPECT_LE(rejected.load(), 10U);
+  EXPECT_EQ(rejected.load(), 3U);
   EXPECT_EQ(subscription.rejected(), rejected.load());
 }
 
