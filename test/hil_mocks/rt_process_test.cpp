@@ -6,11 +6,15 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/mman.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -177,6 +181,48 @@ TEST_F(RtProcess, TheStatisticsFileIsWrittenWhileRunningWithThePid) {
   ::kill(rt, SIGTERM);
   EXPECT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
   EXPECT_EQ(json_value(slurp(stats), "final"), "true");
+}
+
+// Under systemd (Type=notify, WatchdogSec=): READY=1 once the loop runs, WATCHDOG=1 at half the
+// interval while the cycle counter advances, STOPPING=1 at the end — over the NOTIFY_SOCKET
+// datagram protocol, here a socket of this test.
+TEST_F(RtProcess, TellsSystemdReadyAndPetsTheWatchdogWhileTheLoopRuns) {
+  const fs::path path = dir_ / "notify.sock";
+  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::strncpy(address.sun_path, path.c_str(), sizeof(address.sun_path) - 1);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0);
+  spawn_hil({"--duration", "20", "--push-amplitude", "0"});
+  ::setenv("NOTIFY_SOCKET", path.c_str(), 1);  // NOLINT(concurrency-mt-unsafe)
+  ::setenv("WATCHDOG_USEC", "200000", 1);      // NOLINT(concurrency-mt-unsafe)
+  const pid_t rt = spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
+                                "--duration", "3"});
+  ::unsetenv("NOTIFY_SOCKET");  // NOLINT(concurrency-mt-unsafe)
+  ::unsetenv("WATCHDOG_USEC");  // NOLINT(concurrency-mt-unsafe)
+  ASSERT_GT(rt, 0);
+  std::vector<std::string> messages;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline &&
+         (messages.empty() || messages.back() != "STOPPING=1")) {
+    char buffer[256];
+    const ssize_t n = ::recv(fd, buffer, sizeof(buffer), 0);
+    if (n > 0) {
+      messages.emplace_back(buffer, static_cast<std::size_t>(n));
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  ::close(fd);
+  EXPECT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
+  ASSERT_FALSE(messages.empty());
+  EXPECT_EQ(messages.front(), "READY=1");
+  EXPECT_EQ(messages.back(), "STOPPING=1");
+  const auto pets = std::count(messages.begin(), messages.end(), std::string("WATCHDOG=1"));
+  // 3 s at one pet per 100 ms: reported; at least a few (the machine is shared).
+  std::printf("watchdog pets in 3 s at WATCHDOG_USEC=200000: %td\n", pets);
+  EXPECT_GE(pets, 5);
 }
 
 TEST_F(RtProcess, BadArgumentsExitTwoNamingTheProblem) {
