@@ -169,12 +169,12 @@ sed -e 's|uri: shm:teleassist-can0|uri: socketcan:vcan0|' \
   -e 's|sdo_timeout_s: 0.1|sdo_timeout_s: 2.0|' \
   -e 's|ack_timeout_s: 0.1|ack_timeout_s: 2.0|' \
   -e 's|max_consecutive_overruns: 10|max_consecutive_overruns: 1000|' \
-  -e 's|operator_input_lease_s: 0.1 |operator_input_lease_s: 1.0 |' \
+  -e 's|operator_input_lease_s: 0.1 |operator_input_lease_s: 5.0 |' \
   -e 's|timeout_s: 0.5 |timeout_s: 1.0 |' \
   -e 's|damping_ns_per_m: 0.0$|damping_ns_per_m: 70.0|' \
   -e 's|max_force_n: 60.0|max_force_n: 20.0|' \
   config/sliding_object_1dof.yaml >"$trial"
-grep -q 'uri: socketcan:vcan1' "$trial" && grep -q 'operator_input_lease_s: 1.0 ' "$trial" ||
+grep -q 'uri: socketcan:vcan1' "$trial" && grep -q 'operator_input_lease_s: 5.0 ' "$trial" ||
   fail "the trial configuration was not derived"
 cat >"$ir/ta/guest.env" <<EOF
 TA_TRIAL_CONFIG=/ta/config/kernel_trial.yaml
