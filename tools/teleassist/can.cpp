@@ -61,6 +61,7 @@ struct BusMap {
   bool configured = false;  // a bus of --config (nodes not listed are unknown)
   std::array<bool, 128> jr3{};
   std::array<bool, 128> drive{};
+  int controller_node = 0;  // teleassist-rt's own heartbeat on buses with drives (docs/can.md)
   drivers::CanopenDecodeContext canopen;
   drivers::Jr3DecodeContext jr3_context;
 };
@@ -116,7 +117,10 @@ int run_decode(const DecodeArgs& a) {
       map->configured = true;
       map->canopen = drivers::CanopenDecodeContext::from_drives(cfg.can.drives, b.name);
       for (const auto& d : cfg.can.drives) {
-        if (d.bus == b.name) map->drive[static_cast<std::size_t>(d.node_id)] = true;
+        if (d.bus == b.name) {
+          map->drive[static_cast<std::size_t>(d.node_id)] = true;
+          map->controller_node = cfg.can.controller_node_id;
+        }
       }
       for (const auto& j : cfg.can.jr3) {
         if (j.bus != b.name) continue;
@@ -182,7 +186,8 @@ int run_decode(const DecodeArgs& a) {
         text = drivers::describe_jr3_frame(f, bus.jr3_context);
       } else {
         text = drivers::describe_canopen_frame(f, bus.canopen);
-        if (!broadcast && bus.configured && !bus.drive[id]) {
+        if (!broadcast && bus.configured && !bus.drive[id] &&
+            static_cast<int>(id) != bus.controller_node) {
           text = fmt::format("UNKNOWN node {} (not in {}): {}", id, a.config, text);
         }
       }
