@@ -6,11 +6,15 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/mman.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -111,6 +115,10 @@ TEST_F(RtProcess, AnInjectedJr3FreezeEndsInAStaleSensorStop) {
   EXPECT_GT(std::stoull(*stopped), 0U) << json;
   // Running for seconds before the stop: it came with the freeze, not at start-up.
   EXPECT_GT(std::stoull(*cycles) - std::stoull(*stopped), 2000U) << json;
+  // The journal says why (issue 17 item 5): logged by the main thread, not the RT thread.
+  EXPECT_NE(r.err.find("safe stop latched at cycle"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("first cause stale_sensor"), std::string::npos) << r.err;
+  EXPECT_NE(json.find("\"stop_causes_seen\": \""), std::string::npos) << json;
   ::kill(child_, SIGTERM);
   EXPECT_EQ(wait_child(), 0);
 }
@@ -129,6 +137,92 @@ TEST_F(RtProcess, SigtermStopsTheControllerWithExitZero) {
   const auto cycles = json_value(slurp(stats), "cycles");
   ASSERT_TRUE(cycles);
   EXPECT_GT(std::stoull(*cycles), 100U);
+}
+
+// Drives and JR3s absent (no teleassist-hil): before, the start-up hold waited for ever and a
+// SIGTERM ended it with exit 0 and 0/2 drives. Now safety.startup_timeout_s ends it with exit 1
+// naming every missing node.
+TEST_F(RtProcess, MissingNodesEndTheStartUpWithExitOneNamingThem) {
+  std::string text = slurp(config_);
+  text = replace_all(text, "  fault_reset_timeout_s: 0.5\n",
+                     "  fault_reset_timeout_s: 0.5\n  startup_timeout_s: 2\n");
+  std::ofstream(config_) << text;
+  const fs::path stats = dir_ / "stats.json";
+  const Result r = run_rt("--config " + config_.string() + " --rt-policy warn --duration 30 " +
+                          "--stats-json " + stats.string());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("start-up timeout: after 2 s (safety.startup_timeout_s)"), std::string::npos)
+      << r.err;
+  for (const char* node : {"master joint 0 drive (bus", "slave joint 0 drive (bus",
+                           "master JR3 (bus", "slave JR3 (bus"}) {
+    EXPECT_NE(r.err.find(node), std::string::npos) << node << '\n' << r.err;
+  }
+  const std::string json = slurp(stats);
+  EXPECT_EQ(json_value(json, "cycle_started"), "false") << json;
+  EXPECT_EQ(json_value(json, "final"), "true") << json;
+}
+
+// The statistics file is there while the controller runs (a crash leaves a recent one) and
+// names the process that wrote it.
+TEST_F(RtProcess, TheStatisticsFileIsWrittenWhileRunningWithThePid) {
+  spawn_hil({"--duration", "20", "--push-amplitude", "0"});
+  const fs::path stats = dir_ / "stats.json";
+  const pid_t rt = spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
+                                "--duration", "15", "--stats-json", stats.string()});
+  ASSERT_GT(rt, 0);
+  std::string json;
+  for (int i = 0; i < 200 && json_value(json, "cycle_started") != "true"; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    json = slurp(stats);
+  }
+  EXPECT_EQ(json_value(json, "pid"), std::to_string(rt)) << json;
+  EXPECT_EQ(json_value(json, "final"), "false") << json;
+  EXPECT_EQ(json_value(json, "cycle_started"), "true") << json;
+  ::kill(rt, SIGTERM);
+  EXPECT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
+  EXPECT_EQ(json_value(slurp(stats), "final"), "true");
+}
+
+// Under systemd (Type=notify, WatchdogSec=): READY=1 once the loop runs, WATCHDOG=1 at half the
+// interval while the cycle counter advances, STOPPING=1 at the end — over the NOTIFY_SOCKET
+// datagram protocol, here a socket of this test.
+TEST_F(RtProcess, TellsSystemdReadyAndPetsTheWatchdogWhileTheLoopRuns) {
+  const fs::path path = dir_ / "notify.sock";
+  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::strncpy(address.sun_path, path.c_str(), sizeof(address.sun_path) - 1);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0);
+  spawn_hil({"--duration", "20", "--push-amplitude", "0"});
+  ::setenv("NOTIFY_SOCKET", path.c_str(), 1);  // NOLINT(concurrency-mt-unsafe)
+  ::setenv("WATCHDOG_USEC", "200000", 1);      // NOLINT(concurrency-mt-unsafe)
+  const pid_t rt = spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
+                                "--duration", "3"});
+  ::unsetenv("NOTIFY_SOCKET");  // NOLINT(concurrency-mt-unsafe)
+  ::unsetenv("WATCHDOG_USEC");  // NOLINT(concurrency-mt-unsafe)
+  ASSERT_GT(rt, 0);
+  std::vector<std::string> messages;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline &&
+         (messages.empty() || messages.back() != "STOPPING=1")) {
+    char buffer[256];
+    const ssize_t n = ::recv(fd, buffer, sizeof(buffer), 0);
+    if (n > 0) {
+      messages.emplace_back(buffer, static_cast<std::size_t>(n));
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  ::close(fd);
+  EXPECT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
+  ASSERT_FALSE(messages.empty());
+  EXPECT_EQ(messages.front(), "READY=1");
+  EXPECT_EQ(messages.back(), "STOPPING=1");
+  const auto pets = std::count(messages.begin(), messages.end(), std::string("WATCHDOG=1"));
+  // 3 s at one pet per 100 ms: reported; at least a few (the machine is shared).
+  std::printf("watchdog pets in 3 s at WATCHDOG_USEC=200000: %td\n", pets);
+  EXPECT_GE(pets, 5);
 }
 
 TEST_F(RtProcess, BadArgumentsExitTwoNamingTheProblem) {
