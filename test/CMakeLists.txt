@@ -49,6 +49,8 @@ teleassist_module_tests(drivers DEPS teleassist::drivers)
 teleassist_module_tests(rt_core DEPS teleassist::rt_core)
 teleassist_module_tests(hil_mocks DEPS teleassist::hil_mocks teleassist::ipc_dds)
 teleassist_module_tests(ipc DEPS teleassist::ipc teleassist::ipc_dds teleassist::feature_extraction)
+# The preflight checks of the teleassist tool.
+teleassist_module_tests(tools DEPS teleassist_tool_checks)
 # The two-process HIL tests run the real teleassist-hil binary.
 target_compile_definitions(test_hil_mocks PRIVATE TELEASSIST_HIL="$<TARGET_FILE:teleassist-hil>")
 add_dependencies(test_hil_mocks teleassist-hil)

@@ -48,6 +48,7 @@
 #include "teleassist/rt_core/cycle_statistics.hpp"
 #include "teleassist/rt_core/rt_runtime.hpp"
 #include "teleassist/rt_core/status_publisher.hpp"
+#include "teleassist/rt_core/system_checks.hpp"
 #include "teleassist/rt_core/telemetry_row.hpp"
 
 namespace {
@@ -243,6 +244,17 @@ int run(const Args& a) {
   if (config.can.buses.empty()) {
     bad(fmt::format("{}: can.buses: expected at least one bus, got none", a.config));
   }
+  if (policy == rt::RtPolicy::enforce) {
+    // The kernel checks of `teleassist preflight` (docs/deploy.md): a loop that would run with
+    // worse timing than commissioned is a refused start, before any bus or DDS entity exists.
+    const auto kernel = rt::check_kernel(config.runtime);
+    if (rt::any_failed(kernel)) {
+      std::cerr << "teleassist-rt: the kernel is not ready for the RT loop (--rt-policy "
+                   "enforce):\n"
+                << rt::describe_checks(kernel);
+      return 1;
+    }
+  }
 
   if (!a.record.empty() && !std::ofstream(a.record + ".part", std::ios::trunc)) {
     // Checked before any bus or segment is opened: a typo costs nothing.
@@ -317,6 +329,10 @@ int run(const Args& a) {
   if (report.refused()) {
     std::cerr << "teleassist-rt: RT set-up failed (--rt-policy enforce): " << report.failures()
               << '\n';
+    for (const auto& step : report.steps) {
+      const std::string_view fix = rt::setup_step_fix(step.step);
+      if (!step.ok && !fix.empty()) std::cerr << "  fix for " << step.step << ": " << fix << '\n';
+    }
     return 1;
   }
   if (!report.all_ok()) std::cerr << "teleassist-rt: warning: " << report.failures() << '\n';

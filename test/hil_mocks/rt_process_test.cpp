@@ -177,6 +177,23 @@ TEST_F(RtProcess, EnforceRefusesAFailedRtSetupStepWithExitOneNamingIt) {
   EXPECT_NE(enforce.err.find("cpu_affinity"), std::string::npos) << enforce.err;
 }
 
+// Issue 17: --rt-policy enforce ran to exit 0 on a kernel without PREEMPT_RT. It runs the kernel
+// checks of `teleassist preflight` (rt_core/system_checks.hpp) and refuses, naming the check and
+// its fix, before any bus or DDS entity is created.
+TEST_F(RtProcess, EnforceRefusesAKernelWithoutPreemptRtNamingTheFix) {
+  if (slurp("/sys/kernel/realtime").rfind('1', 0) == 0) {
+    GTEST_SKIP() << "this machine runs a PREEMPT_RT kernel";
+  }
+  const Result enforce =
+      run_rt("--config " + config_.string() + " --rt-policy enforce --duration 1");
+  EXPECT_EQ(enforce.exit_code, 1) << enforce.err;
+  EXPECT_NE(enforce.err.find("[FAIL] kernel.preempt_rt: this kernel is not PREEMPT_RT"),
+            std::string::npos)
+      << enforce.err;
+  EXPECT_NE(enforce.err.find("fix: boot a PREEMPT_RT kernel"), std::string::npos) << enforce.err;
+  // warn runs on the same kernel (the other process tests).
+}
+
 // A stall of the whole RT process (`kill -STOP` for 300 ms, as a debugger, an SMI storm or a
 // swapped-out page would do): one late cycle, but 300 missed periods. With a limit of 100
 // missed periods the overrun stop must latch (before, the stall counted as one overrun and the

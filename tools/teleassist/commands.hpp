@@ -22,5 +22,9 @@ void add_report_command(CLI::App& app, std::function<int()>& run);
 void add_eval_command(CLI::App& app, std::function<int()>& run);
 // `simulate`: lock-step trials to recordings (simulate.cpp, docs/simulation.md).
 void add_simulate_command(CLI::App& app, std::function<int()>& run);
+// `console`: the operator console on a terminal (console.cpp, console_model.hpp).
+void add_console_command(CLI::App& app, std::function<int()>& run);
+// `preflight`: the robot PC's readiness checks with their fixes (preflight.cpp).
+void add_preflight_command(CLI::App& app, std::function<int()>& run);
 
 }  // namespace teleassist::app

@@ -1,6 +1,6 @@
 // teleassist — the offline tool: configuration check, HMM commands, CAN capture decoding,
-// training, the lock-step simulation and evaluation reports (DESIGN §10); one file per
-// command in this folder.
+// training, the lock-step simulation and evaluation reports (DESIGN §10), the operator console
+// and the preflight; one file per command in this folder.
 // Exit codes: 0 success, 2 bad input (arguments, configuration, model, sequence or recording
 // files), 1 any other failure.
 
@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "teleassist: offline tool of the teleassist haptic teleoperation controller.\n"
       "Checks configurations, trains, scores and runs the task-recognition HMMs, decodes\n"
-      "CAN captures, runs lock-step simulations and writes evaluation reports."};
+      "CAN captures, runs lock-step simulations and writes evaluation reports; the operator\n"
+      "console and the robot PC's preflight checks."};
   app.require_subcommand(1);
   app.fallthrough(false);
 
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
   teleassist::app::add_report_command(app, run);
   teleassist::app::add_eval_command(app, run);
   teleassist::app::add_simulate_command(app, run);
+  teleassist::app::add_preflight_command(app, run);
 
   return teleassist::config::run_program("teleassist", app, argc, argv,
                                          [&] { return run ? run() : 2; });

@@ -1,0 +1,290 @@
+// `teleassist preflight`'s CAN, shm, DDS and deadman checks (preflight_checks.hpp).
+
+#include "preflight_checks.hpp"
+
+#include <fmt/format.h>
+#include <sys/statvfs.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace teleassist::app {
+
+namespace fs = std::filesystem;
+using rt_core::CheckVerdict;
+using rt_core::SystemCheck;
+
+namespace {
+
+// The value after the first `"key":` of `json` at or after `from`: a string without its quotes,
+// or the text of a number/array up to the next ',' or '}'; nullopt when the key is absent.
+std::optional<std::string> json_field(const std::string& json, std::string_view key,
+                                      std::size_t from = 0) {
+  const std::string needle = fmt::format("\"{}\":", key);
+  const std::size_t p = json.find(needle, from);
+  if (p == std::string::npos) return std::nullopt;
+  std::size_t b = p + needle.size();
+  if (b < json.size() && json[b] == '"') {
+    const std::size_t e = json.find('"', b + 1);
+    if (e == std::string::npos) return std::nullopt;
+    return json.substr(b + 1, e - b - 1);
+  }
+  if (b < json.size() && json[b] == '[') {
+    const std::size_t e = json.find(']', b);
+    if (e == std::string::npos) return std::nullopt;
+    return json.substr(b, e - b + 1);
+  }
+  const std::size_t e = json.find_first_of(",}", b);
+  return json.substr(b, e == std::string::npos ? std::string::npos : e - b);
+}
+
+std::optional<std::int64_t> json_integer(const std::string& json, std::string_view key,
+                                         std::size_t from = 0) {
+  const auto v = json_field(json, key, from);
+  if (!v || v->empty()) return std::nullopt;
+  try {
+    return std::stoll(*v);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+bool valid_interface_name(const std::string& name) {
+  // IFNAMSIZ − 1 characters, and nothing a shell would interpret.
+  return !name.empty() && name.size() <= 15 && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+           c == '_' || c == '.';
+  });
+}
+
+// A transmit queue longer than this holds seconds-old setpoints after a bus stall: at 1 kHz a
+// bus carries about two frames per cycle (the RPDOs and SYNC), so 1000 frames replay ~500 cycles.
+constexpr std::int64_t kMaxTxQueueFrames = 32;
+
+SystemCheck check_socketcan_bus(const config::CanBusParameters& bus, const std::string& interface,
+                                const LinkQuery& query) {
+  SystemCheck c{fmt::format("can.{}", bus.name), CheckVerdict::pass, "", ""};
+  const auto json = valid_interface_name(interface) ? query(interface) : std::nullopt;
+  if (!json || json->find("\"ifname\"") == std::string::npos) {
+    c.verdict = CheckVerdict::fail;
+    c.detail = fmt::format("{}: no network interface '{}'", bus.uri, interface);
+    c.fix = fmt::format(
+        "plug in the adapter and name its channel {} (the .link file of docs/deploy.md "
+        "\"CAN interfaces\"); ip link show lists the interfaces",
+        interface);
+    return c;
+  }
+  std::vector<std::string> problems;
+  std::vector<std::string> fixes;
+  auto fail = [&](std::string problem, std::string fix) {
+    c.verdict = CheckVerdict::fail;
+    problems.push_back(std::move(problem));
+    fixes.push_back(std::move(fix));
+  };
+  auto warn = [&](std::string problem, std::string fix) {
+    if (c.verdict == CheckVerdict::pass) c.verdict = CheckVerdict::warn;
+    problems.push_back(std::move(problem));
+    fixes.push_back(std::move(fix));
+  };
+  const std::string kind = json_field(*json, "info_kind").value_or("");
+  const std::string link_type = json_field(*json, "link_type").value_or("");
+  const std::string flags = json_field(*json, "flags").value_or("");
+  const std::string bring_up = fmt::format(
+      "ip link set {0} type can bitrate {1} restart-ms 100 && ip link set {0} up (or the "
+      ".network file of docs/deploy.md)",
+      interface, bus.bitrate_bps);
+  if (link_type != "can") {
+    fail(fmt::format("link type '{}', not can", link_type),
+         fmt::format("uri socketcan:{} must name a CAN interface", interface));
+  } else if (kind == "vcan") {
+    fail("a virtual CAN bus (vcan): no drive or sensor can be on it",
+         fmt::format("use the adapter's channel, or run the HIL bench with its own config "
+                     "(docs/hil.md)"));
+  }
+  if (flags.find("\"UP\"") == std::string::npos) fail("the interface is down", bring_up);
+  const std::size_t info = json->find("\"info_data\"");
+  if (link_type == "can" && kind == "can" && info != std::string::npos) {
+    const auto bitrate = json_integer(*json, "bitrate", info);
+    if (!bitrate) {
+      fail("no bit timing set", bring_up);
+    } else if (*bitrate != bus.bitrate_bps) {
+      fail(fmt::format("bitrate {} bit/s, the config says {}", *bitrate, bus.bitrate_bps),
+           bring_up);
+    }
+    const std::string state = json_field(*json, "state", info).value_or("?");
+    const std::size_t berr = json->find("\"berr_counter\"", info);
+    const std::string counters =
+        berr == std::string::npos
+            ? ""
+            : fmt::format(", TEC {} REC {}", json_integer(*json, "tx", berr).value_or(-1),
+                          json_integer(*json, "rx", berr).value_or(-1));
+    const std::string state_fix =
+        "check the bus: both ends terminated (about 60 Ω between CAN_H and CAN_L with the power "
+        "off), every node at the same bitrate, cabling and ground (docs/deploy.md \"CAN "
+        "commissioning\")";
+    if (state == "ERROR-ACTIVE") {
+      c.detail =
+          fmt::format("{}: up, {} bit/s, ERROR-ACTIVE{}", interface, bitrate.value_or(0), counters);
+    } else if (state == "ERROR-WARNING" || state == "ERROR-PASSIVE") {
+      warn(fmt::format("controller {}{}: frames are being lost or not acknowledged", state,
+                       counters),
+           state_fix);
+    } else {
+      fail(fmt::format("controller {}{}", state, counters), state_fix);
+    }
+  }
+  if (const auto txqlen = json_integer(*json, "txqlen"); txqlen && *txqlen > kMaxTxQueueFrames) {
+    warn(fmt::format("txqueuelen {}: after a stall the queue replays about {} cycles of old "
+                     "setpoints",
+                     *txqlen, *txqlen / 2),
+         fmt::format("ip link set {} txqueuelen 10 (or TransmitQueueLength=10 in the .link file)",
+                     interface));
+  }
+  if (!problems.empty()) {
+    c.detail = fmt::format("{}: {}", interface, fmt::join(problems, "; "));
+    c.fix = fmt::format("{}", fmt::join(fixes, "; "));
+  } else if (c.detail.empty()) {
+    c.detail = fmt::format("{}: up, {}", interface, kind);
+  }
+  return c;
+}
+
+}  // namespace
+
+std::optional<std::string> ip_link_json(const std::string& interface) {
+  if (!valid_interface_name(interface)) return std::nullopt;
+  const std::string command = "ip -details -json link show dev " + interface + " 2>/dev/null";
+  FILE* pipe = ::popen(command.c_str(), "r");  // NOLINT(cert-env33-c): the name is checked above
+  if (pipe == nullptr) return std::nullopt;
+  std::string out;
+  std::array<char, 4096> buffer{};
+  for (std::size_t n; (n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0;) {
+    out.append(buffer.data(), n);
+  }
+  const int status = ::pclose(pipe);
+  if (status != 0 || out.empty()) return std::nullopt;
+  return out;
+}
+
+std::vector<SystemCheck> check_can(const config::CanParameters& can, const LinkQuery& query) {
+  std::vector<SystemCheck> checks;
+  for (const auto& bus : can.buses) {
+    constexpr std::string_view kSocketCan = "socketcan:";
+    if (bus.uri.rfind(kSocketCan, 0) == 0) {
+      checks.push_back(check_socketcan_bus(bus, bus.uri.substr(kSocketCan.size()), query));
+    } else {
+      checks.push_back(
+          {fmt::format("can.{}", bus.name), CheckVerdict::warn,
+           fmt::format("{}: a simulated bus, no real drive or sensor is on it", bus.uri),
+           "on the robot PC every bus is socketcan:IFACE"});
+    }
+  }
+  return checks;
+}
+
+std::vector<SystemCheck> check_shm(const config::IpcParameters& ipc, const fs::path& shm_dir) {
+  if (ipc.event_stream.transport != config::EventStreamTransport::shm) return {};
+  SystemCheck c{"shm.event_stream", CheckVerdict::pass, "", ""};
+  // The segment: a header page and the two rings of 56-byte records (ipc/messages.hpp).
+  constexpr std::uint64_t kRecordBytes = 56;
+  const std::uint64_t need =
+      4096 + kRecordBytes * static_cast<std::uint64_t>(ipc.event_stream.event_capacity +
+                                                       ipc.event_stream.sample_capacity);
+  struct statvfs fs_info {};
+  if (::statvfs(shm_dir.c_str(), &fs_info) != 0) {
+    c.verdict = CheckVerdict::fail;
+    c.detail = fmt::format("cannot read {} (not mounted?)", shm_dir.string());
+    c.fix = "mount a tmpfs on /dev/shm (systemd does by default)";
+    return {c};
+  }
+  const std::uint64_t free_bytes =
+      static_cast<std::uint64_t>(fs_info.f_bavail) * static_cast<std::uint64_t>(fs_info.f_frsize);
+  const fs::path segment = shm_dir / ipc.event_stream.name.substr(1);
+  if (free_bytes < need) {
+    c.verdict = CheckVerdict::fail;
+    c.detail = fmt::format("{} has {} KiB free, the event stream {} needs {} KiB", shm_dir.string(),
+                           free_bytes / 1024, ipc.event_stream.name, need / 1024);
+    c.fix = "free /dev/shm (ls -l /dev/shm) or lower ipc.event_stream.*_capacity";
+  } else if (fs::exists(segment)) {
+    c.verdict = CheckVerdict::warn;
+    c.detail =
+        fmt::format("{} exists: a teleassist-rt is running, or a run left it", segment.string());
+    c.fix = fmt::format(
+        "fuser -v {} shows its user; a second controller on one config must not be started",
+        segment.string());
+  } else {
+    c.detail = fmt::format("{}: {} KiB free, {} needs {} KiB", shm_dir.string(), free_bytes / 1024,
+                           ipc.event_stream.name, need / 1024);
+  }
+  return {c};
+}
+
+std::vector<SystemCheck> check_dds(const config::DdsParameters& dds) {
+  std::vector<SystemCheck> checks;
+  SystemCheck domain{"dds.domain", CheckVerdict::pass,
+                     fmt::format("ipc.dds.domain_id {}", dds.domain_id), ""};
+  if (dds.domain_id == 0) {
+    domain.verdict = CheckVerdict::fail;
+    domain.detail =
+        "ipc.dds.domain_id 0 is ROS 2's default domain: any ROS 2 node started without "
+        "ROS_DOMAIN_ID joins the controller's topics";
+    domain.fix =
+        "a site-specific ipc.dds.domain_id (1–232, one no other DDS system of the site uses), "
+        "the same in the console's and the classifier's config";
+  }
+  checks.push_back(domain);
+
+  SystemCheck profile{"dds.profile", CheckVerdict::pass, "", ""};
+  std::ifstream in(dds.profile);
+  if (dds.profile.empty()) {
+    profile.detail = "the shipped loopback profile";
+  } else if (!in) {
+    profile.verdict = CheckVerdict::fail;
+    profile.detail = fmt::format("cannot read {}", dds.profile.string());
+    profile.fix = "ipc.dds.profile must name a Cyclone DDS XML file (relative to the config)";
+  } else {
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::string xml = text.str();
+    const bool loopback = xml.find("<NetworkInterface name=\"lo\"") != std::string::npos ||
+                          xml.find("<NetworkInterfaceAddress>127.0.0.1<") != std::string::npos;
+    const bool multicast_off =
+        xml.find("<AllowMulticast>false</AllowMulticast>") != std::string::npos;
+    if (loopback) {
+      profile.detail =
+          fmt::format("{}: loopback only, no other host reaches the topics", dds.profile.string());
+    } else {
+      profile.verdict = CheckVerdict::warn;
+      profile.detail = fmt::format(
+          "{}: DDS on a network interface: anyone on that network can publish OperatorInput",
+          dds.profile.string());
+      profile.fix =
+          "a dedicated link between the two hosts, the firewall and IPAddressAllow= of "
+          "docs/deploy.md \"DDS on a real network\"";
+    }
+    if (!multicast_off) {
+      profile.verdict = std::max(profile.verdict, CheckVerdict::warn);
+      profile.detail += "; multicast is allowed";
+      profile.fix += std::string(profile.fix.empty() ? "" : "; ") +
+                     "<AllowMulticast>false</AllowMulticast> with unicast <Peers>";
+    }
+  }
+  checks.push_back(profile);
+  return checks;
+}
+
+std::vector<SystemCheck> check_deadman(const config::SafetyParameters& s) {
+  if (s.require_deadman) {
+    return {{"safety.deadman", CheckVerdict::pass,
+             "safety.require_deadman: a released deadman is a safe stop", ""}};
+  }
+  return {{"safety.deadman", CheckVerdict::fail,
+           "safety.require_deadman is false: the robot moves with nobody holding the deadman",
+           "safety.require_deadman: true, and an operator console holding it (teleassist "
+           "console); the E-stop must also be wired into the drives' STO (docs/safety.md)"}};
+}
+
+}  // namespace teleassist::app
