@@ -10,9 +10,19 @@
 
 set(TELEASSIST_SYSTEMD_UNITDIR "lib/systemd/system" CACHE STRING
     "systemd unit directory, relative to the install prefix")
-# CPUAffinity= of the units. Keep TELEASSIST_RT_CPUS equal to runtime.cpu_affinity of the
-# installed config and to the isolated cores of the kernel command line (docs/deploy.md).
-set(TELEASSIST_RT_CPUS "3" CACHE STRING "CPUAffinity= of teleassist-rt.service")
+# CPUAffinity= of the units: the housekeeping CPUs, i.e. every CPU but the isolated ones of the
+# kernel command line. Only the RT thread runs on an isolated core, pinned by runtime.cpu_affinity
+# of the config (docs/deploy.md "CPU isolation").
+if(DEFINED TELEASSIST_RT_CPUS)
+  # The old variable pinned the whole service onto the isolated core (every DDS and recorder
+  # thread with the RT thread); an old build tree still has it in its cache.
+  message(WARNING "TELEASSIST_RT_CPUS is ignored and removed from the cache: teleassist-rt.service "
+          "runs on TELEASSIST_HOUSEKEEPING_CPUS (default 0-2), runtime.cpu_affinity pins only the "
+          "RT thread (docs/deploy.md \"CPU isolation\")")
+  unset(TELEASSIST_RT_CPUS CACHE)
+endif()
+set(TELEASSIST_HOUSEKEEPING_CPUS "0-2" CACHE STRING
+    "CPUAffinity= of teleassist-rt.service: the CPUs not isolated for the RT thread")
 set(TELEASSIST_CLASSIFIER_CPUS "0-2" CACHE STRING "CPUAffinity= of teleassist-classifier.service")
 set(TELEASSIST_CONFIG_NAME "hard_drive.yaml" CACHE STRING
     "configuration (in etc/teleassist) the units start with")
@@ -59,7 +69,7 @@ foreach(_unit IN LISTS _teleassist_units)
     set(TELEASSIST_CONFDIR \"\${TELEASSIST_PREFIX}/${_teleassist_confdir}\")
     set(TELEASSIST_CONFIG_NAME \"${TELEASSIST_CONFIG_NAME}\")
     set(TELEASSIST_MODELS_NAME \"${TELEASSIST_MODELS_NAME}\")
-    set(TELEASSIST_RT_CPUS \"${TELEASSIST_RT_CPUS}\")
+    set(TELEASSIST_HOUSEKEEPING_CPUS \"${TELEASSIST_HOUSEKEEPING_CPUS}\")
     set(TELEASSIST_CLASSIFIER_CPUS \"${TELEASSIST_CLASSIFIER_CPUS}\")
     configure_file(\"${PROJECT_SOURCE_DIR}/scripts/systemd/${_unit}.in\"
                    \"${PROJECT_BINARY_DIR}/systemd/${_unit}\" @ONLY)

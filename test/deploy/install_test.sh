@@ -67,6 +67,11 @@ if [[ $has_rt == 1 ]]; then
   expect $u "LimitRTPRIO=99"
   expect $u "LimitMEMLOCK=infinity"
   expect $u "Restart=no"
+  # Issue 17: the process on the housekeeping CPUs, never the isolated core of the RT thread;
+  # DDS on this host only.
+  expect $u "CPUAffinity=0-2"
+  expect $u "IPAddressAllow=localhost"
+  expect $u "IPAddressDeny=any"
   expect $u "StateDirectory=teleassist"
   grep -q -- '--rt-policy enforce' "$unitdir/$u" || fail "$u: no --rt-policy enforce"
   grep -q -- '--stats-json /var/lib/teleassist/' "$unitdir/$u" || fail "$u: no --stats-json in the state directory"
@@ -76,6 +81,7 @@ expect $u "After=teleassist-rt.service"
 expect $u "PartOf=teleassist-rt.service"
 expect $u "LimitRTPRIO=40"
 expect $u "Nice=5"
+expect $u "IPAddressDeny=any"
 grep -q -- "--models $conf/models/\|TELEASSIST_MODELS=$conf/models/" "$unitdir/$u" ||
   fail "$u: models not from the installed etc/teleassist/models"
 

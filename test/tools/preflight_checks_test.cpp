@@ -78,11 +78,11 @@ TEST(PreflightCan, AWrongBitrateFails) {
 }
 
 TEST(PreflightCan, ErrorPassiveIsAWarningWithTheCountersAndBusOffFails) {
-  const auto passive = can_check(can_link(kUp, "ERROR-PASSIVE", 1000000, 10, 136, 0));
+  const auto passive = can_check(can_link(kUp, "ERROR-PASSIVE", 1000000, 4, 136, 0));
   EXPECT_EQ(passive.verdict, CheckVerdict::warn);
   EXPECT_THAT(passive.detail, HasSubstr("ERROR-PASSIVE, TEC 136 REC 0"));
   EXPECT_THAT(passive.fix, HasSubstr("terminated"));
-  const auto off = can_check(can_link(kUp, "BUS-OFF", 1000000, 10, 256, 0));
+  const auto off = can_check(can_link(kUp, "BUS-OFF", 1000000, 4, 256, 0));
   EXPECT_EQ(off.verdict, CheckVerdict::fail);
   EXPECT_THAT(off.detail, HasSubstr("controller BUS-OFF"));
 }
@@ -90,8 +90,10 @@ TEST(PreflightCan, ErrorPassiveIsAWarningWithTheCountersAndBusOffFails) {
 TEST(PreflightCan, ALongTransmitQueueIsAWarning) {
   const auto c = can_check(can_link(kUp, "ERROR-ACTIVE", 1000000, 1000));
   EXPECT_EQ(c.verdict, CheckVerdict::warn);
-  EXPECT_THAT(c.detail, HasSubstr("txqueuelen 1000: after a stall the queue replays about 500"));
-  EXPECT_THAT(c.fix, HasSubstr("ip link set can0 txqueuelen 10"));
+  EXPECT_THAT(c.detail,
+              HasSubstr("txqueuelen 1000 > tx_queue_frames 64: after a stall the queue replays "
+                        "about 500"));
+  EXPECT_THAT(c.fix, HasSubstr("ip link set can0 txqueuelen N"));
 }
 
 TEST(PreflightCan, VirtualAndNonCanInterfacesFail) {

@@ -60,10 +60,6 @@ bool valid_interface_name(const std::string& name) {
   });
 }
 
-// A transmit queue longer than this holds seconds-old setpoints after a bus stall: at 1 kHz a
-// bus carries about two frames per cycle (the RPDOs and SYNC), so 1000 frames replay ~500 cycles.
-constexpr std::int64_t kMaxTxQueueFrames = 32;
-
 SystemCheck check_socketcan_bus(const config::CanBusParameters& bus, const std::string& interface,
                                 const LinkQuery& query) {
   SystemCheck c{fmt::format("can.{}", bus.name), CheckVerdict::pass, "", ""};
@@ -136,11 +132,15 @@ SystemCheck check_socketcan_bus(const config::CanBusParameters& bus, const std::
       fail(fmt::format("controller {}{}", state, counters), state_fix);
     }
   }
-  if (const auto txqlen = json_integer(*json, "txqlen"); txqlen && *txqlen > kMaxTxQueueFrames) {
-    warn(fmt::format("txqueuelen {}: after a stall the queue replays about {} cycles of old "
-                     "setpoints",
-                     *txqlen, *txqlen / 2),
-         fmt::format("ip link set {} txqueuelen 10 (or TransmitQueueLength=10 in the .link file)",
+  // A kernel queue longer than the port's own bound (tx_queue_frames) holds old setpoints after
+  // a bus stall and sends them late: at 1 kHz about two frames a cycle, so 1000 frames replay
+  // ~500 cycles (docs/can.md "Drop, never replay on SocketCAN": both one cycle's frames).
+  if (const auto txqlen = json_integer(*json, "txqlen"); txqlen && *txqlen > bus.tx_queue_frames) {
+    warn(fmt::format("txqueuelen {} > tx_queue_frames {}: after a stall the queue replays about {} "
+                     "cycles of old setpoints",
+                     *txqlen, bus.tx_queue_frames, *txqlen / 2),
+         fmt::format("ip link set {} txqueuelen N (TransmitQueueLength=N in the .link file) and "
+                     "tx_queue_frames: N, N = one cycle's frames, e.g. 4",
                      interface));
   }
   if (!problems.empty()) {
