@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libghmm-dev
   rt-tests
+  tmux                                                  # test/tools/console_tmux_test.sh
   can-utils
   cyclonedds-dev cyclonedds-tools
   iceoryx libiceoryx-posh-dev libiceoryx-binding-c-dev   # bench_ipc only; optional in CMake

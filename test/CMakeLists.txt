@@ -49,7 +49,7 @@ teleassist_module_tests(drivers DEPS teleassist::drivers)
 teleassist_module_tests(rt_core DEPS teleassist::rt_core)
 teleassist_module_tests(hil_mocks DEPS teleassist::hil_mocks teleassist::ipc_dds)
 teleassist_module_tests(ipc DEPS teleassist::ipc teleassist::ipc_dds teleassist::feature_extraction)
-# The preflight checks of the teleassist tool.
+# The operator console's logic and the preflight checks of the teleassist tool.
 teleassist_module_tests(tools DEPS teleassist_tool_checks)
 # The two-process HIL tests run the real teleassist-hil binary.
 target_compile_definitions(test_hil_mocks PRIVATE TELEASSIST_HIL="$<TARGET_FILE:teleassist-hil>")
@@ -104,3 +104,8 @@ add_test(NAME netns.remote_classifier COMMAND bash ${PROJECT_SOURCE_DIR}/scripts
          --programs ${CMAKE_CURRENT_BINARY_DIR}/programs.env)
 set_tests_properties(netns.remote_classifier PROPERTIES LABELS netns SKIP_RETURN_CODE 77
                      TIMEOUT 300 RUN_SERIAL TRUE)
+# `teleassist console` in tmux against teleassist-hil + teleassist-rt (issue 17): holds the
+# deadman, shows an E-stop stop's cause and a refused recovery, recovers. Exit 77 without tmux.
+add_test(NAME tools.console_tmux COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/console_tmux_test.sh
+         ${CMAKE_CURRENT_BINARY_DIR}/programs.env)
+set_tests_properties(tools.console_tmux PROPERTIES LABELS tools SKIP_RETURN_CODE 77 TIMEOUT 240)

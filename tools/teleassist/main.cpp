@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   teleassist::app::add_report_command(app, run);
   teleassist::app::add_eval_command(app, run);
   teleassist::app::add_simulate_command(app, run);
+  teleassist::app::add_console_command(app, run);
   teleassist::app::add_preflight_command(app, run);
 
   return teleassist::config::run_program("teleassist", app, argc, argv,
