@@ -184,8 +184,21 @@ TEST_F(PreflightFiles, ANetworkProfileWithMulticastIsAWarningNamingTheFirewall) 
   EXPECT_EQ(check_dds(dds)[1].verdict, CheckVerdict::fail);
 }
 
+TEST(PreflightDeadman, AcceptingTheSimulatorsOperatorInputFails) {
+  config::SafetyParameters s;
+  s.console_writer = "teleassist-hil";
+  const auto c = check_deadman(s).at(1);
+  EXPECT_EQ(c.name, "safety.console_writer");
+  EXPECT_EQ(c.verdict, CheckVerdict::fail);
+  EXPECT_THAT(c.detail, HasSubstr("deadman is always held"));
+  EXPECT_THAT(c.fix, HasSubstr("safety.console_writer: teleassist-console"));
+  s.console_writer = "teleassist-console";
+  EXPECT_EQ(check_deadman(s).at(1).verdict, CheckVerdict::pass);
+}
+
 TEST(PreflightDeadman, NotRequiringTheDeadmanFails) {
   config::SafetyParameters s;
+  s.console_writer = "teleassist-console";
   EXPECT_EQ(check_deadman(s).at(0).verdict, CheckVerdict::pass);
   s.require_deadman = false;
   const auto c = check_deadman(s).at(0);
@@ -210,6 +223,7 @@ TEST_F(PreflightCli, OnThisMachineItFailsNamingPreemptRtAndEachFix) {
   EXPECT_THAT(r.out, HasSubstr("[FAIL] kernel.preempt_rt: this kernel is not PREEMPT_RT"));
   EXPECT_THAT(r.out, HasSubstr("fix: boot a PREEMPT_RT kernel"));
   EXPECT_THAT(r.out, HasSubstr("[FAIL] dds.domain"));
+  EXPECT_THAT(r.out, HasSubstr("[FAIL] safety.console_writer"));  // a HIL bench config
   EXPECT_THAT(r.out, HasSubstr("[warn] can.master: shm:teleassist-can0: a simulated bus"));
   EXPECT_THAT(r.out, HasSubstr("NO-GO"));
 }

@@ -11,6 +11,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "teleassist/ipc/dds.hpp"
+
 namespace teleassist::app {
 
 namespace fs = std::filesystem;
@@ -277,14 +279,34 @@ std::vector<SystemCheck> check_dds(const config::DdsParameters& dds) {
 }
 
 std::vector<SystemCheck> check_deadman(const config::SafetyParameters& s) {
+  std::vector<SystemCheck> checks;
   if (s.require_deadman) {
-    return {{"safety.deadman", CheckVerdict::pass,
-             "safety.require_deadman: a released deadman is a safe stop", ""}};
+    checks.push_back({"safety.deadman", CheckVerdict::pass,
+                      "safety.require_deadman: a released deadman is a safe stop", ""});
+  } else {
+    checks.push_back(
+        {"safety.deadman", CheckVerdict::fail,
+         "safety.require_deadman is false: the robot moves with nobody holding the deadman",
+         "safety.require_deadman: true, and an operator console holding it (teleassist "
+         "console); the E-stop must also be wired into the drives' STO (docs/safety.md)"});
   }
-  return {{"safety.deadman", CheckVerdict::fail,
-           "safety.require_deadman is false: the robot moves with nobody holding the deadman",
-           "safety.require_deadman: true, and an operator console holding it (teleassist "
-           "console); the E-stop must also be wired into the drives' STO (docs/safety.md)"}};
+  // The simulator's operator model holds the deadman for ever: accepting it on a robot PC is
+  // finding 1 of issue 17 again.
+  if (s.console_writer == ipc::dds::kHilWriterIdentity) {
+    checks.push_back({"safety.console_writer", CheckVerdict::fail,
+                      fmt::format("safety.console_writer is '{}': the controller accepts the "
+                                  "simulator's operator input, whose deadman is always held",
+                                  s.console_writer),
+                      fmt::format("safety.console_writer: {} on the robot (the HIL bench keeps "
+                                  "its own config)",
+                                  ipc::dds::kConsoleWriterIdentity)});
+  } else {
+    checks.push_back({"safety.console_writer", CheckVerdict::pass,
+                      fmt::format("only '{}' may publish the operator input, lease {:.0f} ms",
+                                  s.console_writer, s.operator_input_lease_s * 1e3),
+                      ""});
+  }
+  return checks;
 }
 
 }  // namespace teleassist::app

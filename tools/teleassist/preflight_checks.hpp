@@ -35,7 +35,7 @@ using LinkQuery = std::function<std::optional<std::string>(const std::string& in
 // dds.domain (not ROS 2's default 0) and dds.profile (loopback only, or an interface that needs
 // the firewall and IPAddressAllow= of docs/deploy.md; multicast off).
 [[nodiscard]] std::vector<rt_core::SystemCheck> check_dds(const config::DdsParameters& dds);
-// safety.deadman: safety.require_deadman is true.
+// safety.deadman: safety.require_deadman is true; safety.console_writer: not the simulator.
 [[nodiscard]] std::vector<rt_core::SystemCheck> check_deadman(const config::SafetyParameters& s);
 
 }  // namespace teleassist::app
