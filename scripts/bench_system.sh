@@ -23,14 +23,9 @@ for p in hil_mocks/teleassist-hil rt_core/teleassist-rt classifier_service/telea
 done
 command -v cyclictest >/dev/null || { echo "bench_system: cyclictest missing (apt-get install rt-tests)" >&2; exit 2; }
 
-root=$(pwd)
-tag="ta-bench-$$"
-sed -e "s#shm:teleassist-can0#shm:$tag-0#; s#shm:teleassist-can1#shm:$tag-1#" \
-  -e "s#profile: dds/#profile: $root/config/dds/#; s#models: models/#models: $root/config/models/#" \
-  -e "s#name: /teleassist-events#name: /$tag-events#; s#domain_id: 0#domain_id: 231#" \
-  -e "s#require_deadman: true#require_deadman: false#" \
-  -e "s#damping_ns_per_m: 0.0#damping_ns_per_m: 70.0#; s#timeout_s: 0.5#timeout_s: 1.0#" \
-  config/sliding_object_1dof.yaml >"$out/system.yaml"
+# shellcheck source=lib/system_run.sh
+source scripts/lib/system_run.sh
+write_system_config "ta-bench-$$" 231 "$out"
 
 echo "== cyclictest ${secs} s (SCHED_FIFO 80, 1 kHz)" >&2
 cyclictest -q -m -t 1 -p 80 -i 1000 -D "${secs}s" -h 20000 >"$out/cyclictest.txt"
@@ -38,19 +33,7 @@ echo "== plain DDS ping-pong (bench_ipc)" >&2
 "$build/test/bench/bench_ipc" --records 20000 --throughput-records 200000 --dds-rounds 5000 \
   >"$out/bench_ipc.txt"
 echo "== the three processes ${secs} s" >&2
-"$build/hil_mocks/teleassist-hil" --config "$out/system.yaml" --plant scripted \
-  --duration $((secs + 15)) --push-amplitude 4 --push-frequency 1 --push-delay 3 \
-  >"$out/hil.log" 2>&1 &
-hil=$!
-"$build/classifier_service/teleassist-classifier" --config "$out/system.yaml" \
-  --models config/models/sliding_object_1dof.yaml --duration $((secs + 12)) \
-  --stats-json "$out/classifier.json" >"$out/classifier.log" 2>&1 &
-cls=$!
-sleep 0.5
-"$build/rt_core/teleassist-rt" --config "$out/system.yaml" --duration "$secs" \
-  --stats-json "$out/rt.json" >"$out/rt.log" 2>&1
-kill -TERM "$cls" "$hil" 2>/dev/null || true
-wait "$cls" "$hil" 2>/dev/null || true
+run_system "$build" "$out" "$secs"
 
 /usr/bin/python3 - "$out" <<'PY'
 import json, re, sys

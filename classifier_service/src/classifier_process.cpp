@@ -97,6 +97,11 @@ void apply_scheduling(const config::ClassifierProcessParameters& p) {
   }
 }
 
+std::string latency_json(const LatencyHistogram& h) {
+  return fmt::format("{{\"p50\": {:.3f}, \"p99\": {:.3f}, \"max\": {:.3f}}}", h.quantile(0.5),
+                     h.quantile(0.99), h.max());
+}
+
 void write_stats_json(const std::string& file, std::uint64_t instance,
                       const ClassifierServiceStats& s, const ServiceLoopResult& r,
                       const EventSource& source, config::EventStreamTransport transport) {
@@ -106,12 +111,13 @@ void write_stats_json(const std::string& file, std::uint64_t instance,
       "  \"events_missed\": {},\n  \"events_skipped\": {},\n  \"events_unclassified\": {},\n"
       "  \"writer_restarts\": {},\n  \"labels_published\": {},\n  \"samples_received\": {},\n"
       "  \"threshold_updates\": {},\n"
-      "  \"classify_us\": {{\"p50\": {:.3f}, \"p99\": {:.3f}, \"max\": {:.3f}}},\n"
+      "  \"classify_us\": {},\n  \"score_us\": {},\n  \"publish_us\": {},\n"
+      "  \"event_age_at_pop_us\": {},\n"
       "  \"event_stream_transport\": \"{}\",\n  \"samples_missed\": {}\n}}\n",
       instance, s.events, s.events_missed, source.events_skipped(), s.unclassified,
       s.writer_restarts, r.labels_published, s.samples, r.updates_published,
-      r.classify_us.quantile(0.5), r.classify_us.quantile(0.99), r.classify_us.max(),
-      config::to_string(transport), source.samples_missed());
+      latency_json(r.classify_us), latency_json(r.score_us), latency_json(r.publish_us),
+      latency_json(r.event_age_at_pop_us), config::to_string(transport), source.samples_missed());
   if (!out) throw std::runtime_error("cannot write " + file);
 }
 

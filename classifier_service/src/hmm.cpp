@@ -200,6 +200,132 @@ void validate_training_input(const DiscreteHmm& hmm, std::span<const SymbolSeque
   }
 }
 
+// The forward recursion of log_likelihood; kN > 0 fixes the number of states at compile time
+// (unrolled inner loops: the runtime-N loops were most of Baum-Welch's time), kN = 0 is any N.
+// Same operations in the same order either way, so the same result.
+struct ForwardInput {
+  const double* pi;
+  const double* a;  // column-major N x N
+  const double* b;  // column-major N x M
+  Eigen::Index m;
+};
+
+template <int kN>
+double forward_recursion(const ForwardInput& in, Eigen::Index n_runtime,
+                         std::span<const Symbol> sequence, double* alpha, double* scale) noexcept {
+  const double* pi = in.pi;
+  const double* a = in.a;
+  const double* b = in.b;
+  const Eigen::Index m = in.m;
+  const Eigen::Index n = kN > 0 ? kN : n_runtime;
+  const auto length = static_cast<Eigen::Index>(sequence.size());
+
+  double log_p = 0.0;
+  double product = 1.0;
+  const auto accumulate = [&log_p, &product](double s) noexcept {
+    if (s < kDirectLogBelow) {
+      log_p += std::log(s);
+      return;
+    }
+    product *= s;
+    if (product < kFlushLow || product > kFlushHigh) {
+      log_p += std::log(product);
+      product = 1.0;
+    }
+  };
+
+  // Initialisation α_1(i) = π_i b_i(o_1) [Rabiner eq. 19], then scaled to sum 1 (§V-A).
+  if (sequence[0] >= static_cast<Symbol>(m)) {
+    return kNegativeInfinity;
+  }
+  const double* b0 = b + static_cast<Eigen::Index>(sequence[0]) * n;
+  double s = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    alpha[i] = pi[i] * b0[i];
+    s += alpha[i];
+  }
+  if (!(s > 0.0)) {
+    return kNegativeInfinity;
+  }
+  double c = 1.0 / s;
+  scale[0] = c;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    alpha[i] *= c;
+  }
+  accumulate(s);
+
+  // Induction α_{t+1}(j) = [Σ_i α̂_t(i) a_ij] b_j(o_{t+1}) [Rabiner eq. 20], scaled by
+  // c_{t+1} = 1 / Σ_j α_{t+1}(j) [Rabiner §V-A], so no α̂ underflows however long O is.
+  for (Eigen::Index t = 1; t < length; ++t) {
+    const Symbol symbol = sequence[static_cast<std::size_t>(t)];
+    if (symbol >= static_cast<Symbol>(m)) {
+      return kNegativeInfinity;
+    }
+    const double* bt = b + static_cast<Eigen::Index>(symbol) * n;
+    const double* previous = alpha + (t - 1) * n;
+    double* current = alpha + t * n;
+    s = 0.0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double* aj = a + j * n;
+      double v = 0.0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        v += previous[i] * aj[i];
+      }
+      v *= bt[j];
+      current[j] = v;
+      s += v;
+    }
+    if (!(s > 0.0)) {
+      return kNegativeInfinity;
+    }
+    c = 1.0 / s;
+    scale[t] = c;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      current[j] *= c;
+    }
+    accumulate(s);
+  }
+  // log P(O | λ) = −Σ_t log c_t [Rabiner eq. 103].
+  return log_p + std::log(product);
+}
+
+// The backward recursion of scaled_backward, with kN as in forward_recursion.
+template <int kN>
+void backward_recursion(const ForwardInput& in, Eigen::Index n_runtime,
+                        std::span<const Symbol> sequence, const double* c, double* out) noexcept {
+  const double* a = in.a;
+  const double* b = in.b;
+  const Eigen::Index n = kN > 0 ? kN : n_runtime;
+  const auto length = static_cast<Eigen::Index>(sequence.size());
+
+  // β̂_T(i) = c_T: β_T = 1 [Rabiner eq. 24] scaled with the same factor as α̂_T, so that
+  // α̂_t(i) a_ij b_j β̂_{t+1}(j) is ξ_t(i, j) without further normalisation (§V-A).
+  double* last = out + (length - 1) * n;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    last[i] = c[length - 1];
+  }
+  // β̂_t(i) = c_t Σ_j a_ij b_j(o_{t+1}) β̂_{t+1}(j) [Rabiner eq. 25, scaled]. Accumulating
+  // column by column of A keeps the inner loop contiguous and needs no scratch vector.
+  for (Eigen::Index t = length - 2; t >= 0; --t) {
+    const double* bt = b + static_cast<Eigen::Index>(sequence[static_cast<std::size_t>(t + 1)]) * n;
+    const double* next = out + (t + 1) * n;
+    double* current = out + t * n;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      current[i] = 0.0;
+    }
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double w = bt[j] * next[j];
+      const double* aj = a + j * n;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        current[i] += aj[i] * w;
+      }
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      current[i] *= c[t];
+    }
+  }
+}
+
 }  // namespace
 
 std::string DiscreteHmm::validation_error(double tolerance) const {
@@ -306,79 +432,23 @@ double log_likelihood(const DiscreteHmm& hmm, std::span<const Symbol> sequence,
 
   // Raw column-major storage: a_ij = a[i + j·n] (column j contiguous, which is what the
   // induction sums over), b_j(k) = b[j + k·n] (one symbol's column contiguous).
-  const double* pi = hmm.initial.data();
-  const double* a = hmm.transition.data();
-  const double* b = hmm.emission.data();
-  double* alpha = ws.alpha.data();
-  double* scale = ws.scale.data();
-
-  double log_p = 0.0;
-  double product = 1.0;
-  const auto accumulate = [&log_p, &product](double s) noexcept {
-    if (s < kDirectLogBelow) {
-      log_p += std::log(s);
-      return;
-    }
-    product *= s;
-    if (product < kFlushLow || product > kFlushHigh) {
-      log_p += std::log(product);
-      product = 1.0;
-    }
-  };
-
-  // Initialisation α_1(i) = π_i b_i(o_1) [Rabiner eq. 19], then scaled to sum 1 (§V-A).
-  if (sequence[0] >= static_cast<Symbol>(m)) {
-    return kNegativeInfinity;
+  const ForwardInput in{hmm.initial.data(), hmm.transition.data(), hmm.emission.data(), m};
+  switch (n) {
+#define TELEASSIST_FORWARD(N) \
+  case N:                     \
+    return forward_recursion<N>(in, n, sequence, ws.alpha.data(), ws.scale.data());
+    TELEASSIST_FORWARD(1)
+    TELEASSIST_FORWARD(2)
+    TELEASSIST_FORWARD(3)
+    TELEASSIST_FORWARD(4)
+    TELEASSIST_FORWARD(5)
+    TELEASSIST_FORWARD(6)
+    TELEASSIST_FORWARD(7)
+    TELEASSIST_FORWARD(8)
+#undef TELEASSIST_FORWARD
+    default:
+      return forward_recursion<0>(in, n, sequence, ws.alpha.data(), ws.scale.data());
   }
-  const double* b0 = b + static_cast<Eigen::Index>(sequence[0]) * n;
-  double s = 0.0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    alpha[i] = pi[i] * b0[i];
-    s += alpha[i];
-  }
-  if (!(s > 0.0)) {
-    return kNegativeInfinity;
-  }
-  double c = 1.0 / s;
-  scale[0] = c;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    alpha[i] *= c;
-  }
-  accumulate(s);
-
-  // Induction α_{t+1}(j) = [Σ_i α̂_t(i) a_ij] b_j(o_{t+1}) [Rabiner eq. 20], scaled by
-  // c_{t+1} = 1 / Σ_j α_{t+1}(j) [Rabiner §V-A], so no α̂ underflows however long O is.
-  for (Eigen::Index t = 1; t < length; ++t) {
-    const Symbol symbol = sequence[static_cast<std::size_t>(t)];
-    if (symbol >= static_cast<Symbol>(m)) {
-      return kNegativeInfinity;
-    }
-    const double* bt = b + static_cast<Eigen::Index>(symbol) * n;
-    const double* previous = alpha + (t - 1) * n;
-    double* current = alpha + t * n;
-    s = 0.0;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double* aj = a + j * n;
-      double v = 0.0;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        v += previous[i] * aj[i];
-      }
-      v *= bt[j];
-      current[j] = v;
-      s += v;
-    }
-    if (!(s > 0.0)) {
-      return kNegativeInfinity;
-    }
-    c = 1.0 / s;
-    scale[t] = c;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      current[j] *= c;
-    }
-    accumulate(s);
-  }
-  // log P(O | λ) = −Σ_t log c_t [Rabiner eq. 103].
-  return log_p + std::log(product);
 }
 
 double log_likelihood(const DiscreteHmm& hmm, std::span<const Symbol> sequence) {
@@ -396,36 +466,24 @@ void scaled_backward(const DiscreteHmm& hmm, std::span<const Symbol> sequence,
   if (beta.rows() != n || beta.cols() < length) {
     beta.resize(n, std::max(length, beta.cols()));
   }
-  const double* a = hmm.transition.data();
-  const double* b = hmm.emission.data();
-  const double* c = forward.scale.data();
-  double* out = beta.data();
-
-  // β̂_T(i) = c_T: β_T = 1 [Rabiner eq. 24] scaled with the same factor as α̂_T, so that
-  // α̂_t(i) a_ij b_j β̂_{t+1}(j) is ξ_t(i, j) without further normalisation (§V-A).
-  double* last = out + (length - 1) * n;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    last[i] = c[length - 1];
-  }
-  // β̂_t(i) = c_t Σ_j a_ij b_j(o_{t+1}) β̂_{t+1}(j) [Rabiner eq. 25, scaled]. Accumulating
-  // column by column of A keeps the inner loop contiguous and needs no scratch vector.
-  for (Eigen::Index t = length - 2; t >= 0; --t) {
-    const double* bt = b + static_cast<Eigen::Index>(sequence[static_cast<std::size_t>(t + 1)]) * n;
-    const double* next = out + (t + 1) * n;
-    double* current = out + t * n;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      current[i] = 0.0;
-    }
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double w = bt[j] * next[j];
-      const double* aj = a + j * n;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        current[i] += aj[i] * w;
-      }
-    }
-    for (Eigen::Index i = 0; i < n; ++i) {
-      current[i] *= c[t];
-    }
+  const ForwardInput in{hmm.initial.data(), hmm.transition.data(), hmm.emission.data(),
+                        hmm.emission.cols()};
+  switch (n) {
+#define TELEASSIST_BACKWARD(N)                                                 \
+  case N:                                                                      \
+    backward_recursion<N>(in, n, sequence, forward.scale.data(), beta.data()); \
+    return;
+    TELEASSIST_BACKWARD(1)
+    TELEASSIST_BACKWARD(2)
+    TELEASSIST_BACKWARD(3)
+    TELEASSIST_BACKWARD(4)
+    TELEASSIST_BACKWARD(5)
+    TELEASSIST_BACKWARD(6)
+    TELEASSIST_BACKWARD(7)
+    TELEASSIST_BACKWARD(8)
+#undef TELEASSIST_BACKWARD
+    default:
+      backward_recursion<0>(in, n, sequence, forward.scale.data(), beta.data());
   }
 }
 

@@ -11,7 +11,8 @@ namespace teleassist::classifier {
 
 using Clock = std::chrono::steady_clock;
 
-ShmEventSource::ShmEventSource(ipc::EventStreamOptions options) : options_(std::move(options)) {}
+ShmEventSource::ShmEventSource(ipc::EventStreamOptions options, std::chrono::nanoseconds spin)
+    : options_(std::move(options)), spin_(spin) {}
 
 bool ShmEventSource::attach() {
   reader_ = ipc::EventStreamReader::try_open(options_);
@@ -26,9 +27,10 @@ std::string_view ShmEventSource::idle() {
     reader_.reset();
     return ipc::to_string(state);
   }
-  // absent/dead/stale: nothing to do but wait; a new writer bumps the epoch and the next pop
-  // follows it.
-  std::this_thread::sleep_for(std::chrono::microseconds(500));
+  // Sleep until the writer's next event wakes us (futex, docs/ipc.md "Waking the classifier"),
+  // at most kIdleWait so that the 1 kHz samples, which do not wake us, are drained too, and
+  // absent/dead/stale writers are noticed (a new writer bumps the epoch; the next pop follows).
+  reader_->wait_for_event(kIdleWait, spin_);
   return ipc::to_string(state);
 }
 
@@ -96,13 +98,22 @@ ServiceLoopResult run_service_loop(ClassifierService& service, EventSource& sour
     ipc::FeatureEventRecord event;
     for (int i = 0; i < 256 && source.pop_event(event); ++i) {
       busy = true;
-      const auto popped = Clock::now();
+      const std::int64_t popped_ns = ipc::monotonic_now_ns();
+      // The event's sample time and popped_ns are both CLOCK_MONOTONIC of this host (the shm
+      // stream; over DDS the clocks of two hosts: meaningful only when they are one).
+      if (event.timestamp_ns > 0 && popped_ns >= event.timestamp_ns) {
+        result.event_age_at_pop_us.add(static_cast<double>(popped_ns - event.timestamp_ns) /
+                                       1000.0);
+      }
       follow_epoch();
-      if (auto label = service.on_event(event, ipc::monotonic_now_ns())) {
+      if (auto label = service.on_event(event, popped_ns)) {
+        const std::int64_t scored_ns = ipc::monotonic_now_ns();
         output.publish(*label);
+        const std::int64_t published_ns = ipc::monotonic_now_ns();
         ++result.labels_published;
-        result.classify_us.add(
-            std::chrono::duration<double, std::micro>(Clock::now() - popped).count());
+        result.score_us.add(static_cast<double>(scored_ns - popped_ns) / 1000.0);
+        result.publish_us.add(static_cast<double>(published_ns - scored_ns) / 1000.0);
+        result.classify_us.add(static_cast<double>(published_ns - popped_ns) / 1000.0);
       }
     }
     ipc::SignalSampleRecord sample;

@@ -1,8 +1,11 @@
 #include "teleassist/classifier_service/window_scoring.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -21,6 +24,37 @@ constexpr double kSmallestTrustedP = 0x1p-900;
 std::size_t idx(int i) noexcept {
   return static_cast<std::size_t>(i);
 }
+
+// The e of x = f·2^e with f in [0.5, 1) (std::frexp), read from the bits of a normal double
+// (IEEE 754 binary64: 11-bit exponent biased by 1023); std::frexp for the rest. frexp and
+// ldexp are library calls, and they were a tenth of the incremental scorer's time.
+int binary_exponent(double x) noexcept {
+  const auto biased = static_cast<int>((std::bit_cast<std::uint64_t>(x) >> 52) & 0x7ffU);
+  if (biased == 0 || biased == 0x7ff) {
+    int e = 0;
+    std::frexp(x, &e);
+    return e;
+  }
+  return biased - 1022;
+}
+
+// 2^e, exactly (std::ldexp(1.0, e)); built from the bits when 2^e is a normal double.
+double power_of_two(int e) noexcept {
+  if (e < -1022 || e > 1023) {
+    return std::ldexp(1.0, e);
+  }
+  return std::bit_cast<double>(static_cast<std::uint64_t>(e + 1023) << 52);
+}
+
+// The matrix kernels and the normalisation run once per symbol and model many times over:
+// cloned for x86-64-v3 (AVX2, FMA) and picked at load time when the CPU has it; the default
+// clone is what the build targets. Both give the same values up to rounding of a fused
+// multiply-add, far inside the tolerance of the scores (hmm_test, ghmm_crosscheck_test).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define TELEASSIST_HOT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define TELEASSIST_HOT_CLONES
+#endif
 }  // namespace
 
 std::array<int, kWindowsPerModel> window_lengths(const WindowStatistics& w) noexcept {
@@ -64,15 +98,18 @@ ModelScore score_windows_from_scratch(const DiscreteHmm& hmm,
 
 namespace {
 
+// Four doubles as one value (GCC/Clang vector extension), loaded and stored unaligned with
+// memcpy in place (a function returning one would change the ABI between the clones, -Wpsabi).
+using Lanes4 = double __attribute__((vector_size(4 * sizeof(double))));
+
 // N x N kernels; kN > 0 fixes the size at compile time (unrolled, accumulators in registers),
 // kN == 0 uses the runtime n. Operands never alias.
 template <int kN>
 struct FixedKernels {
-  static constexpr std::size_t kRow = kN > 0 ? static_cast<std::size_t>(kN) : 1;
   static int size(int n) noexcept { return kN > 0 ? kN : n; }
   // out = A·diag(b)
-  static void element(const double* __restrict a, const double* __restrict b,
-                      double* __restrict out, int n_runtime) noexcept {
+  TELEASSIST_HOT_CLONES static void element(const double* __restrict a, const double* __restrict b,
+                                            double* __restrict out, int n_runtime) noexcept {
     const int n = size(n_runtime);
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j < n; ++j) {
@@ -85,16 +122,37 @@ struct FixedKernels {
                               const double* __restrict rhs, const double* __restrict scale,
                               double* __restrict out_row, int n) noexcept {
     if constexpr (kN > 0) {
-      std::array<double, kRow> r{};
+      // Columns in blocks of four lanes (one AVX2 register, two SSE2 ones) plus a scalar tail:
+      // the compiler does not vectorise the unrolled 5-wide rows by itself at -O2.
+      constexpr int kBlocks = kN / 4;
+      constexpr int kTail = kN - 4 * kBlocks;
+      std::array<Lanes4, static_cast<std::size_t>(kBlocks)> block{};
+      std::array<double, static_cast<std::size_t>(kTail)> tail{};
       for (int k = 0; k < kN; ++k) {
         const double c = weight != nullptr ? lhs_row[k] * weight[k] : lhs_row[k];
-        for (int j = 0; j < kN; ++j) {
-          r[static_cast<std::size_t>(j)] += c * rhs[k * kN + j];
+        const double* row = rhs + k * kN;
+        for (int b = 0; b < kBlocks; ++b) {
+          Lanes4 r;
+          std::memcpy(&r, row + 4 * b, sizeof r);
+          block[static_cast<std::size_t>(b)] += c * r;
+        }
+        for (int t = 0; t < kTail; ++t) {
+          tail[static_cast<std::size_t>(t)] += c * row[4 * kBlocks + t];
         }
       }
-      for (int j = 0; j < kN; ++j) {
-        out_row[j] = scale != nullptr ? r[static_cast<std::size_t>(j)] * scale[j]
-                                      : r[static_cast<std::size_t>(j)];
+      for (int b = 0; b < kBlocks; ++b) {
+        Lanes4 v = block[static_cast<std::size_t>(b)];
+        if (scale != nullptr) {
+          Lanes4 f;
+          std::memcpy(&f, scale + 4 * b, sizeof f);
+          v *= f;
+        }
+        std::memcpy(out_row + 4 * b, &v, sizeof v);
+      }
+      for (int t = 0; t < kTail; ++t) {
+        const int j = 4 * kBlocks + t;
+        out_row[j] = scale != nullptr ? tail[static_cast<std::size_t>(t)] * scale[j]
+                                      : tail[static_cast<std::size_t>(t)];
       }
     } else {
       for (int j = 0; j < n; ++j) {
@@ -114,17 +172,73 @@ struct FixedKernels {
     }
   }
   // out = acc·A·diag(b)
-  static void right(const double* __restrict acc, const double* __restrict a,
-                    const double* __restrict b, double* __restrict out, int n_runtime) noexcept {
+  TELEASSIST_HOT_CLONES static void right(const double* __restrict acc, const double* __restrict a,
+                                          const double* __restrict b, double* __restrict out,
+                                          int n_runtime) noexcept {
     const int n = size(n_runtime);
     for (int i = 0; i < n; ++i) {
       const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(i) * n;
       row_combination(acc + row, nullptr, a, b, out + row, n);
     }
   }
+  TELEASSIST_HOT_CLONES static void extremes(const double* __restrict m, double& largest,
+                                             double& smallest, int n_runtime) noexcept {
+    const int count = size(n_runtime) * size(n_runtime);
+    const int blocks = kN > 0 ? count / 4 : 0;
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    const Lanes4 zero{};
+    const Lanes4 none{kInf, kInf, kInf, kInf};
+    Lanes4 high{};
+    Lanes4 low = none;
+    for (int b = 0; b < blocks; ++b) {
+      Lanes4 v;
+      std::memcpy(&v, m + 4 * b, sizeof v);
+      high = v > high ? v : high;
+      const Lanes4 non_zero = v > zero ? v : none;
+      low = non_zero < low ? non_zero : low;
+    }
+    // Values, not std::max's references: those kept the reduction in memory.
+    const auto larger = [](double x, double y) noexcept { return y > x ? y : x; };
+    const auto smaller = [](double x, double y) noexcept { return y < x ? y : x; };
+    double hi = larger(larger(high[0], high[1]), larger(high[2], high[3]));
+    double lo = smaller(smaller(low[0], low[1]), smaller(low[2], low[3]));
+    for (int i = 4 * blocks; i < count; ++i) {
+      const double v = m[i];
+      hi = larger(hi, v);
+      lo = v > 0.0 ? smaller(lo, v) : lo;
+    }
+    largest = hi;
+    smallest = lo;
+  }
+  TELEASSIST_HOT_CLONES static void scale(double* __restrict m, double factor,
+                                          int n_runtime) noexcept {
+    const int count = size(n_runtime) * size(n_runtime);
+    for (int i = 0; i < count; ++i) {
+      m[i] *= factor;
+    }
+  }
+  TELEASSIST_HOT_CLONES static void times_vector(const double* __restrict m,
+                                                 const double* __restrict u, double* __restrict out,
+                                                 int n_runtime) noexcept {
+    const int n = size(n_runtime);
+    for (int i = 0; i < n; ++i) {
+      double sum = 0.0;
+      if (u != nullptr) {
+        for (int j = 0; j < n; ++j) {
+          sum += m[i * n + j] * u[j];
+        }
+      } else {
+        for (int j = 0; j < n; ++j) {
+          sum += m[i * n + j];
+        }
+      }
+      out[i] = sum;
+    }
+  }
   // out = A·diag(b)·rhs
-  static void left(const double* __restrict a, const double* __restrict b,
-                   const double* __restrict rhs, double* __restrict out, int n_runtime) noexcept {
+  TELEASSIST_HOT_CLONES static void left(const double* __restrict a, const double* __restrict b,
+                                         const double* __restrict rhs, double* __restrict out,
+                                         int n_runtime) noexcept {
     const int n = size(n_runtime);
     for (int i = 0; i < n; ++i) {
       const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(i) * n;
@@ -148,9 +262,11 @@ WindowProductAlgebra::WindowProductAlgebra(const DiscreteHmm& hmm, int max_windo
     throw std::invalid_argument("inconsistent HMM dimensions");
   }
   switch (n_) {
-#define TELEASSIST_FIXED_KERNELS(N)                                                          \
-  case N:                                                                                    \
-    kernels_ = {&FixedKernels<N>::element, &FixedKernels<N>::right, &FixedKernels<N>::left}; \
+#define TELEASSIST_FIXED_KERNELS(N)                                         \
+  case N:                                                                   \
+    kernels_ = {&FixedKernels<N>::element, &FixedKernels<N>::right,         \
+                &FixedKernels<N>::left,    &FixedKernels<N>::extremes,      \
+                &FixedKernels<N>::scale,   &FixedKernels<N>::times_vector}; \
     break;
     TELEASSIST_FIXED_KERNELS(1)
     TELEASSIST_FIXED_KERNELS(2)
@@ -162,7 +278,9 @@ WindowProductAlgebra::WindowProductAlgebra(const DiscreteHmm& hmm, int max_windo
     TELEASSIST_FIXED_KERNELS(8)
 #undef TELEASSIST_FIXED_KERNELS
     default:
-      kernels_ = {&FixedKernels<0>::element, &FixedKernels<0>::right, &FixedKernels<0>::left};
+      kernels_ = {&FixedKernels<0>::element, &FixedKernels<0>::right,
+                  &FixedKernels<0>::left,    &FixedKernels<0>::extremes,
+                  &FixedKernels<0>::scale,   &FixedKernels<0>::times_vector};
   }
   initial_.assign(hmm.initial.data(), hmm.initial.data() + n_);
   transition_.resize(matrix_size());
@@ -214,24 +332,16 @@ const double* WindowProductAlgebra::emission_row(Symbol symbol) const noexcept {
 }
 
 void WindowProductAlgebra::normalise(ScaledMatrix& m) const noexcept {
-  const std::size_t nn = matrix_size();
   double largest = 0.0;
-  double smallest = std::numeric_limits<double>::infinity();  // smallest non-zero entry
-  for (std::size_t i = 0; i < nn; ++i) {
-    largest = std::max(largest, m.m[i]);
-    smallest = m.m[i] > 0.0 ? std::min(smallest, m.m[i]) : smallest;
-  }
+  double smallest = 0.0;  // smallest non-zero entry
+  kernels_.extremes(m.m, largest, smallest, n_);
   if (largest == 0.0) {
     m.zero = true;  // an impossible subsequence: stays impossible in every product
     return;
   }
   m.lossy = m.lossy || smallest < largest * kProductSpread;
-  int exponent = 0;
-  std::frexp(largest, &exponent);
-  const double factor = std::ldexp(1.0, -exponent);  // exact: a power of two
-  for (std::size_t i = 0; i < nn; ++i) {
-    m.m[i] *= factor;
-  }
+  const int exponent = binary_exponent(largest);
+  kernels_.scale(m.m, power_of_two(-exponent), n_);  // exact: a power of two
   m.exponent += exponent;
 }
 
@@ -271,22 +381,23 @@ namespace {
 // lose precision in what follows) — the caller then rescores exactly.
 bool normalise_vector(double* v, int n, std::int64_t& exponent) noexcept {
   double largest = 0.0;
+  double smallest = std::numeric_limits<double>::infinity();  // smallest non-zero entry
   for (int i = 0; i < n; ++i) {
-    largest = std::max(largest, v[i]);
+    const double x = v[i];
+    largest = x > largest ? x : largest;
+    smallest = x > 0.0 && x < smallest ? x : smallest;
   }
   if (largest == 0.0) {
     return true;
   }
-  int e = 0;
-  std::frexp(largest, &e);
-  const double factor = std::ldexp(1.0, -e);
-  bool spread_ok = true;
+  const int e = binary_exponent(largest);
+  const double factor = power_of_two(-e);
   for (int i = 0; i < n; ++i) {
     v[i] *= factor;
-    spread_ok = spread_ok && !(v[i] > 0.0 && v[i] < kProductSpread);
   }
   exponent += e;
-  return spread_ok;
+  // The scaled smallest entry, exactly as the loop above computed it (a power-of-two factor).
+  return !(smallest * factor < kProductSpread);
 }
 }  // namespace
 
@@ -300,13 +411,7 @@ bool WindowProductAlgebra::back_times_ones(const ScaledMatrix* back, double* u,
   if (back->zero) {
     return false;
   }
-  for (int i = 0; i < n_; ++i) {
-    double sum = 0.0;
-    for (int j = 0; j < n_; ++j) {
-      sum += back->m[idx(i * n_ + j)];
-    }
-    u[i] = sum;
-  }
+  kernels_.times_vector(back->m, nullptr, u, n_);
   exponent += back->exponent;
   lossy = !normalise_vector(u, n_, exponent);
   return true;
@@ -324,13 +429,7 @@ double WindowProductAlgebra::window_log_likelihood(Symbol first, const ScaledMat
   const double* uu = u;
   double* w = scratch;
   if (front != nullptr) {
-    for (int i = 0; i < n_; ++i) {
-      double sum = 0.0;
-      for (int j = 0; j < n_; ++j) {
-        sum += front->m[idx(i * n_ + j)] * uu[j];
-      }
-      w[i] = sum;
-    }
+    kernels_.times_vector(front->m, uu, w, n_);
     exponent += front->exponent;
     if (!normalise_vector(w, n_, exponent)) {
       return std::numeric_limits<double>::quiet_NaN();

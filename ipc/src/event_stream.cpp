@@ -4,10 +4,13 @@
 
 #include <fcntl.h>
 #include <grp.h>
+#include <linux/futex.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdint>
@@ -34,6 +37,29 @@ std::string errno_text(int error) {
 
 std::string describe(const std::string& name) {
   return "event stream segment " + name;
+}
+
+// futex(2) on a word of the shared segment (not FUTEX_PRIVATE_FLAG: the peer is another
+// process). Both return values are ignored: a failed wait is a spurious wake-up (the caller
+// re-checks and waits again), a failed wake can only mean no one waits.
+std::uint32_t* futex_word(std::atomic<std::uint32_t>& word) noexcept {
+  return reinterpret_cast<std::uint32_t*>(&word);
+}
+void futex_wake_one(std::atomic<std::uint32_t>& word) noexcept {
+  ::syscall(SYS_futex, futex_word(word), FUTEX_WAKE, 1, nullptr, nullptr, 0);
+}
+void futex_wait_while(std::atomic<std::uint32_t>& word, std::uint32_t expected,
+                      std::chrono::nanoseconds timeout) noexcept {
+  const auto ns = std::max<std::int64_t>(0, timeout.count());
+  const timespec relative{static_cast<time_t>(ns / 1'000'000'000),
+                          static_cast<long>(ns % 1'000'000'000)};
+  ::syscall(SYS_futex, futex_word(word), FUTEX_WAIT, expected, &relative, nullptr, 0);
+}
+
+void cpu_relax() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
 }
 
 // Liveness by lock (segment_safety.hpp): the writer locks byte 0, the reader byte 1.
@@ -409,6 +435,17 @@ EventStreamWriter EventStreamWriter::create(const EventStreamOptions& options) {
   throw IpcError(describe(options.name) + ": could not create the segment (raced 5 times)");
 }
 
+void EventStreamWriter::wake_reader_if_waiting() noexcept {
+  SegmentHeader& h = segment_.header();
+  // seq_cst, after the seq_cst store of the write index (push_event): the writer's half of the
+  // handshake in wait_for_event.
+  if (h.event_waiter.load(std::memory_order_seq_cst) == 0) return;
+  // A new futex value makes a reader that read the old one before sleeping return at once.
+  h.event_futex.fetch_add(1, std::memory_order_release);
+  futex_wake_one(h.event_futex);
+  ++wakeups_;
+}
+
 void EventStreamWriter::remove(const std::string& name) noexcept {
   shm_unlink(name.c_str());
 }
@@ -436,6 +473,9 @@ EventStreamReader::EventStreamReader(std::string name, MappedSegment segment,
       control_at(segment_, geometry.sample_ring_offset()),
       slots_at<SignalSampleRecord>(segment_, geometry.sample_ring_offset()),
       geometry.sample_capacity);
+  // A reader that died asleep left its flag set (the writer then wakes nobody, harmlessly, on
+  // every event); this is the only reader now, and it is awake.
+  h.event_waiter.store(0, std::memory_order_relaxed);
   // Start at the current write position (counted as missed, like every resync).
   resync(h.epoch.load(std::memory_order_acquire));
   resyncs_ = 0;
@@ -484,6 +524,40 @@ void EventStreamReader::resync(std::uint64_t new_epoch) noexcept {
   ++resyncs_;
   events_missed_ += events_.resync();
   samples_missed_ += samples_.resync();
+}
+
+bool EventStreamReader::wait_for_event(std::chrono::nanoseconds timeout,
+                                       std::chrono::nanoseconds spin) noexcept {
+  using Clock = std::chrono::steady_clock;
+  follow_epoch();
+  if (events_.available() > 0) return true;
+  const auto start = Clock::now();
+  const auto deadline = start + timeout;
+  if (spin.count() > 0) {
+    const auto spin_end = start + std::min(spin, timeout);
+    while (Clock::now() < spin_end) {
+      if (events_.available() > 0) return true;
+      cpu_relax();
+    }
+  }
+  SegmentHeader& h = segment_.header();
+  bool ready = false;
+  for (auto now = Clock::now(); now < deadline; now = Clock::now()) {
+    // The futex value before the flag: a wake-up between here and the wait changes it, and the
+    // wait then returns at once instead of sleeping through the event.
+    const std::uint32_t ticket = h.event_futex.load(std::memory_order_acquire);
+    // Reader's half of the handshake: flag (seq_cst), then the write index (seq_cst load in
+    // available()). Either the writer's push comes first in the single total order and is
+    // seen here, or the writer sees the flag after its push and wakes us.
+    h.event_waiter.store(1, std::memory_order_seq_cst);
+    ready = events_.available() > 0;
+    if (ready) break;
+    futex_wait_while(h.event_futex, ticket, deadline - now);
+    ready = events_.available() > 0;
+    if (ready) break;
+  }
+  h.event_waiter.store(0, std::memory_order_relaxed);
+  return ready || events_.available() > 0;
 }
 
 WriterState EventStreamReader::writer_state(std::int64_t now_ns,

@@ -211,8 +211,9 @@ struct Args {
 std::string latency_json(const rt::HistogramSnapshot& h) {
   if (h.count == 0) return R"({"count": 0, "p50": null, "p99": null, "max": null})";
   auto us = [](std::uint64_t ns) { return static_cast<double>(ns) * 1e-3; };
-  return fmt::format(R"({{"count": {}, "p50": {:.3f}, "p99": {:.3f}, "max": {:.3f}}})", h.count,
-                     us(h.percentile_ns(0.50)), us(h.percentile_ns(0.99)), us(h.max_ns));
+  return fmt::format(R"({{"count": {}, "p50": {:.3f}, "p99": {:.3f}, "max": {:.3f}, "bins": {}}})",
+                     h.count, us(h.percentile_ns(0.50)), us(h.percentile_ns(0.99)), us(h.max_ns),
+                     rt::histogram_bins_json(h));
 }
 
 // {"stale": n, …} over every rejection reason of the label gate (read after the loop ended).

@@ -192,13 +192,26 @@ std::string microseconds(std::uint64_t ns) {
 std::string histogram_json(const HistogramSnapshot& h) {
   return fmt::format(
       "{{\"p50\": {}, \"p99\": {}, \"p999\": {}, \"max\": {}, \"min\": {}, \"mean\": {}, "
-      "\"samples\": {}}}",
+      "\"samples\": {}, \"bins\": {}}}",
       microseconds(h.percentile_ns(0.5)), microseconds(h.percentile_ns(0.99)),
       microseconds(h.percentile_ns(0.999)), microseconds(h.max_ns), microseconds(h.min_ns),
-      h.mean_ns() / 1000.0, h.count);
+      h.mean_ns() / 1000.0, h.count, histogram_bins_json(h));
 }
 
 }  // namespace
+
+std::string histogram_bins_json(const HistogramSnapshot& h) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < h.counts.size(); ++i) {
+    if (h.counts[i] == 0) continue;
+    // The overflow bin has no upper edge: the exact maximum stands in for it.
+    const std::uint64_t upper =
+        i == HistogramLayout::kOverflowBin ? h.max_ns : HistogramLayout::upper(i);
+    out += fmt::format("{}[{}, {}, {}]", out.size() > 1 ? ", " : "",
+                       microseconds(HistogramLayout::lower(i)), microseconds(upper), h.counts[i]);
+  }
+  return out + "]";
+}
 
 std::string statistics_json(const StatisticsSnapshot& s) {
   std::string out = "{\n";

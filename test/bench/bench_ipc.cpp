@@ -3,24 +3,33 @@
 //      throughput, 56-byte FeatureEventRecord;
 //   2. iceoryx (if found at configure time; iox-roudi is started by this program) with the same
 //      payload size, measured the same way in the same run;
-//   3. a plain Cyclone DDS ping-pong round trip on the loopback profile (TaskLabel, 80 bytes).
+//   3. a minimal SPSC ring (two indices in an anonymous shared mapping) for the ring's own cost;
+//   4. the reader's idle wait: a fixed 500 µs sleep (the classifier before), the futex wake-up
+//      and spin-then-futex, with what each push cost the sender;
+//   5. a plain Cyclone DDS ping-pong round trip on the loopback profile (TaskLabel, 80 bytes).
 // One-way latency = receive time − the send timestamp in the payload (CLOCK_MONOTONIC is shared
 // by the processes of one host); the receiver busy-polls, the sender sleeps between messages.
 //
 //   bench_ipc [--records N] [--throughput-records N] [--dds-rounds N] [--gap-us G]
+//             [--samples DIR]
 
 #include <dds/dds.h>
+#include <sched.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/mman.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <new>
 #include <string>
 #include <thread>
 #include <vector>
@@ -58,10 +67,20 @@ struct Latency {
   double p50_us = 0, p99_us = 0, max_us = 0;
 };
 
-Latency summarise(std::vector<std::int64_t>& ns) {
+// --samples DIR: every latency sample of every run, one value in ns per line, sorted, in
+// DIR/<name>.txt (the CDFs of scripts/timing_report.sh).
+std::string g_samples_dir;
+
+Latency summarise(std::vector<std::int64_t>& ns, const std::string& name) {
   Latency l;
   if (ns.empty()) return l;
   std::sort(ns.begin(), ns.end());
+  if (!g_samples_dir.empty()) {
+    if (std::FILE* f = std::fopen((g_samples_dir + "/" + name + ".txt").c_str(), "w")) {
+      for (const std::int64_t v : ns) std::fprintf(f, "%lld\n", static_cast<long long>(v));
+      std::fclose(f);
+    }
+  }
   const auto at = [&](double q) {
     return static_cast<double>(
                ns[static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1))]) /
@@ -105,6 +124,27 @@ struct RingResult {
   std::uint64_t lost = 0;
 };
 
+// The receiver of the ring runs: busy-polls `pop` until record n − 1 arrived; one-way latency
+// per record (latency runs) or the throughput from the first to the last (throughput runs).
+template <class Pop>
+void receive_all(Pop pop, std::uint64_t n, bool throughput, RingResult& result,
+                 std::vector<std::int64_t>& latencies) {
+  FeatureEventRecord r;
+  std::uint64_t got = 0;
+  std::int64_t first = 0;
+  while (got < n) {
+    if (!pop(r)) continue;
+    const std::int64_t now = monotonic_now_ns();
+    if (got == 0) first = now;
+    if (!throughput) latencies.push_back(now - r.timestamp_ns);
+    result.lost += r.sequence - got;
+    got = r.sequence + 1;
+    if (throughput && got == n) {
+      result.throughput_mps = static_cast<double>(n) / static_cast<double>(now - first) * 1e3;
+    }
+  }
+}
+
 RingResult bench_ring(const Settings& s) {
   RingResult result;
   EventStreamOptions o;
@@ -138,27 +178,195 @@ RingResult bench_ring(const Settings& s) {
     std::vector<std::int64_t> latencies;
     latencies.reserve(n);
     if (write(go[1], "x", 1) != 1) std::exit(1);
-    FeatureEventRecord r;
-    std::uint64_t got = 0;
-    std::int64_t first = 0;
-    while (got < n) {
-      if (!reader->pop_event(r)) continue;
-      const std::int64_t now = monotonic_now_ns();
-      if (got == 0) first = now;
-      if (!throughput) latencies.push_back(now - r.timestamp_ns);
-      result.lost += r.sequence - got;
-      got = r.sequence + 1;
-      if (throughput && got == n) {
-        result.throughput_mps = static_cast<double>(n) / static_cast<double>(now - first) * 1e3;
-      }
-    }
+    receive_all([&](FeatureEventRecord& r) { return reader->pop_event(r); }, n, throughput,
+                result, latencies);
     wait_child(child);
     close(go[0]);
     close(go[1]);
-    if (!throughput) result.latency = summarise(latencies);
+    if (!throughput) result.latency = summarise(latencies, "shm_ring");
     reader.reset();
   }
   EventStreamWriter::remove(o.name);
+  return result;
+}
+
+// ---------------------------------------------------------------------------------------------
+// How the reader waits for the next event (the classifier's idle wait, docs/timing.md): the
+// sender pushes one event every gap_ns (sleeping in between, like the RT loop), the reader
+// pops everything and then waits in one of three ways; one-way latency as above, and what each
+// push cost the sender.
+
+enum class WaitMode { sleep_500us, futex, spin_50us_then_futex };
+
+const char* to_string_id(WaitMode m) {
+  switch (m) {
+    case WaitMode::sleep_500us:
+      return "sleep_500us";
+    case WaitMode::futex:
+      return "futex";
+    case WaitMode::spin_50us_then_futex:
+      return "spin_50us_futex";
+  }
+  return "unknown";
+}
+
+const char* to_string(WaitMode m) {
+  switch (m) {
+    case WaitMode::sleep_500us:
+      return "ring, reader sleeps 500 us";
+    case WaitMode::futex:
+      return "ring, reader futex wake";
+    case WaitMode::spin_50us_then_futex:
+      return "ring, spin 50 us + futex";
+  }
+  return "?";
+}
+
+struct WakeResult {
+  Latency latency;
+  double push_ns_mean = 0;  // sender: push_event, the wake-up included
+  double push_ns_p99 = 0;
+  std::uint64_t wakeups = 0;  // FUTEX_WAKE calls the sender made
+  std::uint64_t events = 0;
+  bool sender_fifo = false;  // the sender ran SCHED_FIFO 80
+};
+
+WakeResult bench_wake(const Settings& s, WaitMode mode) {
+  WakeResult result;
+  EventStreamOptions o;
+  o.name = "/teleassist-bench-wake-" + std::to_string(getpid());
+  o.geometry.event_capacity = 256;
+  o.geometry.sample_capacity = 2;
+  EventStreamWriter::remove(o.name);
+  const std::uint64_t n = s.records;
+  int go[2];
+  int back[2];
+  if (pipe(go) != 0 || pipe(back) != 0) std::exit(1);
+  const pid_t child = fork();
+  if (child == 0) {
+    // The sender plays the RT thread: SCHED_FIFO above the reader when permitted, so that a
+    // woken reader does not preempt it inside push_event (as the classifier, below the RT
+    // loop's priority, cannot preempt teleassist-rt).
+    sched_param fifo{};
+    fifo.sched_priority = 80;
+    const bool rt = sched_setscheduler(0, SCHED_FIFO, &fifo) == 0;
+    auto w = EventStreamWriter::create(o);
+    char byte = 0;
+    if (read(go[0], &byte, 1) != 1) _exit(2);
+    std::vector<std::int64_t> push_ns;
+    push_ns.reserve(n);
+    std::int64_t next = monotonic_now_ns();
+    for (std::uint64_t i = 0; i < n; ++i) {
+      next += s.gap_ns;
+      sleep_until(next);
+      const std::int64_t before = monotonic_now_ns();
+      while (!w.push_event(record(i))) {
+      }
+      push_ns.push_back(monotonic_now_ns() - before);
+    }
+    WakeResult mine;
+    double sum = 0;
+    for (const auto v : push_ns) sum += static_cast<double>(v);
+    mine.push_ns_mean = sum / static_cast<double>(push_ns.size());
+    std::sort(push_ns.begin(), push_ns.end());
+    mine.push_ns_p99 = static_cast<double>(push_ns[push_ns.size() * 99 / 100]);
+    mine.wakeups = w.reader_wakeups();
+    mine.sender_fifo = rt;
+    if (write(back[1], &mine, sizeof mine) != static_cast<ssize_t>(sizeof mine)) _exit(3);
+    _exit(0);
+  }
+  auto reader = EventStreamReader::wait_for(o, std::chrono::seconds(10));
+  if (!reader) std::exit(1);
+  std::vector<std::int64_t> latencies;
+  latencies.reserve(n);
+  if (write(go[1], "x", 1) != 1) std::exit(1);
+  FeatureEventRecord r;
+  std::uint64_t got = 0;
+  while (got < n) {
+    if (reader->pop_event(r)) {
+      latencies.push_back(monotonic_now_ns() - r.timestamp_ns);
+      got = r.sequence + 1;
+      continue;
+    }
+    switch (mode) {
+      case WaitMode::sleep_500us:
+        std::this_thread::sleep_for(std::chrono::microseconds(500));
+        break;
+      case WaitMode::futex:
+        reader->wait_for_event(std::chrono::milliseconds(100));
+        break;
+      case WaitMode::spin_50us_then_futex:
+        reader->wait_for_event(std::chrono::milliseconds(100), std::chrono::microseconds(50));
+        break;
+    }
+  }
+  WakeResult theirs;
+  if (read(back[0], &theirs, sizeof theirs) == static_cast<ssize_t>(sizeof theirs)) {
+    result = theirs;
+  }
+  wait_child(child);
+  for (const int fd : {go[0], go[1], back[0], back[1]}) close(fd);
+  result.latency = summarise(latencies, std::string("wake_") + to_string_id(mode));
+  result.events = got;
+  reader.reset();
+  EventStreamWriter::remove(o.name);
+  return result;
+}
+
+// ---------------------------------------------------------------------------------------------
+// A minimal SPSC ring (the reference for the event-stream ring's own overhead: no header, no
+// epoch, no liveness, no SIGBUS guard): two indices and 256 slots in an anonymous shared
+// mapping, the same acquire/release protocol, the same receiver busy-poll.
+
+struct MinimalRing {
+  alignas(64) std::atomic<std::uint64_t> write{0};
+  alignas(64) std::atomic<std::uint64_t> read{0};
+  alignas(64) std::array<FeatureEventRecord, 256> slots{};
+};
+
+RingResult bench_minimal_ring(const Settings& s) {
+  RingResult result;
+  void* memory =
+      mmap(nullptr, sizeof(MinimalRing), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (memory == MAP_FAILED) std::exit(1);
+  for (const bool throughput : {false, true}) {
+    auto* ring = new (memory) MinimalRing{};
+    const std::uint64_t n = throughput ? s.throughput_records : s.records;
+    const pid_t child = fork();
+    if (child == 0) {
+      std::int64_t next = monotonic_now_ns();
+      std::uint64_t read_cache = 0;
+      for (std::uint64_t i = 0; i < n; ++i) {
+        if (!throughput) {
+          next += s.gap_ns;
+          sleep_until(next);
+        }
+        while (i - read_cache >= ring->slots.size()) {
+          read_cache = ring->read.load(std::memory_order_acquire);
+        }
+        ring->slots[i % ring->slots.size()] = record(i);
+        ring->write.store(i + 1, std::memory_order_release);
+      }
+      _exit(0);
+    }
+    std::vector<std::int64_t> latencies;
+    latencies.reserve(n);
+    std::uint64_t read = 0;
+    std::uint64_t write_cache = 0;
+    const auto pop = [&](FeatureEventRecord& r) {
+      if (read == write_cache) {
+        write_cache = ring->write.load(std::memory_order_acquire);
+        if (read == write_cache) return false;
+      }
+      r = ring->slots[read % ring->slots.size()];
+      ring->read.store(++read, std::memory_order_release);
+      return true;
+    };
+    receive_all(pop, n, throughput, result, latencies);
+    wait_child(child);
+    if (!throughput) result.latency = summarise(latencies, "minimal_ring");
+  }
+  munmap(memory, sizeof(MinimalRing));
   return result;
 }
 
@@ -279,7 +487,7 @@ RingResult bench_iceoryx(const Settings& s) {
     result.lost += n_total - got;
     iox_sub_deinit(sub);
     iox_runtime_shutdown();
-    result.latency = summarise(latencies);
+    result.latency = summarise(latencies, "iceoryx");
     if (write(results[1], &result, sizeof result) != static_cast<ssize_t>(sizeof result)) _exit(3);
     std::exit(0);
   }
@@ -376,7 +584,7 @@ Latency bench_dds(const Settings& s) {
     dds_delete(ping.participant);
   }
   wait_child(child);
-  return summarise(rtt);
+  return summarise(rtt, "dds_rtt");
 }
 
 void print_row(const char* what, const RingResult& r) {
@@ -400,6 +608,8 @@ int main(int argc, char** argv) {
       s.dds_rounds = value;
     } else if (key == "--gap-us") {
       s.gap_ns = static_cast<std::int64_t>(value) * 1000;
+    } else if (key == "--samples") {
+      g_samples_dir = argv[i + 1];
     } else {
       std::fprintf(stderr, "bench_ipc: unknown option %s\n", key.c_str());
       return 2;
@@ -413,6 +623,7 @@ int main(int argc, char** argv) {
   std::printf("%-28s %9s %9s %9s %12s %8s\n", "transport", "p50_us", "p99_us", "max_us",
               "Mrecords/s", "lost");
   print_row("teleassist shm ring", bench_ring(s));
+  print_row("minimal SPSC ring", bench_minimal_ring(s));
 #ifdef TELEASSIST_HAVE_ICEORYX
   Roudi roudi = start_roudi();
   if (roudi.pid < 0 && !roudi.ours) {
@@ -424,6 +635,21 @@ int main(int argc, char** argv) {
 #else
   std::printf("%-28s not built: iceoryx_binding_c not found at configure time\n", "iceoryx");
 #endif
+  std::printf(
+      "\nwaking the reader (sender gap %lld us, one event per gap; push = the sender's "
+      "push_event with the wake-up)\n",
+      static_cast<long long>(s.gap_ns / 1000));
+  std::printf("%-28s %9s %9s %9s %12s %12s %8s\n", "reader wait", "p50_us", "p99_us", "max_us",
+              "push_ns_mean", "push_ns_p99", "wakeups");
+  for (const WaitMode mode :
+       {WaitMode::sleep_500us, WaitMode::futex, WaitMode::spin_50us_then_futex}) {
+    const WakeResult w = bench_wake(s, mode);
+    std::printf("%-28s %9.2f %9.2f %9.2f %12.1f %12.1f %8llu%s\n", to_string(mode),
+                w.latency.p50_us, w.latency.p99_us, w.latency.max_us, w.push_ns_mean, w.push_ns_p99,
+                static_cast<unsigned long long>(w.wakeups),
+                w.sender_fifo ? "" : "  (sender not SCHED_FIFO: not permitted)");
+  }
+  std::printf("\n");
   const Latency dds = bench_dds(s);
   std::printf("%-28s %9.2f %9.2f %9.2f   (round trip, %llu rounds, loopback profile)\n",
               "Cyclone DDS ping-pong RTT", dds.p50_us, dds.p99_us, dds.max_us,

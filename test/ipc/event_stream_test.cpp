@@ -329,7 +329,7 @@ TEST(IpcEventStream, BadHeaderFieldsAreRefusedNamingFieldAndValues) {
   };
   const Case cases[] = {
       {"magic is 1, expected 3553995772571042132", [](SegmentHeader& h) { h.magic.store(1); }},
-      {"ABI version is 99, expected 1", [](SegmentHeader& h) { h.abi_version = 99; }},
+      {"ABI version is 99, expected 2", [](SegmentHeader& h) { h.abi_version = 99; }},
       {"header size (bytes) is 8, expected", [](SegmentHeader& h) { h.header_bytes = 8; }},
       {"event record size (bytes) is 48, expected 56",
        [](SegmentHeader& h) { h.event_record_bytes = 48; }},
@@ -403,6 +403,130 @@ TEST(IpcEventStream, RtOperationsAllocateNothing) {
     reader->pop_sample(s);
   }
   EXPECT_EQ(counter.count(), 0U);
+}
+
+// ---- Event wake-up (futex with a waiter flag, docs/ipc.md) -----------------------------------
+
+// Waits until the reader has announced that it sleeps (the flag the writer checks).
+void wait_until_reader_sleeps(const EventStreamWriter& writer) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!writer.reader_waiting() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+// The classifier slept a fixed 500 µs whenever the ring was empty, so an event waited up to
+// that long before it was even read. A reader waiting for an event must wake on the push, not at
+// the end of its timeout (30 s here: returning at all before it means the push woke it).
+TEST(IpcEventStreamWakeUp, AReaderWaitingForAnEventWakesWhenOneIsPushed) {
+  ShmName name;
+  auto writer = EventStreamWriter::create(test::options_for(name));
+  auto reader = EventStreamReader::try_open(test::options_for(name));
+  ASSERT_TRUE(reader);
+  const auto started = std::chrono::steady_clock::now();
+  auto woke = std::async(std::launch::async, [&] {
+    return reader->wait_for_event(std::chrono::seconds(30), std::chrono::nanoseconds(0));
+  });
+  wait_until_reader_sleeps(writer);
+  ASSERT_TRUE(writer.reader_waiting());
+  EXPECT_TRUE(writer.push_event(event(7)));
+  ASSERT_EQ(woke.wait_for(std::chrono::seconds(20)), std::future_status::ready);
+  EXPECT_TRUE(woke.get());
+  EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(25));
+  EXPECT_EQ(writer.reader_wakeups(), 1U);
+  EXPECT_FALSE(writer.reader_waiting());
+  FeatureEventRecord e;
+  ASSERT_TRUE(reader->pop_event(e));
+  EXPECT_EQ(e.sequence, 7U);
+}
+
+// The RT side pays a wake-up (one FUTEX_WAKE) only while the reader sleeps: a reader that is
+// busy, or spinning, costs the writer one load of the waiter flag per event and nothing else.
+TEST(IpcEventStreamWakeUp, TheWriterWakesOnlyASleepingReader) {
+  ShmName name;
+  auto writer = EventStreamWriter::create(test::options_for(name));
+  auto reader = EventStreamReader::try_open(test::options_for(name));
+  ASSERT_TRUE(reader);
+  for (std::uint64_t i = 0; i < 10; ++i) ASSERT_TRUE(writer.push_event(event(i)));
+  EXPECT_EQ(writer.reader_wakeups(), 0U);
+  // Events already waiting: the reader does not sleep at all.
+  EXPECT_TRUE(reader->wait_for_event(std::chrono::seconds(30), std::chrono::nanoseconds(0)));
+  EXPECT_FALSE(writer.reader_waiting());
+  // Samples never wake the reader (only events are latency-critical); the wait times out.
+  FeatureEventRecord e;
+  while (reader->pop_event(e)) {
+  }
+  ASSERT_TRUE(writer.push_sample(sample(1)));
+  EXPECT_FALSE(reader->wait_for_event(std::chrono::milliseconds(2), std::chrono::nanoseconds(0)));
+  EXPECT_EQ(writer.reader_wakeups(), 0U);
+}
+
+// A spinning reader (spin-then-sleep) sees an event pushed during its spin without sleeping.
+TEST(IpcEventStreamWakeUp, ASpinningReaderSeesTheEventWithoutAWakeUp) {
+  ShmName name;
+  auto writer = EventStreamWriter::create(test::options_for(name));
+  auto reader = EventStreamReader::try_open(test::options_for(name));
+  ASSERT_TRUE(reader);
+  auto woke = std::async(std::launch::async, [&] {
+    return reader->wait_for_event(std::chrono::seconds(30), std::chrono::seconds(30));
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_TRUE(writer.push_event(event(1)));
+  ASSERT_EQ(woke.wait_for(std::chrono::seconds(20)), std::future_status::ready);
+  EXPECT_TRUE(woke.get());
+  EXPECT_EQ(writer.reader_wakeups(), 0U);
+}
+
+// The wake-up is allocation-free on the RT side, also when it makes the FUTEX_WAKE call.
+TEST(IpcEventStreamWakeUp, WakingTheReaderAllocatesNothing) {
+  ShmName name;
+  auto writer = EventStreamWriter::create(test::options_for(name));
+  auto reader = EventStreamReader::try_open(test::options_for(name));
+  ASSERT_TRUE(reader);
+  std::uint64_t woken = 0;
+  for (std::uint64_t i = 0; i < 5; ++i) {
+    auto woke = std::async(std::launch::async, [&] {
+      return reader->wait_for_event(std::chrono::seconds(30), std::chrono::nanoseconds(0));
+    });
+    wait_until_reader_sleeps(writer);
+    {
+      teleassist::test::AllocationCounter counter;
+      EXPECT_TRUE(writer.push_event(event(i)));
+      EXPECT_EQ(counter.count(), 0U);
+    }
+    woken += woke.get() ? 1U : 0U;
+    FeatureEventRecord e;
+    while (reader->pop_event(e)) {
+    }
+  }
+  EXPECT_EQ(woken, 5U);
+  EXPECT_EQ(writer.reader_wakeups(), 5U);
+}
+
+// A reader in another process sleeps on the shared futex and the writer's push wakes it.
+TEST(IpcEventStreamWakeUp, AReaderInAnotherProcessIsWoken) {
+  ShmName name;
+  const auto options = test::options_for(name);
+  auto writer = EventStreamWriter::create(options);
+  const pid_t child = test::fork_child([&] {
+    auto r = EventStreamReader::try_open(options);
+    if (!r) return 3;
+    FeatureEventRecord e;
+    for (std::uint64_t i = 0; i < 20; ++i) {
+      while (!r->pop_event(e)) {
+        // Timed out: the push did not wake us.
+        if (!r->wait_for_event(std::chrono::seconds(30), std::chrono::nanoseconds(0))) return 4;
+      }
+      if (e.sequence != i) return 5;
+    }
+    return 0;
+  });
+  for (std::uint64_t i = 0; i < 20; ++i) {
+    wait_until_reader_sleeps(writer);
+    ASSERT_TRUE(writer.push_event(event(i)));
+  }
+  EXPECT_EQ(test::wait_child(child), 0);
+  EXPECT_GE(writer.reader_wakeups(), 1U);
 }
 
 // Two processes: a forked writer streams a million events and samples, retrying when full (a

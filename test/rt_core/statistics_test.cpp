@@ -252,6 +252,32 @@ TEST_F(StatisticsJson, WrittenAtomicallyWithAllKeys) {
   EXPECT_DOUBLE_EQ(json["compute_us"]["p99"].as<double>(), 3.0);
 }
 
+// The timing report (scripts/timing_report.sh) plots the whole distribution, not only the
+// percentiles: every histogram carries its non-empty bins as [lower_us, upper_us, count].
+TEST_F(StatisticsJson, HistogramsCarryTheirNonEmptyBins) {
+  CycleStatistics stats(1'000'000);
+  stats.mark_started(0, true);
+  for (int i = 0; i < 300; ++i) {
+    CycleSample sample;
+    sample.wake_latency_ns = i < 200 ? 50 : 250'000;
+    sample.compute_ns = 3000;
+    stats.record(sample);
+  }
+  const auto path = dir_ / "bins.json";
+  write_statistics_json(stats.snapshot(), path);
+  const YAML::Node json = YAML::LoadFile(path.string());
+  const YAML::Node bins = json["wake_latency_us"]["bins"];
+  ASSERT_TRUE(bins.IsSequence());
+  ASSERT_EQ(bins.size(), 2U);
+  EXPECT_DOUBLE_EQ(bins[0][0].as<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(bins[0][1].as<double>(), 0.05);
+  EXPECT_EQ(bins[0][2].as<std::uint64_t>(), 200U);
+  EXPECT_LE(bins[1][0].as<double>(), 250.0);
+  EXPECT_GE(bins[1][1].as<double>(), 250.0);
+  EXPECT_EQ(bins[1][2].as<std::uint64_t>(), 100U);
+  EXPECT_EQ(json["compute_us"]["bins"].size(), 1U);
+}
+
 TEST_F(StatisticsJson, UnavailableCountersAreNull) {
   CycleStatistics stats(500'000);
   const auto path = dir_ / "empty.json";

@@ -55,7 +55,12 @@ class ServiceOutput {
 // The shared-memory event stream of the RT process on the same host (docs/ipc.md).
 class ShmEventSource final : public EventSource {
  public:
-  explicit ShmEventSource(ipc::EventStreamOptions options);
+  // idle() sleeps on the segment's futex until the next event (or kIdleWait); `spin`: re-check
+  // the ring that long first (spin-then-sleep; 0 = sleep at once, what teleassist-classifier
+  // does: docs/timing.md compares the two).
+  static constexpr std::chrono::milliseconds kIdleWait{1};
+  explicit ShmEventSource(ipc::EventStreamOptions options,
+                          std::chrono::nanoseconds spin = std::chrono::nanoseconds(0));
   bool attach() override;  // throws ipc::IpcError when the segment does not match
   [[nodiscard]] bool attached() const override { return reader_.has_value(); }
   bool pop_event(ipc::FeatureEventRecord& out) override { return reader_->pop_event(out); }
@@ -69,6 +74,7 @@ class ShmEventSource final : public EventSource {
 
  private:
   ipc::EventStreamOptions options_;
+  std::chrono::nanoseconds spin_;
   std::optional<ipc::EventStreamReader> reader_;
   std::uint64_t events_skipped_closed_ = 0;  // by the readers of replaced segments
 };
@@ -97,7 +103,11 @@ struct ServiceLoopOptions {
 struct ServiceLoopResult {
   std::uint64_t labels_published = 0;
   std::uint64_t updates_published = 0;
-  LatencyHistogram classify_us;  // event popped → label published
+  LatencyHistogram classify_us;  // event popped → label published (score_us + publish_us)
+  LatencyHistogram score_us;     // event popped → label computed (ClassifierService::on_event)
+  LatencyHistogram publish_us;   // the label's ServiceOutput::publish (DDS write)
+  // Event sample time → popped here (RT cycle after the sample, ring, the classifier's wake-up).
+  LatencyHistogram event_age_at_pop_us;
 };
 
 // Runs until *stop or the deadline. After every attach the current thresholds are published

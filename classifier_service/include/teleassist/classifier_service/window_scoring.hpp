@@ -95,6 +95,11 @@ class WindowProductAlgebra {
     void (*element)(const double* a, const double* b, double* out, int n);  // A·diag(b)
     void (*right)(const double* acc, const double* a, const double* b, double* out, int n);
     void (*left)(const double* a, const double* b, const double* rhs, double* out, int n);
+    // Largest entry and smallest non-zero entry (+inf if none) of an N x N matrix.
+    void (*extremes)(const double* m, double& largest, double& smallest, int n);
+    void (*scale)(double* m, double factor, int n);  // m *= factor
+    // out = m·u (u = nullptr: the row sums, m·1).
+    void (*times_vector)(const double* m, const double* u, double* out, int n);
   };
   [[nodiscard]] const double* emission_row(Symbol symbol) const noexcept;
   [[nodiscard]] bool extreme(Symbol symbol) const noexcept;

@@ -50,7 +50,7 @@ class IpcError : public std::runtime_error {
 };
 
 inline constexpr std::uint64_t kSegmentMagic = 0x3152545345564154ULL;  // "TAEVSTR1" little-endian
-inline constexpr std::uint32_t kSegmentAbiVersion = 1;
+inline constexpr std::uint32_t kSegmentAbiVersion = 2;                 // 2: the event wake-up line
 
 struct SegmentHeader {
   std::atomic<std::uint64_t> magic{0};  // kSegmentMagic, stored (release) after everything else
@@ -68,8 +68,16 @@ struct SegmentHeader {
   std::atomic<std::int32_t> writer_pid{0};                       // 0 = no writer attached
   std::atomic<std::int32_t> reader_pid{0};                       // 0 = no reader attached
   std::atomic<std::int64_t> writer_heartbeat_ns{0};              // CLOCK_MONOTONIC
+  // Waking a sleeping reader (docs/ipc.md "Waking the classifier"), on its own cache line: the
+  // reader stores it only when it goes to sleep and wakes, the writer loads the flag once per
+  // event. futex(2) on event_futex, shared between the processes (no FUTEX_PRIVATE_FLAG).
+  alignas(kCacheLineBytes) std::atomic<std::uint32_t> event_waiter{0};  // 1: reader sleeps
+  std::atomic<std::uint32_t> event_futex{0};  // futex word, +1 per wake-up from the writer
 };
 static_assert(std::atomic<std::int64_t>::is_always_lock_free);
+static_assert(std::atomic<std::uint32_t>::is_always_lock_free &&
+                  sizeof(std::atomic<std::uint32_t>) == sizeof(std::uint32_t),
+              "the futex word must be a plain 32-bit integer in shared memory");
 static_assert(std::atomic<std::int32_t>::is_always_lock_free);
 
 // What a segment must look like for this build and this configuration.
@@ -146,7 +154,16 @@ class EventStreamWriter {
   EventStreamWriter(const EventStreamWriter&) = delete;
   EventStreamWriter& operator=(const EventStreamWriter&) = delete;
 
-  bool push_event(const FeatureEventRecord& record) noexcept { return events_.push(record); }
+  // Also wakes the reader if it sleeps in wait_for_event(): the write index is published
+  // seq_cst and the waiter flag then loaded seq_cst (the reader does the mirror image), so
+  // either the reader sees the event before it sleeps or the writer sees the flag and makes one
+  // FUTEX_WAKE call, which never blocks. A reader that is not asleep costs one xchg and one
+  // load per event; no syscall.
+  bool push_event(const FeatureEventRecord& record) noexcept {
+    const bool pushed = events_.push(record, std::memory_order_seq_cst);
+    wake_reader_if_waiting();
+    return pushed;
+  }
   bool push_sample(const SignalSampleRecord& record) noexcept { return samples_.push(record); }
   void heartbeat(std::int64_t now_ns) noexcept {
     segment_.header().writer_heartbeat_ns.store(now_ns, std::memory_order_relaxed);
@@ -157,15 +174,23 @@ class EventStreamWriter {
   [[nodiscard]] std::uint64_t samples_dropped() const noexcept { return samples_.dropped(); }
   [[nodiscard]] const std::string& name() const noexcept { return name_; }
   [[nodiscard]] std::uint64_t events_written() const noexcept { return events_.written(); }
+  // The reader has announced that it sleeps (its flag in the segment; a snapshot).
+  [[nodiscard]] bool reader_waiting() const noexcept {
+    return segment_.header().event_waiter.load(std::memory_order_relaxed) != 0;
+  }
+  // FUTEX_WAKE calls made by push_event (one per event pushed while the reader slept).
+  [[nodiscard]] std::uint64_t reader_wakeups() const noexcept { return wakeups_; }
   // A peer truncated the segment under the writer (SIGBUS absorbed by the guard): the stream is
   // lost for this run (labels go stale, the assistance falls back to none); the RT side runs on.
   [[nodiscard]] std::uint64_t segment_faults() const noexcept { return segment_.faults(); }
 
  private:
   EventStreamWriter(std::string name, MappedSegment segment, const SegmentGeometry& geometry);
+  void wake_reader_if_waiting() noexcept;
   std::string name_;
   MappedSegment segment_;
   std::uint64_t epoch_ = 0;
+  std::uint64_t wakeups_ = 0;
   SpscRingWriter<FeatureEventRecord> events_;
   SpscRingWriter<SignalSampleRecord> samples_;
 };
@@ -206,6 +231,14 @@ class EventStreamReader {
     follow_epoch();
     return samples_.pop(out);
   }
+
+  // Not RT (the classifier's idle wait): true as soon as an event is waiting, false when
+  // `timeout` passes without one. Re-checks the ring for up to `spin` first (spin-then-sleep),
+  // then sleeps on the segment's futex with the waiter flag set until the writer's next
+  // push_event wakes it. Samples do not wake it (they are not latency-critical): a caller that
+  // also drains samples bounds the sleep with `timeout`.
+  bool wait_for_event(std::chrono::nanoseconds timeout,
+                      std::chrono::nanoseconds spin = std::chrono::nanoseconds(0)) noexcept;
 
   [[nodiscard]] WriterState writer_state(std::int64_t now_ns,
                                          std::int64_t stale_after_ns) const noexcept;

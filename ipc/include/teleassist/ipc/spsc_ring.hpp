@@ -62,7 +62,11 @@ class SpscRingWriter {
   }
 
   // Copies `record` into the ring; false (and one more drop counted) when the ring is full.
-  bool push(const T& record) noexcept {
+  // `publish` orders the store of the write index: release is all the ring needs; seq_cst (on
+  // x86-64 one xchg instead of a mov) lets a caller follow it with a seq_cst load of a waiter
+  // flag, the writer's half of a Dekker-style handshake with a sleeping reader
+  // (EventStreamWriter::push_event).
+  bool push(const T& record, std::memory_order publish = std::memory_order_release) noexcept {
     if (write_ - read_cache_ > mask_) {
       read_cache_ = control_->read.load(std::memory_order_acquire);
       if (write_ - read_cache_ > mask_) {
@@ -71,7 +75,7 @@ class SpscRingWriter {
       }
     }
     slots_[write_ & mask_] = record;
-    control_->write.store(++write_, std::memory_order_release);
+    control_->write.store(++write_, publish);
     return true;
   }
 
@@ -121,9 +125,10 @@ class SpscRingReader {
     return write_cache_ - r;
   }
 
-  // Records waiting (a snapshot; the writer may add more at any time).
+  // Records waiting (a snapshot; the writer may add more at any time). A seq_cst load (a plain
+  // mov on x86-64): the reader's half of the handshake with a writer that checks a waiter flag.
   [[nodiscard]] std::uint64_t available() const noexcept {
-    return control_->write.load(std::memory_order_acquire) -
+    return control_->write.load(std::memory_order_seq_cst) -
            control_->read.load(std::memory_order_relaxed);
   }
   [[nodiscard]] std::uint64_t capacity() const noexcept { return mask_ + 1; }

@@ -169,6 +169,9 @@ class CycleStatistics {
 // Non-RT: writes the snapshot as JSON to `path` atomically (temporary file in the same
 // directory, then rename). Keys: docs/realtime.md. Throws std::runtime_error on I/O failure.
 void write_statistics_json(const StatisticsSnapshot& snapshot, const std::filesystem::path& path);
+// The non-empty bins of a histogram as a JSON array of [lower_us, upper_us, count] (inclusive
+// edges; the overflow bin's upper edge is the exact maximum), for plots of the distribution.
+[[nodiscard]] std::string histogram_bins_json(const HistogramSnapshot& histogram);
 // The JSON text written by write_statistics_json.
 [[nodiscard]] std::string statistics_json(const StatisticsSnapshot& snapshot);
 
