@@ -23,7 +23,7 @@ for p in hil_mocks/teleassist-hil rt_core/teleassist-rt classifier_service/telea
 done
 command -v cyclictest >/dev/null || { echo "bench_system: cyclictest missing (apt-get install rt-tests)" >&2; exit 2; }
 
-# shellcheck source=lib/system_run.sh
+# shellcheck source=scripts/lib/system_run.sh
 source scripts/lib/system_run.sh
 write_system_config "ta-bench-$$" 231 "$out"
 

@@ -132,8 +132,9 @@ def bench_ipc(path):
                 rows[m.group(1)] = {"p50": float(m.group(2)), "p99": float(m.group(3)),
                                     "max": float(m.group(4)), "mrecords_per_s": float(m.group(5)),
                                     "lost": int(m.group(6))}
-            m = re.match(r"^(ring, [^\d]+?)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+"
-                         r"([\d.]+)\s+(\d+)", line)
+            m = re.match(r"^(ring, reader sleeps 500 us|ring, reader futex wake|"
+                         r"ring, spin 50 us \+ futex)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+"
+                         r"([\d.]+)\s+([\d.]+)\s+(\d+)", line)
             if m:
                 rows[m.group(1).strip()] = {
                     "p50": float(m.group(2)), "p99": float(m.group(3)), "max": float(m.group(4)),

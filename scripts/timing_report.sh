@@ -51,7 +51,7 @@ fi
 
 mkdir -p "$out/samples"
 rm -f "$out"/samples/*.txt "$out"/*.png
-# shellcheck source=lib/system_run.sh
+# shellcheck source=scripts/lib/system_run.sh
 source scripts/lib/system_run.sh
 write_system_config "ta-timing-$$" 232 "$out"
 

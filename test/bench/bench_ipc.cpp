@@ -178,8 +178,8 @@ RingResult bench_ring(const Settings& s) {
     std::vector<std::int64_t> latencies;
     latencies.reserve(n);
     if (write(go[1], "x", 1) != 1) std::exit(1);
-    receive_all([&](FeatureEventRecord& r) { return reader->pop_event(r); }, n, throughput,
-                result, latencies);
+    receive_all([&](FeatureEventRecord& r) { return reader->pop_event(r); }, n, throughput, result,
+                latencies);
     wait_child(child);
     close(go[0]);
     close(go[1]);
