@@ -50,7 +50,10 @@ double power_of_two(int e) noexcept {
 // cloned for x86-64-v3 (AVX2, FMA) and picked at load time when the CPU has it; the default
 // clone is what the build targets. Both give the same values up to rounding of a fused
 // multiply-add, far inside the tolerance of the scores (hmm_test, ghmm_crosscheck_test).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// Not under a sanitizer: the ifunc resolver runs during relocation, before the sanitizer's
+// runtime is initialised, and its instrumentation crashed the TSan build at load time.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && \
+    !defined(__SANITIZE_THREAD__) && !defined(__SANITIZE_ADDRESS__)
 #define TELEASSIST_HOT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define TELEASSIST_HOT_CLONES
