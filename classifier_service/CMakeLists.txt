@@ -21,6 +21,7 @@ target_link_libraries(teleassist_classifier_process PUBLIC teleassist::classifie
   PRIVATE teleassist::ipc_dds teleassist_warnings fmt::fmt)
 
 # The program: event stream in, TaskLabel / ThresholdUpdate out over DDS; main() parses options.
-add_executable(teleassist-classifier app/teleassist_classifier_main.cpp)
+add_executable(teleassist-classifier app/teleassist_classifier_main.cpp
+  ${PROJECT_SOURCE_DIR}/ipc/tsan/dds_suppressions.cpp)
 target_link_libraries(teleassist-classifier PRIVATE teleassist::classifier_process
   teleassist::config teleassist_warnings CLI11::CLI11)

@@ -8,7 +8,8 @@ target_compile_definitions(teleassist_hil_mocks PRIVATE
   TELEASSIST_PLOT_SCRIPT_INSTALL_RELATIVE="${CMAKE_INSTALL_DATADIR}/teleassist/plot_report.py")
 
 # teleassist-hil: the simulated nodes of a configuration on its shm: buses at 1 kHz (docs/hil.md).
-add_executable(teleassist-hil app/teleassist_hil_main.cpp)
+add_executable(teleassist-hil app/teleassist_hil_main.cpp
+  ${PROJECT_SOURCE_DIR}/ipc/tsan/dds_suppressions.cpp)
 target_link_libraries(teleassist-hil PRIVATE teleassist::hil_mocks teleassist::config
   teleassist::ipc teleassist::ipc_dds
   teleassist_warnings CLI11::CLI11 fmt::fmt Threads::Threads)

@@ -19,7 +19,8 @@ target_link_libraries(teleassist_counting_allocator PRIVATE teleassist_warnings)
 target_compile_definitions(teleassist_rt_core PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 
 # teleassist-rt: the real-time controller process (docs/cli.md, docs/cycle.md "Process wiring").
-add_executable(teleassist-rt app/teleassist_rt_main.cpp)
+add_executable(teleassist-rt app/teleassist_rt_main.cpp
+  ${PROJECT_SOURCE_DIR}/ipc/tsan/dds_suppressions.cpp)
 target_link_libraries(teleassist-rt PRIVATE teleassist::rt_core teleassist::ipc
   teleassist::ipc_dds teleassist::counting_allocator teleassist::config teleassist_warnings
   CLI11::CLI11 fmt::fmt Threads::Threads)

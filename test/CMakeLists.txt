@@ -60,6 +60,11 @@ target_compile_definitions(test_hil_mocks PRIVATE
   TELEASSIST_CLASSIFIER="$<TARGET_FILE:teleassist-classifier>")
 add_dependencies(test_hil_mocks teleassist-classifier)
 
+# Under TSan, the reports inside the uninstrumented libddsc are suppressed (ipc/tsan).
+foreach(_dds_tests test_ipc test_classifier test_hil_mocks)
+  target_sources(${_dds_tests} PRIVATE ${PROJECT_SOURCE_DIR}/ipc/tsan/dds_suppressions.cpp)
+endforeach()
+
 add_subdirectory(fuzz)
 
 # cmake --install into a temporary prefix: files, unit limits, systemd-analyze verify (docs/deploy.md).

@@ -17,15 +17,6 @@
 #include "teleassist/ipc/label_gate.hpp"
 #include "teleassist/ipc/mailbox.hpp"
 
-// Under TSan: Debian's libddsc is not instrumented, so its own threads' synchronisation is
-// invisible to TSan and reports land entirely inside libddsc (gc/tev/recv threads). They are
-// suppressed for that library only; our code (wrappers, sinks, mailboxes) stays checked.
-#if defined(__SANITIZE_THREAD__)
-extern "C" const char* __tsan_default_suppressions() {
-  return "called_from_lib:libddsc.so.0debian\nrace:libddsc.so.0debian\nmutex:libddsc.so.0debian\n";
-}
-#endif
-
 namespace teleassist::ipc::dds {
 namespace {
 
