@@ -392,7 +392,8 @@ std::string recognition_markdown(const EvaluationResult& r) {
         "\n## Confusion matrix, {} (samples outside the exclusion windows; rows ground truth, "
         "columns label)\n\n| truth \\ label |",
         name);
-    for (std::size_t c = 0; c < kConfusionColumns; ++c) md += " " + confusion_column_key(c) + " |";
+    for (std::size_t c = 0; c < kConfusionColumns; ++c)
+      md += fmt::format(" {} |", confusion_column_key(c));
     md += "\n|---|";
     for (std::size_t c = 0; c < kConfusionColumns; ++c) md += "---|";
     md += "\n";
@@ -400,7 +401,7 @@ std::string recognition_markdown(const EvaluationResult& r) {
       std::size_t total = 0;
       for (const std::size_t n : m.confusion[truth]) total += n;
       if (total == 0) continue;
-      md += "| " + task_key(truth) + " |";
+      md += fmt::format("| {} |", task_key(truth));
       for (const std::size_t n : m.confusion[truth]) {
         md += fmt::format(" {} ({:.1f} %) |", n,
                           100.0 * static_cast<double>(n) / static_cast<double>(total));
@@ -579,7 +580,8 @@ std::string report_markdown(const EvaluationResult& r, const std::vector<std::st
     }
   }
   md += safety_markdown(r.safety);
-  md += "\n" + recognition_markdown(r);
+  md += '\n';
+  md += recognition_markdown(r);
   if (!plots.empty()) {
     md += "\n## Plots\n\n";
     for (const std::string& p : plots)
