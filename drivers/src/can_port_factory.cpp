@@ -59,6 +59,7 @@ std::unique_ptr<CanPort> open_can_port(const config::CanBusParameters& bus, CanC
         o.rcvbuf_bytes = bus.socket_rcvbuf_bytes;
         // Drop, never replay: at most tx_queue_frames frames queued but not yet on the wire.
         o.tx_backlog_limit_frames = static_cast<std::uint32_t>(options.tx_queue_frames);
+        o.bitrate_bps = static_cast<std::uint32_t>(bus.bitrate_bps);
         return std::make_unique<SocketCanPort>(uri.name, o);
       }
       case CanUriScheme::shm: {

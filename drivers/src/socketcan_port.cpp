@@ -18,9 +18,12 @@
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "teleassist/drivers/can_clock.hpp"
 #include "teleassist/drivers/can_error.hpp"
+#include "teleassist/drivers/can_link.hpp"
 
 namespace teleassist::drivers {
 
@@ -75,6 +78,20 @@ std::int64_t clock_ns(clockid_t id) noexcept {
       fmt::format("{}: {} failed: {} (errno {}){}", uri, call, std::strerror(e), e, hint));
 }
 
+// Refuses a link that cannot carry the bus (can_link.hpp): down, not CAN, another bit rate.
+void check_link(const std::string& uri, const std::string& interface, std::uint32_t bitrate_bps) {
+  const std::vector<CanLinkProblem> problems =
+      can_link_problems(read_can_link(interface), interface, bitrate_bps);
+  if (problems.empty()) return;
+  std::string what;
+  std::string fixes;
+  for (const auto& p : problems) {
+    what += (what.empty() ? "" : "; ") + p.problem;
+    if (fixes.find(p.fix) == std::string::npos) fixes += (fixes.empty() ? "" : "; ") + p.fix;
+  }
+  throw std::runtime_error(fmt::format("{}: {} — {}", uri, what, fixes));
+}
+
 bool fd_length_valid(std::uint8_t n) noexcept {
   return n <= 8 || n == 12 || n == 16 || n == 20 || n == 24 || n == 32 || n == 48 || n == 64;
 }
@@ -121,6 +138,7 @@ SocketCanPort::SocketCanPort(std::string_view interface, const SocketCanOptions&
            " — no such CAN interface (ip link add dev vcan0 type vcan, or check the cabling "
            "and driver)");
     }
+    check_link(uri_, name, options_.bitrate_bps);
     const int on = 1;
     if (options_.fd && ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof(on)) != 0) {
       fail(uri_, "setsockopt(CAN_RAW_FD_FRAMES)", errno, " — kernel or interface without CAN FD");

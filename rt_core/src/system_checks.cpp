@@ -14,6 +14,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "teleassist/drivers/sysfs_file.hpp"
+
 namespace teleassist::rt_core {
 
 namespace fs = std::filesystem;
@@ -46,13 +48,7 @@ bool any_failed(const std::vector<SystemCheck>& checks) noexcept {
 
 namespace {
 
-// The first line of a small /proc or /sys file, without the newline; nullopt when unreadable.
-std::optional<std::string> first_line(const fs::path& file) {
-  std::ifstream in(file);
-  std::string line;
-  if (!in || !std::getline(in, line)) return std::nullopt;
-  return line;
-}
+using drivers::read_first_line;
 
 int parse_cpu(std::string_view text, std::string_view list) {
   int cpu = -1;
@@ -94,7 +90,7 @@ constexpr std::string_view kIsolationFix =
 
 SystemCheck check_preempt_rt(const SystemFiles& files) {
   SystemCheck c{"kernel.preempt_rt", CheckVerdict::pass, "", ""};
-  const auto realtime = first_line(files.kernel_realtime);
+  const auto realtime = read_first_line(files.kernel_realtime);
   if (realtime && *realtime == "1") {
     c.detail = fmt::format("PREEMPT_RT kernel ({} is 1)", files.kernel_realtime.string());
     return c;
@@ -119,7 +115,7 @@ SystemCheck check_isolation(const config::RuntimeParameters& runtime, const Syst
         "every other thread";
     return c;
   }
-  const auto cmdline = first_line(files.kernel_cmdline);
+  const auto cmdline = read_first_line(files.kernel_cmdline);
   if (!cmdline) {
     c.verdict = CheckVerdict::fail;
     c.detail = fmt::format("cannot read {}", files.kernel_cmdline.string());
@@ -195,7 +191,7 @@ SystemCheck check_governor(const config::RuntimeParameters& runtime, const Syste
   int scaled = 0;
   for (const int cpu : cpus) {
     const auto governor =
-        first_line(files.cpu_dir / fmt::format("cpu{}", cpu) / "cpufreq" / "scaling_governor");
+        read_first_line(files.cpu_dir / fmt::format("cpu{}", cpu) / "cpufreq" / "scaling_governor");
     if (!governor) continue;
     ++scaled;
     if (*governor != "performance") slow.push_back(fmt::format("CPU {} '{}'", cpu, *governor));

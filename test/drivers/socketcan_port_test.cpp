@@ -244,5 +244,19 @@ TEST_F(SocketCanVcan, LinkDownThenUpEndsBusOff) {
   EXPECT_EQ(port.state(), CanBusState::error_active);
 }
 
+// The link is checked at open (can_link.hpp): a vcan that is down, or an interface that is not
+// CAN, is refused before anything is sent, with a message naming the interface, what was found
+// and the fix. Needs CAP_NET_ADMIN to set vcan0 down (the VM test runs as root).
+TEST_F(SocketCanVcan, ADownOrNonCanInterfaceIsRefusedAtOpenNamingTheFix) {
+  EXPECT_THAT(open_error("lo"), HasSubstr("socketcan:lo: not a CAN interface (hardware type 772"));
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to set vcan0 down";
+  ASSERT_EQ(std::system("ip link set vcan0 down"), 0);  // NOLINT(concurrency-mt-unsafe)
+  const std::string down = open_error("vcan0");
+  ASSERT_EQ(std::system("ip link set vcan0 up"), 0);  // NOLINT(concurrency-mt-unsafe)
+  EXPECT_THAT(down, HasSubstr("socketcan:vcan0: the interface is down — ip link set vcan0"));
+  EXPECT_THAT(down, HasSubstr("ip link set vcan0 up"));
+  EXPECT_EQ(open_error("vcan0"), "opened without error");
+}
+
 }  // namespace
 }  // namespace teleassist::drivers

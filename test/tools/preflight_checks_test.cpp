@@ -105,7 +105,8 @@ TEST(PreflightCan, VirtualAndNonCanInterfacesFail) {
   const std::string ether =
       "[{\"ifindex\":2,\"ifname\":\"can0\",\"flags\":[\"UP\"],\"txqlen\":1000,"
       "\"link_type\":\"ether\"}]";
-  EXPECT_THAT(can_check(ether).detail, HasSubstr("link type 'ether', not can"));
+  EXPECT_THAT(can_check(ether).detail,
+              HasSubstr("not a CAN interface (hardware type 1, CAN is ARPHRD_CAN 280)"));
 }
 
 TEST(PreflightCan, AnInterfaceNameAShellWouldInterpretIsNeverQueried) {

@@ -5,7 +5,8 @@
 add_library(teleassist_tool_checks STATIC console_model.cpp preflight_checks.cpp)
 target_include_directories(teleassist_tool_checks PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(teleassist_tool_checks PUBLIC teleassist::rt_core teleassist::config
-  teleassist::ipc PRIVATE teleassist::ipc_dds teleassist::classifier_service teleassist_warnings fmt::fmt)
+  teleassist::ipc PRIVATE teleassist::drivers teleassist::ipc_dds teleassist::classifier_service
+  teleassist_warnings fmt::fmt)
 
 add_executable(teleassist main.cpp check_config.cpp hmm.cpp can.cpp train.cpp report.cpp
   simulate.cpp eval.cpp console.cpp preflight.cpp)

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "teleassist/drivers/can_link.hpp"
 #include "teleassist/ipc/dds.hpp"
 
 namespace teleassist::app {
@@ -62,17 +63,43 @@ bool valid_interface_name(const std::string& name) {
   });
 }
 
+// The link_type names of ip(8) for the ARPHRD_* numbers (linux/if_arp.h) preflight may meet.
+std::uint32_t hardware_type(const std::string& link_type) {
+  if (link_type == "can") return drivers::kArphrdCan;
+  if (link_type == "ether") return 1;       // ARPHRD_ETHER
+  if (link_type == "loopback") return 772;  // ARPHRD_LOOPBACK
+  return 0xFFFF;                            // ARPHRD_VOID: none CAN has
+}
+
+// The `ip -details -json link` output as the drivers' CanLinkStatus, for can_link_problems.
+drivers::CanLinkStatus link_status(const std::optional<std::string>& json) {
+  drivers::CanLinkStatus link;
+  if (!json || json->find("\"ifname\"") == std::string::npos) return link;
+  link.exists = true;
+  link.up = json_field(*json, "flags").value_or("").find("\"UP\"") != std::string::npos;
+  link.hardware_type = hardware_type(json_field(*json, "link_type").value_or(""));
+  link.kind = json_field(*json, "info_kind").value_or("");
+  const std::size_t info = json->find("\"info_data\"");
+  if (info != std::string::npos) {
+    if (const auto bitrate = json_integer(*json, "bitrate", info); bitrate && *bitrate > 0) {
+      link.bitrate_bps = static_cast<std::uint32_t>(*bitrate);
+    }
+  }
+  return link;
+}
+
 SystemCheck check_socketcan_bus(const config::CanBusParameters& bus, const std::string& interface,
                                 const LinkQuery& query) {
   SystemCheck c{fmt::format("can.{}", bus.name), CheckVerdict::pass, "", ""};
   const auto json = valid_interface_name(interface) ? query(interface) : std::nullopt;
-  if (!json || json->find("\"ifname\"") == std::string::npos) {
+  const drivers::CanLinkStatus link = link_status(json);
+  // What teleassist-rt's SocketCanPort refuses at open (exists, CAN, up, bit rate).
+  const auto refused =
+      drivers::can_link_problems(link, interface, static_cast<std::uint32_t>(bus.bitrate_bps));
+  if (!link.exists) {
     c.verdict = CheckVerdict::fail;
-    c.detail = fmt::format("{}: no network interface '{}'", bus.uri, interface);
-    c.fix = fmt::format(
-        "plug in the adapter and name its channel {} (the .link file of docs/deploy.md "
-        "\"CAN interfaces\"); ip link show lists the interfaces",
-        interface);
+    c.detail = fmt::format("{}: {}", bus.uri, refused.at(0).problem);
+    c.fix = refused.at(0).fix;
     return c;
   }
   std::vector<std::string> problems;
@@ -80,38 +107,24 @@ SystemCheck check_socketcan_bus(const config::CanBusParameters& bus, const std::
   auto fail = [&](std::string problem, std::string fix) {
     c.verdict = CheckVerdict::fail;
     problems.push_back(std::move(problem));
-    fixes.push_back(std::move(fix));
+    if (std::find(fixes.begin(), fixes.end(), fix) == fixes.end()) fixes.push_back(std::move(fix));
   };
   auto warn = [&](std::string problem, std::string fix) {
     if (c.verdict == CheckVerdict::pass) c.verdict = CheckVerdict::warn;
     problems.push_back(std::move(problem));
     fixes.push_back(std::move(fix));
   };
-  const std::string kind = json_field(*json, "info_kind").value_or("");
+  for (const auto& r : refused) fail(r.problem, r.fix);
+  const std::string kind = link.kind;
   const std::string link_type = json_field(*json, "link_type").value_or("");
-  const std::string flags = json_field(*json, "flags").value_or("");
-  const std::string bring_up = fmt::format(
-      "ip link set {0} type can bitrate {1} restart-ms 100 && ip link set {0} up (or the "
-      ".network file of docs/deploy.md)",
-      interface, bus.bitrate_bps);
-  if (link_type != "can") {
-    fail(fmt::format("link type '{}', not can", link_type),
-         fmt::format("uri socketcan:{} must name a CAN interface", interface));
-  } else if (kind == "vcan") {
+  if (link.hardware_type == drivers::kArphrdCan && kind == "vcan") {
     fail("a virtual CAN bus (vcan): no drive or sensor can be on it",
          fmt::format("use the adapter's channel, or run the HIL bench with its own config "
                      "(docs/hil.md)"));
   }
-  if (flags.find("\"UP\"") == std::string::npos) fail("the interface is down", bring_up);
   const std::size_t info = json->find("\"info_data\"");
   if (link_type == "can" && kind == "can" && info != std::string::npos) {
-    const auto bitrate = json_integer(*json, "bitrate", info);
-    if (!bitrate) {
-      fail("no bit timing set", bring_up);
-    } else if (*bitrate != bus.bitrate_bps) {
-      fail(fmt::format("bitrate {} bit/s, the config says {}", *bitrate, bus.bitrate_bps),
-           bring_up);
-    }
+    const auto bitrate = link.bitrate_bps;
     const std::string state = json_field(*json, "state", info).value_or("?");
     const std::size_t berr = json->find("\"berr_counter\"", info);
     const std::string counters =

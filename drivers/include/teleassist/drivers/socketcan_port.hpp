@@ -35,6 +35,9 @@ struct SocketCanOptions {
   bool receive_own = false;  // CAN_RAW_RECV_OWN_MSGS; own frames are returned by receive()
   // Frames queued but not yet echoed before send() is busy; 0 = no bound (no echo needed).
   std::uint32_t tx_backlog_limit_frames = 0;
+  // The configured bit rate a CAN controller's interface must run (can_link.hpp); 0 = not
+  // checked. A virtual bus (vcan) has none.
+  std::uint32_t bitrate_bps = 0;
 };
 
 class SocketCanPort final : public CanPort {
@@ -43,7 +46,10 @@ class SocketCanPort final : public CanPort {
   // URI, the failing call and errno: "socketcan:can0: socket(PF_CAN, SOCK_RAW, CAN_RAW)
   // failed: Address family not supported by protocol (errno 97) — AF_CAN not available in
   // this kernel (modprobe can-raw; docs/can.md)", or "socketcan:can7: if_nametoindex("can7")
-  // failed: No such device (errno 19) — no such CAN interface …". set_filters() throws the
+  // failed: No such device (errno 19) — no such CAN interface …". The link is checked before
+  // the socket is bound (can_link.hpp): an interface that is down, not CAN, or a controller at
+  // another bit rate than options.bitrate_bps is refused with what was found and the fix:
+  // "socketcan:vcan0: the interface is down — ip link set vcan0 … up". set_filters() throws the
   // same way when the kernel refuses the filters.
   explicit SocketCanPort(std::string_view interface, const SocketCanOptions& options = {});
   ~SocketCanPort() override;
