@@ -314,6 +314,20 @@ class Qos {
   dds_qos_t* qos_;
 };
 
+// A publisher or subscriber (`create`) whose PARTITION QoS is the one name `partition`
+// (dds_qset_partition1; partitions are QoS of publishers and subscribers, DDS 1.4 §2.2.3.13).
+// Returns the entity or the negative return code.
+dds_entity_t create_in_partition(const Participant& participant, std::string_view partition,
+                                 dds_entity_t (*create)(dds_entity_t, const dds_qos_t*,
+                                                        const dds_listener_t*)) {
+  dds_qos_t* qos = dds_create_qos();
+  const std::string name(partition);
+  dds_qset_partition1(qos, name.c_str());
+  const dds_entity_t entity = create(participant.handle(), qos, nullptr);
+  dds_delete_qos(qos);
+  return entity;
+}
+
 template <class Msg>
 dds_entity_t create_topic(const Participant& participant) {
   using B = Binding<Msg>;
@@ -415,19 +429,36 @@ Participant::~Participant() {
 
 template <class Msg>
 Writer<Msg>::Writer(const Participant& participant, std::string_view identity)
+    : Writer(participant, identity, identity) {}
+
+template <class Msg>
+Writer<Msg>::Writer(const Participant& participant, std::string_view identity,
+                    std::string_view partition)
     : topic_(create_topic<Msg>(participant)) {
+  const std::string what = "a writer for " + std::string(Binding<Msg>::topic);
+  dds_entity_t parent = participant.handle();
+  if (!partition.empty()) {
+    publisher_ = create_in_partition(participant, partition, &dds_create_publisher);
+    if (publisher_ < 0) {
+      dds_delete(topic_);
+      check(publisher_, "creating the publisher of " + what);
+    }
+    parent = publisher_;
+  }
   Qos qos(Binding<Msg>::qos);
   if (!identity.empty()) qos.set_user_data(identity);
-  writer_ = dds_create_writer(participant.handle(), topic_, qos.get(), nullptr);
+  writer_ = dds_create_writer(parent, topic_, qos.get(), nullptr);
   if (writer_ < 0) {
+    if (publisher_ > 0) dds_delete(publisher_);
     dds_delete(topic_);
-    check(writer_, "creating a writer for " + std::string(Binding<Msg>::topic));
+    check(writer_, "creating " + what);
   }
 }
 
 template <class Msg>
 Writer<Msg>::~Writer() {
   dds_delete(writer_);
+  if (publisher_ > 0) dds_delete(publisher_);
   dds_delete(topic_);
 }
 
@@ -459,12 +490,24 @@ bool Writer<Msg>::wait_for_readers(std::uint32_t n, std::chrono::nanoseconds tim
 }
 
 template <class Msg>
-Reader<Msg>::Reader(const Participant& participant) : topic_(create_topic<Msg>(participant)) {
+Reader<Msg>::Reader(const Participant& participant, std::string_view partition)
+    : topic_(create_topic<Msg>(participant)) {
+  const std::string what = "a reader for " + std::string(Binding<Msg>::topic);
+  dds_entity_t parent = participant.handle();
+  if (!partition.empty()) {
+    subscriber_ = create_in_partition(participant, partition, &dds_create_subscriber);
+    if (subscriber_ < 0) {
+      dds_delete(topic_);
+      check(subscriber_, "creating the subscriber of " + what);
+    }
+    parent = subscriber_;
+  }
   Qos qos(Binding<Msg>::qos);
-  reader_ = dds_create_reader(participant.handle(), topic_, qos.get(), nullptr);
+  reader_ = dds_create_reader(parent, topic_, qos.get(), nullptr);
   if (reader_ < 0) {
+    if (subscriber_ > 0) dds_delete(subscriber_);
     dds_delete(topic_);
-    check(reader_, "creating a reader for " + std::string(Binding<Msg>::topic));
+    check(reader_, "creating " + what);
   }
   waitset_ = check(dds_create_waitset(participant.handle()), "creating a waitset");
   condition_ = check(dds_create_readcondition(reader_, DDS_ANY_STATE), "creating a read condition");
@@ -476,6 +519,7 @@ Reader<Msg>::~Reader() {
   dds_delete(waitset_);
   dds_delete(condition_);
   dds_delete(reader_);
+  if (subscriber_ > 0) dds_delete(subscriber_);
   dds_delete(topic_);
 }
 
@@ -548,7 +592,9 @@ Subscription<Msg>::Subscription(const Participant& participant, Sink sink)
 
 template <class Msg>
 Subscription<Msg>::Subscription(const Participant& participant, Sink sink, WriterFilter filter)
-    : reader_(participant), sink_(std::move(sink)), filter_(std::move(filter)) {
+    : reader_(participant, filter.accepted_identity),
+      sink_(std::move(sink)),
+      filter_(std::move(filter)) {
   start(participant);
 }
 

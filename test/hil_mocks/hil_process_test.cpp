@@ -164,10 +164,14 @@ TEST_F(HilScenarioProcess, PublishesTheOperatorInputOverDds) {
   ipc::dds::Participant participant(domain);
   std::mutex mutex;
   std::vector<ipc::OperatorInput> received;
-  ipc::dds::Subscription<ipc::OperatorInput> sub(participant, [&](const ipc::OperatorInput& m) {
-    const std::lock_guard lock(mutex);
-    received.push_back(m);
-  });
+  // In the simulator's partition, as a controller configured for it subscribes.
+  ipc::dds::Subscription<ipc::OperatorInput> sub(
+      participant,
+      [&](const ipc::OperatorInput& m) {
+        const std::lock_guard lock(mutex);
+        received.push_back(m);
+      },
+      ipc::dds::WriterFilter{std::string(ipc::dds::kHilWriterIdentity), {}});
   spawn_hil({"--duration", "60", "--until-finished", "--operator", "gentle"});
   EXPECT_EQ(wait_child(), 0) << slurp(dir_ / "hil.err");
   const std::lock_guard lock(mutex);

@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include "ipc_test_support.hpp"
 #include "teleassist/ipc/label_gate.hpp"
@@ -143,26 +144,37 @@ TEST(IpcDds, LabelRoundTripBetweenTwoParticipantsIntoAMailbox) {
 }
 
 // Only the configured console's OperatorInput reaches the controller's mailbox: a second
-// publisher (teleassist-hil on the robot's domain, a stale console) is rejected and counted,
-// whatever it sends (docs/safety.md "Operator input lease").
-TEST(IpcDds, AWriterFilterPassesOnlyTheAcceptedWriter) {
-  Domain domain(test_domain(), default_profile());
-  Participant console_host(domain);
-  Participant hil_host(domain);
-  Participant rt(domain);
+// publisher that put itself into the console's partition (another identity, or none) is
+// rejected and counted, whatever it sends (docs/safety.md "Operator input lease").
+// A console host, a simulator host and the controller, whose OperatorInput subscription is
+// configured as a robot's (safety.console_writer: teleassist-console): what reached its sink
+// (`delivered`, `foreign_delivered`: not console instance 7) and what it rejected.
+struct ConsoleConfiguredController {
+  ConsoleConfiguredController()
+      : subscription(
+            rt,
+            [this](const OperatorInput& o) {
+              delivered.fetch_add(1);
+              if (o.console_instance != 7) foreign_delivered.fetch_add(1);
+            },
+            WriterFilter{std::string(kConsoleWriterIdentity), [this] { rejected.fetch_add(1); }}) {}
+  Domain domain{test_domain(), default_profile()};
+  Participant console_host{domain};
+  Participant hil_host{domain};
+  Participant rt{domain};
   std::atomic<std::uint64_t> delivered{0};
   std::atomic<std::uint64_t> rejected{0};
   std::atomic<std::uint64_t> foreign_delivered{0};
-  Subscription<OperatorInput> subscription(
-      rt,
-      [&](const OperatorInput& o) {
-        delivered.fetch_add(1);
-        if (o.console_instance != 7) foreign_delivered.fetch_add(1);
-      },
-      WriterFilter{std::string(kConsoleWriterIdentity), [&] { rejected.fetch_add(1); }});
+  Subscription<OperatorInput> subscription;
+};
+
+TEST(IpcDds, AWriterFilterPassesOnlyTheAcceptedWriter) {
+  ConsoleConfiguredController c;
+  auto [console_host, hil_host, delivered, rejected, foreign_delivered, subscription] = std::tie(
+      c.console_host, c.hil_host, c.delivered, c.rejected, c.foreign_delivered, c.subscription);
   Writer<OperatorInput> console(console_host, kConsoleWriterIdentity);
-  Writer<OperatorInput> hil(hil_host, kHilWriterIdentity);
-  Writer<OperatorInput> anonymous(hil_host);
+  Writer<OperatorInput> hil(hil_host, kHilWriterIdentity, kConsoleWriterIdentity);
+  Writer<OperatorInput> anonymous(hil_host, "", kConsoleWriterIdentity);
   ASSERT_TRUE(console.wait_for_readers(1, 20s));
   ASSERT_TRUE(hil.wait_for_readers(1, 20s));
   ASSERT_TRUE(anonymous.wait_for_readers(1, 20s));
@@ -189,6 +201,42 @@ TEST(IpcDds, AWriterFilterPassesOnlyTheAcceptedWriter) {
   EXPECT_EQ(delivered.load(), 1U);
   EXPECT_EQ(rejected.load(), 3U);
   EXPECT_EQ(subscription.rejected(), rejected.load());
+}
+
+// The simulator cannot reach a robot-configured controller even on the robot's domain: an
+// OperatorInput writer publishes in the DDS partition named after its identity, and the
+// controller's reader subscribes only to the partition of safety.console_writer, so
+// teleassist-hil's writer (deadman held) never matches it and not one of its samples is
+// delivered to the reader, let alone to the sink (docs/safety.md "Operator input lease").
+TEST(IpcDds, TheSimulatorsOperatorInputNeverReachesAConsoleConfiguredReader) {
+  ConsoleConfiguredController c;
+  auto [console_host, hil_host, delivered, rejected, subscription] =
+      std::tie(c.console_host, c.hil_host, c.delivered, c.rejected, c.subscription);
+  Writer<OperatorInput> hil(hil_host, kHilWriterIdentity);
+  Writer<OperatorInput> console(console_host, kConsoleWriterIdentity);
+  ASSERT_TRUE(console.wait_for_readers(1, 20s));
+  // Discovery of the hil participant has had the time the console's took, and more.
+  EXPECT_FALSE(hil.wait_for_readers(1, 2s)) << "the robot's reader matched teleassist-hil";
+  OperatorInput held;
+  held.deadman_pressed = 1;
+  held.console_instance = 99;
+  for (std::uint64_t k = 1; k <= 5; ++k) {
+    held.sequence = k;
+    hil.write(held);
+  }
+  // Keyless, keep-last 1: the console's sample would replace an undelivered hil sample in the
+  // reader's history, so give the hil's samples their chance to be taken first.
+  (void)eventually([&] { return subscription.received() > 0; }, 1s);
+  OperatorInput mine;
+  mine.console_instance = 7;
+  mine.sequence = 1;
+  console.write(mine);
+  ASSERT_TRUE(eventually([&] { return delivered.load() >= 1; }));
+  std::this_thread::sleep_for(200ms);  // anything of the hil's still in flight would arrive now
+  EXPECT_EQ(subscription.matched_writers(), 1U);
+  EXPECT_EQ(subscription.received(), 1U) << "samples reached the reader";
+  EXPECT_EQ(rejected.load(), 0U) << "the hil's samples reached the reader (and were filtered)";
+  EXPECT_EQ(delivered.load(), 1U);
 }
 
 // A subscription's callback that throws (in teleassist-rt: anything a sink might throw) is

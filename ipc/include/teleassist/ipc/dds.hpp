@@ -121,14 +121,23 @@ class Participant {
 // controller accepts only the one named by safety.console_writer (docs/safety.md "Operator
 // input lease"). An identity tells the intended writer from a mistaken one (a simulator, a second
 // console); it is not authentication (that is DDS Security's, docs/ipc.md).
+//
+// A writer with an identity also publishes in the DDS partition of that name (PARTITION QoS of
+// its publisher), and the controller's OperatorInput reader subscribes to the partition of
+// safety.console_writer only: a robot configured for the console never even matches
+// teleassist-hil's writer, whatever domain the simulator runs on. The identity check
+// (WriterFilter) stays behind it for a writer that puts itself into the console's partition.
 inline constexpr std::string_view kConsoleWriterIdentity = "teleassist-console";
 inline constexpr std::string_view kHilWriterIdentity = "teleassist-hil";
 
 template <class Msg>
 class Writer {
  public:
-  // `identity`, when not empty, is the writer's USER_DATA (what Reader::writer_identity reads).
+  // `identity`, when not empty, is the writer's USER_DATA (what Reader::writer_identity reads)
+  // and the partition it publishes in; without one it publishes in the default partition.
   explicit Writer(const Participant& participant, std::string_view identity = {});
+  // An explicit `partition` ("" = the default partition), whatever the identity.
+  Writer(const Participant& participant, std::string_view identity, std::string_view partition);
   ~Writer();
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
@@ -142,13 +151,15 @@ class Writer {
 
  private:
   dds_entity_t topic_;
+  dds_entity_t publisher_ = 0;  // only with a partition
   dds_entity_t writer_;
 };
 
 template <class Msg>
 class Reader {
  public:
-  explicit Reader(const Participant& participant);
+  // Subscribes in `partition` ("" = the default partition).
+  explicit Reader(const Participant& participant, std::string_view partition = {});
   ~Reader();
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -168,14 +179,17 @@ class Reader {
 
  private:
   dds_entity_t topic_;
+  dds_entity_t subscriber_ = 0;  // only with a partition
   dds_entity_t reader_;
   dds_entity_t waitset_;
   dds_entity_t condition_;
 };
 
 // A non-RT thread that waits on a Reader (waitset) and passes every sample to `sink`.
-// Only samples of the writer whose identity is `accepted_identity` reach the sink; every other
-// sample is dropped and `rejected` is called (on the subscription's thread).
+// With a WriterFilter the reader subscribes in the partition `accepted_identity` only, and only
+// samples of the writer whose identity is `accepted_identity` reach the sink; every other sample
+// (a writer of another identity in that partition) is dropped and `rejected` is called (on the
+// subscription's thread).
 struct WriterFilter {
   std::string accepted_identity;
   std::function<void()> rejected;
