@@ -238,6 +238,8 @@ void RtLoop::thread_main() noexcept {
   // Set-up steps of the RT thread itself (scheduling and affinity are per thread). This part
   // may allocate (report strings); the loop below does not.
   RtSetupReport r;
+  // Named, so that ps -L, top -H and the process tests find the RT thread ("rt-loop").
+  ::pthread_setname_np(::pthread_self(), kRtLoopThreadName);
   try {
     const config::RuntimeParameters& p = options_.runtime;
     sched_param param{};

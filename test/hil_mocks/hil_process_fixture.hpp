@@ -50,6 +50,18 @@ inline std::uint64_t json_count(const std::string& json, const std::string& key)
   return v ? std::stoull(*v) : 0;
 }
 
+// The id of the thread of process `pid` whose name (/proc/PID/task/TID/comm) is `name`.
+inline std::optional<pid_t> thread_named(pid_t pid, const std::string& name) {
+  std::error_code ec;
+  for (const auto& task :
+       fs::directory_iterator(fs::path("/proc") / std::to_string(pid) / "task", ec)) {
+    std::string comm;
+    std::getline(std::ifstream(task.path() / "comm"), comm);
+    if (comm == name) return static_cast<pid_t>(std::stol(task.path().filename().string()));
+  }
+  return std::nullopt;
+}
+
 class HilProcessFixture : public ::testing::Test {
  protected:
   // Writes the configuration to dir_/<file> after the common edits and then `edits` (from, to).

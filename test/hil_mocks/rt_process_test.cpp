@@ -6,12 +6,14 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/mman.h>
+#include <sys/ptrace.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -186,43 +188,132 @@ TEST_F(RtProcess, TheStatisticsFileIsWrittenWhileRunningWithThePid) {
 // Under systemd (Type=notify, WatchdogSec=): READY=1 once the loop runs, WATCHDOG=1 at half the
 // interval while the cycle counter advances, STOPPING=1 at the end — over the NOTIFY_SOCKET
 // datagram protocol, here a socket of this test.
-TEST_F(RtProcess, TellsSystemdReadyAndPetsTheWatchdogWhileTheLoopRuns) {
-  const fs::path path = dir_ / "notify.sock";
-  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-  ASSERT_GE(fd, 0);
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  std::strncpy(address.sun_path, path.c_str(), sizeof(address.sun_path) - 1);
-  ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0);
-  spawn_hil({"--duration", "20", "--push-amplitude", "0"});
-  ::setenv("NOTIFY_SOCKET", path.c_str(), 1);  // NOLINT(concurrency-mt-unsafe)
-  ::setenv("WATCHDOG_USEC", "200000", 1);      // NOLINT(concurrency-mt-unsafe)
-  const pid_t rt = spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
-                                "--duration", "3"});
-  ::unsetenv("NOTIFY_SOCKET");  // NOLINT(concurrency-mt-unsafe)
-  ::unsetenv("WATCHDOG_USEC");  // NOLINT(concurrency-mt-unsafe)
-  ASSERT_GT(rt, 0);
-  std::vector<std::string> messages;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < deadline &&
-         (messages.empty() || messages.back() != "STOPPING=1")) {
-    char buffer[256];
-    const ssize_t n = ::recv(fd, buffer, sizeof(buffer), 0);
-    if (n > 0) {
-      messages.emplace_back(buffer, static_cast<std::size_t>(n));
-    } else {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+// A fake systemd: the NOTIFY_SOCKET datagram socket teleassist-rt reports to (sd_notify(3)),
+// with each message's arrival time.
+class NotifySocket {
+ public:
+  using Clock = std::chrono::steady_clock;
+  struct Message {
+    std::string text;
+    Clock::time_point at;
+  };
+  explicit NotifySocket(const fs::path& path) : path_(path) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::strncpy(address.sun_path, path.c_str(), sizeof(address.sun_path) - 1);
+    bound_ =
+        fd_ >= 0 && ::bind(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0;
+  }
+  ~NotifySocket() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  NotifySocket(const NotifySocket&) = delete;
+  NotifySocket& operator=(const NotifySocket&) = delete;
+  [[nodiscard]] bool bound() const noexcept { return bound_; }
+  // Spawns teleassist-rt with NOTIFY_SOCKET and WATCHDOG_USEC set for it only.
+  template <class Spawn>
+  pid_t spawn_watched(const char* watchdog_usec, Spawn spawn) {
+    ::setenv("NOTIFY_SOCKET", path_.c_str(), 1);  // NOLINT(concurrency-mt-unsafe)
+    ::setenv("WATCHDOG_USEC", watchdog_usec, 1);  // NOLINT(concurrency-mt-unsafe)
+    const pid_t pid = spawn();
+    ::unsetenv("NOTIFY_SOCKET");  // NOLINT(concurrency-mt-unsafe)
+    ::unsetenv("WATCHDOG_USEC");  // NOLINT(concurrency-mt-unsafe)
+    return pid;
+  }
+  // Collects messages until `done()` or STOPPING=1 or `timeout`.
+  template <class Done>
+  void collect(Clock::duration timeout, Done done) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline && !done() &&
+           (messages.empty() || messages.back().text != "STOPPING=1")) {
+      char buffer[256];
+      const ssize_t n = ::recv(fd_, buffer, sizeof(buffer), 0);
+      if (n > 0) {
+        messages.push_back({std::string(buffer, static_cast<std::size_t>(n)), Clock::now()});
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
     }
   }
-  ::close(fd);
+  void collect(Clock::duration timeout) {
+    collect(timeout, [] { return false; });
+  }
+  [[nodiscard]] std::ptrdiff_t pets(Clock::time_point from, Clock::time_point to) const {
+    return std::count_if(messages.begin(), messages.end(), [&](const Message& m) {
+      return m.text == "WATCHDOG=1" && m.at >= from && m.at < to;
+    });
+  }
+  std::vector<Message> messages;
+
+ private:
+  fs::path path_;
+  int fd_ = -1;
+  bool bound_ = false;
+};
+
+TEST_F(RtProcess, TellsSystemdReadyAndPetsTheWatchdogWhileTheLoopRuns) {
+  NotifySocket systemd(dir_ / "notify.sock");
+  ASSERT_TRUE(systemd.bound());
+  spawn_hil({"--duration", "20", "--push-amplitude", "0"});
+  const pid_t rt = systemd.spawn_watched("200000", [&] {
+    return spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
+                        "--duration", "3"});
+  });
+  ASSERT_GT(rt, 0);
+  systemd.collect(std::chrono::seconds(30));
   EXPECT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
-  ASSERT_FALSE(messages.empty());
-  EXPECT_EQ(messages.front(), "READY=1");
-  EXPECT_EQ(messages.back(), "STOPPING=1");
-  const auto pets = std::count(messages.begin(), messages.end(), std::string("WATCHDOG=1"));
+  ASSERT_FALSE(systemd.messages.empty());
+  EXPECT_EQ(systemd.messages.front().text, "READY=1");
+  EXPECT_EQ(systemd.messages.back().text, "STOPPING=1");
+  const auto pets =
+      systemd.pets(NotifySocket::Clock::time_point::min(), NotifySocket::Clock::time_point::max());
   // 3 s at one pet per 100 ms: reported; at least a few (the machine is shared).
   std::printf("watchdog pets in 3 s at WATCHDOG_USEC=200000: %td\n", pets);
   EXPECT_GE(pets, 5);
+}
+
+// The RT thread alone stalls (ptrace-stopped: the rest of the process, with the thread that
+// pets, runs on): the cycle counter stands still, so the pets stop, and systemd's WatchdogSec=
+// would run out; they resume when the loop does. A pet that ignored the counter (a timer only)
+// would go on petting through the stall.
+TEST_F(RtProcess, AStalledRtLoopStopsTheWatchdogPets) {
+  using Clock = NotifySocket::Clock;
+  NotifySocket systemd(dir_ / "notify.sock");
+  ASSERT_TRUE(systemd.bound());
+  spawn_hil({"--duration", "30", "--push-amplitude", "0"});
+  const pid_t rt = systemd.spawn_watched("200000", [&] {
+    return spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
+                        "--duration", "8"});
+  });
+  ASSERT_GT(rt, 0);
+  systemd.collect(std::chrono::seconds(40), [&] {
+    return systemd.pets(Clock::time_point::min(), Clock::time_point::max()) >= 5;
+  });
+  ASSERT_GE(systemd.pets(Clock::time_point::min(), Clock::time_point::max()), 5)
+      << slurp(dir_ / "rt.err");
+  const std::optional<pid_t> loop = test::thread_named(rt, "rt-loop");
+  ASSERT_TRUE(loop) << "no thread named rt-loop in teleassist-rt";
+  // Stop that thread only (PTRACE_INTERRUPT stops one tracee; a signal would stop them all).
+  ASSERT_EQ(::ptrace(PTRACE_SEIZE, *loop, nullptr, nullptr), 0) << std::strerror(errno);
+  ASSERT_EQ(::ptrace(PTRACE_INTERRUPT, *loop, nullptr, nullptr), 0) << std::strerror(errno);
+  int status = 0;
+  ASSERT_EQ(::waitpid(*loop, &status, __WALL), *loop);
+  const auto stalled_at = Clock::now();
+  systemd.collect(std::chrono::milliseconds(1500));
+  const auto resumed_at = Clock::now();
+  ASSERT_EQ(::ptrace(PTRACE_DETACH, *loop, nullptr, nullptr), 0) << std::strerror(errno);
+  systemd.collect(std::chrono::seconds(30));
+  EXPECT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
+  // A pet already sent when the thread stopped may arrive just after: 150 ms of margin, the
+  // stall lasts 1.5 s (with a timer-only pet: ~13 pets in that window).
+  const auto during = systemd.pets(stalled_at + std::chrono::milliseconds(150), resumed_at);
+  const auto after = systemd.pets(resumed_at, Clock::time_point::max());
+  std::printf("watchdog pets: during the 1.5 s stall of the RT loop %td, after it %td\n", during,
+              after);
+  EXPECT_EQ(during, 0);
+  EXPECT_GE(after, 1);
+  EXPECT_EQ(systemd.messages.back().text, "STOPPING=1");
 }
 
 TEST_F(RtProcess, BadArgumentsExitTwoNamingTheProblem) {

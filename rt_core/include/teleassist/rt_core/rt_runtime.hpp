@@ -35,6 +35,8 @@ inline constexpr std::string_view kStepSchedFifo = "sched_fifo";
 inline constexpr std::string_view kStepCpuAffinity = "cpu_affinity";
 inline constexpr std::string_view kStepStackPrefault = "stack_prefault";
 inline constexpr std::string_view kStepRtThreadHeapPrefault = "rt_thread_heap_prefault";
+// The RT thread's name (pthread_setname_np; /proc/PID/task/TID/comm).
+inline constexpr const char* kRtLoopThreadName = "rt-loop";
 
 struct RtSetupStep {
   std::string step;  // one of the kStep* names
