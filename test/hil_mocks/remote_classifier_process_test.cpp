@@ -16,8 +16,11 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "hil_process_fixture.hpp"
+#include "system_config_edits.hpp"
 
 namespace teleassist::hil_mocks {
 namespace {
@@ -34,18 +37,12 @@ class RemoteClassifierProcess : public test::HilProcessFixture {
     // The shm name must not exist afterwards: with transport dds no process creates it.
     stream_ = "/ta-remote-" + std::to_string(::getpid()) + "-events";
     domain_ = 1 + static_cast<int>(::getpid() % 200);
-    prepare("remote", "remote.yaml",
-            {{"transport: shm", "transport: dds"},
-             // As system_process_test: no operator station, wide fault windows for a loaded
-             // machine, a damped rendered object so the scripted push keeps the axis moving.
-             {"require_deadman: true", "require_deadman: false"},
-             {"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
-             {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
-             {"max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"},
-             {"damping_ns_per_m: 0.0", "damping_ns_per_m: 70.0"},
-             {"timeout_s: 0.5", "timeout_s: 1.0"},
-             {"name: /teleassist-events", "name: " + stream_},
-             {"domain_id: 0", "domain_id: " + std::to_string(domain_)}});
+    // As system_process_test: no operator station, and the edits of every three-process test.
+    std::vector<std::pair<std::string, std::string>> edits{
+        {"transport: shm", "transport: dds"}, {"require_deadman: true", "require_deadman: false"}};
+    const auto common = test::system_config_edits(stream_, domain_);
+    edits.insert(edits.end(), common.begin(), common.end());
+    prepare("remote", "remote.yaml", edits);
     ASSERT_NE(slurp(config_).find("transport: dds"), std::string::npos);
     models_ = (fs::path(TELEASSIST_SOURCE_DIR) / "config/models/sliding_object_1dof.yaml").string();
   }

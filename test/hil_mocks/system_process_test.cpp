@@ -10,6 +10,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -22,6 +23,7 @@
 #include <vector>
 
 #include "hil_process_fixture.hpp"
+#include "system_config_edits.hpp"
 #include "teleassist/ipc/dds.hpp"
 #include "teleassist/ipc/event_stream.hpp"
 #include "teleassist/ipc/recording.hpp"
@@ -46,17 +48,8 @@ class SystemProcess : public test::HilProcessFixture {
                       std::vector<std::pair<std::string, std::string>> edits) {
     stream_ = "/ta-" + kind + "-" + std::to_string(::getpid()) + "-events";
     domain_ = 1 + static_cast<int>(::getpid() % 200);
-    edits.insert(edits.end(),
-                 {{"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
-                  {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
-                  {"max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"},
-                  // The scripted force profile has no friction: damp the rendered object, so the
-                  // push moves the axis back and forth around the start for the whole test.
-                  {"damping_ns_per_m: 0.0", "damping_ns_per_m: 70.0"},
-                  // Labels stay fresh between the events of a slow push.
-                  {"timeout_s: 0.5", "timeout_s: 1.0"},
-                  {"name: /teleassist-events", "name: " + stream_},
-                  {"domain_id: 0", "domain_id: " + std::to_string(domain_)}});
+    const auto common = test::system_config_edits(stream_, domain_);
+    edits.insert(edits.end(), common.begin(), common.end());
     prepare(kind, kind + ".yaml", edits);
     models_ = (fs::path(TELEASSIST_SOURCE_DIR) / "config/models/sliding_object_1dof.yaml").string();
   }
@@ -172,8 +165,8 @@ TEST_F(SystemProcess, AKilledClassifierLeavesThePeriodAloneAndLabelsResumeAfterR
 
   ::kill(first, SIGKILL);
   EXPECT_EQ(wait_for(first), -SIGKILL);
-  // The label gate lets the last label expire after labels.timeout_s (1 s here): the RT side
-  // falls back to no label and assistance none. Measured from the kill, through the status
+  // The label gate lets the last label expire after labels.timeout_s (the shipped 0.5 s): the RT
+  // side falls back to no label and assistance none. Measured from the kill, through the status
   // topic (10 Hz), so the bound carries a generous margin.
   const auto gone = watch.until(
       [](const ipc::RtStatus& s) {
@@ -181,9 +174,9 @@ TEST_F(SystemProcess, AKilledClassifierLeavesThePeriodAloneAndLabelsResumeAfterR
       },
       5s);
   ASSERT_TRUE(gone) << log("rt");
-  std::printf("label invalid %.3f s after the classifier was killed (timeout 1 s)\n",
+  std::printf("label invalid %.3f s after the classifier was killed (timeout 0.5 s)\n",
               seconds(*gone));
-  EXPECT_LT(seconds(*gone), 1.0 + 1.5);
+  EXPECT_LT(seconds(*gone), 0.5 + 2.0);  // loose: the machine is shared
   // And it stays so while no classifier runs.
   EXPECT_FALSE(watch.until([](const ipc::RtStatus& s) { return s.label_valid == 1; }, 2s));
 
@@ -309,12 +302,16 @@ TEST_F(SystemProcess, ABogusLabelPublisherIsRejectedAndChangesNothing) {
 // ---- The operator input lease against the real processes (docs/safety.md) ---------------------
 
 // A robot-like setup: the deadman is required and only the console is accepted; teleassist-hil
-// still publishes its operator input (deadman held), which must be rejected.
+// still publishes its operator input (deadman held), which must never reach the controller.
 class OperatorLeaseProcess : public SystemProcess {
  protected:
   void SetUp() override {
     prepare_system("lease",
                    {{"console_writer: teleassist-hil", "console_writer: teleassist-console"},
+                    // 0.3 s, not the shipped 0.1 s: the console child is an ordinary process
+                    // on a shared machine, starved for more than 100 ms at a load of 20+
+                    // (deadman stops before the kill, seen in 3 of 5 runs).
+                    {"operator_input_lease_s: 0.1 ", "operator_input_lease_s: 0.3 "},
                     {"status_rate_hz: 10.0", "status_rate_hz: 100.0"}});
   }
   // A console in a child process (forked before this process touches DDS: Cyclone's threads do
@@ -346,9 +343,12 @@ TEST_F(OperatorLeaseProcess, KillingTheConsoleStopsTheRobotWithinTheLease) {
   ASSERT_GT(console, 0);
   StatusWatch watch(domain_);
   // A second OperatorInput writer holding the deadman the whole time (teleassist-hil's identity,
-  // as a simulator started by mistake on the robot's domain): it must be rejected, before and
-  // after the console dies; if it were accepted, the kill below would not stop the robot.
+  // as a simulator started by mistake on the robot's domain): it publishes in its own partition,
+  // which the console-configured controller never subscribes to, so it never matches the
+  // controller's reader (not one sample delivered, none to reject), before and after the console
+  // dies; if it were accepted, the kill below would not stop the robot.
   std::atomic<bool> foreign_done{false};
+  std::atomic<std::uint32_t> foreign_matched{0};
   std::thread foreign([&] {
     ipc::dds::Writer<ipc::OperatorInput> writer(watch.participant, ipc::dds::kHilWriterIdentity);
     ipc::OperatorInput held;
@@ -357,6 +357,7 @@ TEST_F(OperatorLeaseProcess, KillingTheConsoleStopsTheRobotWithinTheLease) {
     while (!foreign_done.load()) {
       ++held.sequence;
       writer.write(held);
+      foreign_matched.store(std::max(foreign_matched.load(), writer.matched_readers()));
       std::this_thread::sleep_for(10ms);
     }
   });
@@ -379,16 +380,19 @@ TEST_F(OperatorLeaseProcess, KillingTheConsoleStopsTheRobotWithinTheLease) {
       },
       40s))
       << log("rt") << slurp(dir_ / "hil.err");
-  // Run a second with the console's deadman: no stop; the foreign samples are rejected.
+  // Run a second with the console's deadman: no stop; the foreign writer, publishing since
+  // before the controller started, matched no reader and the controller saw none of its samples.
   ASSERT_FALSE(watch.until([](const ipc::RtStatus& s) { return s.safe_stop_latched == 1; }, 1s))
       << log("rt");
   ASSERT_TRUE(watch.until(
       [&](const ipc::RtStatus& s) {
         running = s;
-        return s.operator_input_rejected > 0;
+        return true;
       },
       5s));
   EXPECT_EQ(running.console_instance, kConsoleInstance);
+  EXPECT_EQ(running.operator_input_rejected, 0U) << "the hil's samples reached the controller";
+  EXPECT_EQ(foreign_matched.load(), 0U) << "the hil's writer matched the controller's reader";
 
   ::kill(console, SIGKILL);
   const auto killed_at = Clock::now();
@@ -406,7 +410,7 @@ TEST_F(OperatorLeaseProcess, KillingTheConsoleStopsTheRobotWithinTheLease) {
   EXPECT_EQ(stopped.operator_input_lease_valid, 0);
   // Reported, not asserted (shared machine): from the kill to the RtStatus showing the stop
   // (includes up to one status period, 10 ms, and the DDS delivery of the status).
-  std::printf("console killed -> stop seen in RtStatus: %.0f ms (lease 100 ms); stop cycle %llu\n",
+  std::printf("console killed -> stop seen in RtStatus: %.0f ms (lease 300 ms); stop cycle %llu\n",
               1e3 * seconds(Clock::now() - killed_at),
               static_cast<unsigned long long>(stopped.stop_cycle));
   ::kill(rt, SIGTERM);
