@@ -23,6 +23,9 @@ import os
 import re
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib"))
+import cyclictest as cyclictest_histogram  # noqa: E402
+
 try:
     import matplotlib
 
@@ -96,18 +99,7 @@ class Distribution:
 
 
 def cyclictest(path):
-    bins, overflow, maximum = [], 0, math.nan
-    with open(path, encoding="utf-8") as f:
-        for line in f:
-            m = re.match(r"^(\d+)\s+(\d+)\s*$", line)
-            if m:
-                bins.append((int(m.group(1)), int(m.group(2))))
-            m = re.match(r"# Histogram Overflows:\s+(\d+)", line)
-            if m:
-                overflow = int(m.group(1))
-            m = re.match(r"# Max Latencies:\s+(\d+)", line)
-            if m:
-                maximum = float(m.group(1))
+    bins, overflow, maximum, _ = cyclictest_histogram.read_histogram(path)
     if not bins:
         fail(f"{path}: no cyclictest histogram (was cyclictest run with -h?)")
     if overflow:

@@ -39,15 +39,10 @@ done
 command -v cyclictest >/dev/null || { echo "timing_report: cyclictest missing (scripts/setup.sh installs rt-tests)" >&2; exit 2; }
 /usr/bin/python3 -c 'import matplotlib' 2>/dev/null || { echo "timing_report: python3-matplotlib missing (scripts/setup.sh installs it)" >&2; exit 2; }
 
-programs=(hil_mocks/teleassist-hil rt_core/teleassist-rt classifier_service/teleassist-classifier
-  test/bench/bench_ipc)
-missing=()
-for p in "${programs[@]}"; do [[ -x $build/$p ]] || missing+=("$(basename "$p")"); done
-if ((${#missing[@]})); then
-  echo "== building ${missing[*]} in $build" >&2
-  [[ -f $build/CMakeCache.txt ]] || cmake --preset default -B "$build" >&2
-  cmake --build "$build" -j"$(nproc)" --target "${missing[@]}" >&2
-fi
+# shellcheck source=scripts/lib/build_programs.sh
+source scripts/lib/build_programs.sh
+build_programs "$build" hil_mocks/teleassist-hil rt_core/teleassist-rt classifier_service/teleassist-classifier \
+  test/bench/bench_ipc
 
 mkdir -p "$out/samples"
 rm -f "$out"/samples/*.txt "$out"/*.png

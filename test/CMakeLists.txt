@@ -114,3 +114,11 @@ set_tests_properties(netns.remote_classifier PROPERTIES LABELS netns SKIP_RETURN
 add_test(NAME tools.console_tmux COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/console_tmux_test.sh
          ${CMAKE_CURRENT_BINARY_DIR}/programs.env)
 set_tests_properties(tools.console_tmux PROPERTIES LABELS tools SKIP_RETURN_CODE 77 TIMEOUT 240)
+# The endurance run (scripts/soak.sh, docs/timing.md "Endurance"): its checks flag bad data
+# (soak.checks), and 60 s of the three processes with every kind of fault injected once
+# (soak.60s; the hour is `scripts/soak.sh`). Three processes at 1 kHz and cyclictest: alone.
+add_test(NAME soak.checks COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/soak.py --self-test)
+set_tests_properties(soak.checks PROPERTIES LABELS soak)
+add_test(NAME soak.60s COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --seconds 60
+         --build ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/soak60)
+set_tests_properties(soak.60s PROPERTIES LABELS soak TIMEOUT 180 RUN_SERIAL TRUE)

@@ -44,6 +44,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using teleassist::hil_mocks::HilFault;
+using teleassist::hil_mocks::HilFaultKind;
 using teleassist::hil_mocks::HilNodeHost;
 
 std::atomic<bool> g_stop{false};
@@ -67,6 +68,7 @@ struct Args {
   std::string plant;        // scripted | scenario; empty = scenario when the config has one
   std::string operator_profile;
   bool until_finished = false;
+  bool loop = false;
   bool verbose = false;
   bool keep_shm = false;
   bool allow_real_can = false;
@@ -165,14 +167,22 @@ int run(const Args& a) {
   if (plant_kind == "scenario" && !config.simulation.present) {
     bad(fmt::format("--plant scenario: {} has no simulation section (docs/hil.md)", a.config));
   }
-  if (plant_kind != "scenario" && (!a.operator_profile.empty() || a.until_finished)) {
-    bad("--operator and --until-finished need the scenario plant (--plant scenario)");
+  if (plant_kind != "scenario" && (!a.operator_profile.empty() || a.until_finished || a.loop)) {
+    bad("--operator, --until-finished and --loop need the scenario plant (--plant scenario)");
+  }
+  if (a.loop && a.until_finished) bad("--loop and --until-finished exclude each other");
+  for (const auto& f : faults) {
+    if (f.kind != HilFaultKind::recover) continue;
+    // The recovery request travels in the operator's OperatorInput, which only the scenario
+    // plant publishes; it names no bus.
+    if (plant_kind != "scenario") bad("--inject recover@T: needs the scenario plant");
+    if (!f.bus.empty()) bad(fmt::format("--inject recover:{}: expected no bus", f.bus));
   }
   std::unique_ptr<teleassist::hil_mocks::Plant> plant;
+  const std::string profile_name =
+      a.operator_profile.empty() ? config.simulation.operator_model.profile : a.operator_profile;
   if (plant_kind == "scenario") {
-    plant = std::make_unique<teleassist::hil_mocks::Plant>(
-        config, a.seed,
-        a.operator_profile.empty() ? config.simulation.operator_model.profile : a.operator_profile);
+    plant = std::make_unique<teleassist::hil_mocks::Plant>(config, a.seed, profile_name);
   }
 
   teleassist::hil_mocks::HilNodeHostOptions options;
@@ -223,6 +233,9 @@ int run(const Args& a) {
   // while the simulator runs (docs/safety.md "Operator input lease"). The writer identifies as
   // teleassist-hil: a controller whose safety.console_writer is a console rejects it.
   teleassist::ipc::SeqlockMailbox<teleassist::ipc::OperatorInput> operator_mailbox;
+  // `--inject recover@T`: the operator's recovery requests so far (docs/safety.md "How a
+  // recovery request is authenticated": only an increase of this counter is a request).
+  std::atomic<std::uint64_t> recovery_requests{0};
   std::thread publisher;
   std::unique_ptr<teleassist::ipc::dds::Domain> domain;
   std::unique_ptr<teleassist::ipc::dds::Participant> participant;
@@ -241,6 +254,7 @@ int run(const Args& a) {
     publisher = std::thread([&, refresh] {
       std::uint64_t seen = 0;
       std::uint64_t published_sequence = 0;
+      std::uint64_t published_recovery = 0;
       bool any = false;
       auto last = std::chrono::steady_clock::now();
       while (!done.load(std::memory_order_acquire)) {
@@ -251,7 +265,9 @@ int run(const Args& a) {
         const auto r = operator_mailbox.read(value, seen);
         if (r == teleassist::ipc::MailboxRead::fresh || r == teleassist::ipc::MailboxRead::same) {
           const auto now = std::chrono::steady_clock::now();
-          if (!any || value.sequence != published_sequence || now - last >= refresh) {
+          value.recovery_requests = recovery_requests.load(std::memory_order_relaxed);
+          if (!any || value.sequence != published_sequence ||
+              value.recovery_requests != published_recovery || now - last >= refresh) {
             try {
               operator_writer->write(value);
             } catch (const std::exception& e) {
@@ -259,6 +275,7 @@ int run(const Args& a) {
             }
             any = true;
             published_sequence = value.sequence;
+            published_recovery = value.recovery_requests;
             last = now;
           }
         }
@@ -283,13 +300,19 @@ int run(const Args& a) {
   std::vector<bool> applied(faults.size(), false);
   std::uint64_t cycles = 0;
   std::uint64_t overruns = 0;
+  std::uint64_t loops = 0;
+  bool drives_enabled = false;
   while (!g_stop.load(std::memory_order_relaxed)) {
     const std::int64_t now = teleassist::drivers::monotonic_now_ns();
     if (end_ns >= 0 && now >= end_ns) break;
     for (std::size_t i = 0; i < faults.size(); ++i) {
       if (!applied[i] && now - start_ns >= static_cast<std::int64_t>(faults[i].at_s * 1e9)) {
         applied[i] = true;
-        teleassist::hil_mocks::apply_hil_fault(host, faults[i]);
+        if (faults[i].kind == HilFaultKind::recover) {
+          recovery_requests.fetch_add(1, std::memory_order_relaxed);
+        } else {
+          teleassist::hil_mocks::apply_hil_fault(host, faults[i]);
+        }
       }
     }
     host.step(now);
@@ -297,6 +320,24 @@ int run(const Args& a) {
     if (plant) {
       operator_mailbox.write(host.plant_outputs().operator_input);
       if (a.until_finished && plant->finished()) break;
+      // --loop: when the drives leave operation enabled (a safe stop) or are all enabled again
+      // (a recovery), the operator lets go and begins anew, as a person does; otherwise the
+      // model's push builds up against the stopped robot and throws it out of the workspace at
+      // the recovery.
+      bool enabled = true;
+      for (std::size_t d = 0; d < host.drive_count(); ++d) {
+        enabled = enabled &&
+                  host.drive(d).state() == teleassist::drivers::cia402::State::operation_enabled;
+      }
+      const bool restart = a.loop && (plant->finished() || enabled != drives_enabled);
+      drives_enabled = enabled;
+      if (restart) {
+        // The next scenario (the next seed) from where this one left the devices: a new Plant
+        // (built here, in the slack of this tick) whose clock starts at the next tick.
+        ++loops;
+        *plant = teleassist::hil_mocks::Plant(config, a.seed + loops, profile_name);
+        host.restart_plant_clock();
+      }
     }
     if (verbose && now >= next_status_ns) {
       // Once a second, in the slack of the cycle (the simulator is soft real time).
@@ -351,6 +392,9 @@ int run(const Args& a) {
                   std::string(teleassist::config::to_string(plant->scenario())).c_str(),
                   plant->finished() ? "finished" : "not finished",
                   plant->operator_profile().name.c_str(), o.phase_index + 1, plant->phase_count());
+      if (a.loop)
+        std::printf("teleassist-hil: %llu scenario restarts (--loop)\n",
+                    static_cast<unsigned long long>(loops));
     }
   }
   if (!a.keep_shm && !others) {
@@ -376,7 +420,8 @@ int main(int argc, char** argv) {
   app.add_option("--inject", a.inject,
                  "test hook: fault KIND[:BUS]@SECONDS (drive-fault, following-error, "
                  "heartbeat-loss, drive-silence, jr3-silence, jr3-reboot, jr3-frozen, bus-off, "
-                 "bus-restart, error-passive, malformed); repeatable");
+                 "bus-restart, error-passive, malformed, jr3-resume; recover: the operator "
+                 "requests a recovery, scenario plant only); repeatable");
   auto* amplitude = app.add_option("--push-amplitude", a.push_amplitude_n,
                                    "scripted plant: peak operator push on the master sensor, N "
                                    "[0, 1000]")
@@ -395,6 +440,10 @@ int main(int argc, char** argv) {
                  "scenario plant: operator profile (simulation.operator.profiles)");
   app.add_flag("--until-finished", a.until_finished,
                "scenario plant: exit when the scenario's last phase is done");
+  app.add_flag("--loop", a.loop,
+               "scenario plant, for endurance runs (scripts/soak.sh): start the scenario again "
+               "(next seed) after its last phase and whenever the drives stop or are enabled "
+               "again");
   app.add_flag("--verbose,-v", a.verbose, "status line every second even when not on a terminal");
   app.add_flag("--keep-shm", a.keep_shm, "leave the shm: segments in place at exit");
   app.add_flag("--allow-real-can", a.allow_real_can,

@@ -13,7 +13,7 @@
 namespace teleassist::hil_mocks {
 namespace {
 
-constexpr std::array<std::pair<HilFaultKind, std::string_view>, 11> kNames{{
+constexpr std::array<std::pair<HilFaultKind, std::string_view>, 13> kNames{{
     {HilFaultKind::drive_fault, "drive-fault"},
     {HilFaultKind::following_error, "following-error"},
     {HilFaultKind::heartbeat_loss, "heartbeat-loss"},
@@ -25,6 +25,8 @@ constexpr std::array<std::pair<HilFaultKind, std::string_view>, 11> kNames{{
     {HilFaultKind::bus_restart, "bus-restart"},
     {HilFaultKind::error_passive, "error-passive"},
     {HilFaultKind::malformed, "malformed"},
+    {HilFaultKind::jr3_resume, "jr3-resume"},
+    {HilFaultKind::recover, "recover"},
 }};
 
 std::string kind_list() {
@@ -105,9 +107,14 @@ std::size_t apply_hil_fault(HilNodeHost& host, const HilFault& fault) noexcept {
     case HilFaultKind::jr3_silence:
     case HilFaultKind::jr3_reboot:
     case HilFaultKind::jr3_frozen:
+    case HilFaultKind::jr3_resume:
       for (std::size_t i = 0; i < host.jr3_count(); ++i) {
         if (!on_bus(host.jr3_bus(i))) continue;
         if (fault.kind == HilFaultKind::jr3_silence) host.jr3(i).set_silent(true);
+        if (fault.kind == HilFaultKind::jr3_resume) {
+          host.jr3(i).set_silent(false);
+          host.jr3(i).set_frozen(false);
+        }
         if (fault.kind == HilFaultKind::jr3_reboot) host.jr3(i).reboot();
         if (fault.kind == HilFaultKind::jr3_frozen) host.jr3(i).set_frozen(true);
         ++n;
@@ -141,6 +148,8 @@ std::size_t apply_hil_fault(HilNodeHost& host, const HilFault& fault) noexcept {
         }
         if (ok) ++n;
       }
+      break;
+    case HilFaultKind::recover:
       break;
   }
   return n;

@@ -169,7 +169,12 @@ std::size_t HilNodeHost::find_bus(std::string_view name) const noexcept {
 void HilNodeHost::step(std::int64_t now_ns) noexcept {
   if (!started_) {
     start_ns_ = now_ns;
+    plant_start_ns_ = now_ns;
     started_ = true;
+  }
+  if (restart_plant_clock_) {
+    plant_start_ns_ = now_ns;
+    restart_plant_clock_ = false;
   }
   const double t_s = static_cast<double>(now_ns - start_ns_) * 1e-9;
   for (auto& b : buses_) b->router->receive_all(now_ns);
@@ -182,7 +187,8 @@ void HilNodeHost::step(std::int64_t now_ns) noexcept {
       plant_joints_.position[d.device][d.joint] = d.node->position();
       plant_joints_.velocity[d.device][d.joint] = d.node->velocity();
     }
-    plant_->step(t_s, plant_joints_, plant_outputs_);
+    plant_->step(static_cast<double>(now_ns - plant_start_ns_) * 1e-9, plant_joints_,
+                 plant_outputs_);
     for (auto& j : jr3_) {
       j.load =
           plant_outputs_.sensor_wrench[j.master ? rt_core::kMasterDevice : rt_core::kSlaveDevice];

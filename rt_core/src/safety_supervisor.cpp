@@ -17,8 +17,13 @@ constexpr std::string_view kCauseNames[kSafetyCauseCount] = {
 };
 
 // Causes a CiA 402 fault reset can clear; recovery with only these present resets the drives.
-constexpr SafetyCauseMask kResettable =
-    mask(SafetyCause::drive_fault) | mask(SafetyCause::drive_emcy);
+// heartbeat_loss (also a drive not operational or rebooted) is latched in Cia402Drive until a
+// fault reset (docs/cia402.md "fault_reset"): without it here, a drive whose heartbeat came back
+// (a re-plugged connector, a bus-off longer than heartbeat_timeout_s) was refused for ever. A
+// heartbeat still missing re-latches at once and the reset is refused.
+constexpr SafetyCauseMask kResettable = mask(SafetyCause::drive_fault) |
+                                        mask(SafetyCause::drive_emcy) |
+                                        mask(SafetyCause::heartbeat_loss);
 
 bool finite(const Eigen::Vector3d& v) noexcept {
   return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
@@ -234,8 +239,8 @@ void SafetySupervisor::handle_recovery(const Evaluation& e, std::uint64_t cycle)
       return;
     }
     if (e.causes != 0 && (e.causes & ~kResettable) == 0) {
-      // Only drive faults/EMCY remain: a fault reset may clear them; decide when it has had
-      // time to act.
+      // Only drive faults/EMCY/heartbeat loss remain: a fault reset may clear them; decide when it
+      // has had time to act.
       fault_reset_left_ = fault_reset_cycles_;
       publish_recovery(RecoveryResult::pending, e.causes, cycle);
       return;

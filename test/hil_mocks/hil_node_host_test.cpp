@@ -393,6 +393,25 @@ TEST(HilFault, ParsesKindBusAndTime) {
   EXPECT_EQ(f->kind, HilFaultKind::bus_off);
   EXPECT_TRUE(f->bus.empty());
   EXPECT_EQ(to_string(HilFaultKind::jr3_silence), "jr3-silence");
+  f = parse_hil_fault("jr3-resume@1.5", why);
+  ASSERT_TRUE(f) << why;
+  EXPECT_EQ(f->kind, HilFaultKind::jr3_resume);
+  f = parse_hil_fault("recover@3", why);
+  ASSERT_TRUE(f) << why;
+  EXPECT_EQ(f->kind, HilFaultKind::recover);
+}
+
+// scripts/soak.sh: a silenced (or frozen) sensor talks again after jr3-resume; `recover` is the
+// operator's request, which teleassist-hil sends, so the host itself is not touched by it.
+TEST(HilFault, Jr3ResumeEndsASilenceAndRecoverTouchesNoNode) {
+  LockStep s(mem_config());
+  s.start();
+  EXPECT_EQ(apply_hil_fault(*s.host, HilFault{HilFaultKind::jr3_silence, "", 0.0}), 2U);
+  ASSERT_GT(s.run_until([&] { return s.ctl->jr3[0]->status().stale; }, 100), 0);
+  EXPECT_EQ(apply_hil_fault(*s.host, HilFault{HilFaultKind::jr3_resume, "", 0.0}), 2U);
+  EXPECT_GT(s.run_until([&] { return s.ctl->jr3[0]->wrench_valid(); }, 10), 0);
+  EXPECT_GT(s.run_until([&] { return s.ctl->jr3[1]->wrench_valid(); }, 10), 0);
+  EXPECT_EQ(apply_hil_fault(*s.host, HilFault{HilFaultKind::recover, "", 0.0}), 0U);
 }
 
 TEST(HilFault, RejectsMalformedSpecificationsNamingTheProblem) {
@@ -485,6 +504,25 @@ TEST(HilNodeHostPlant, TheTickWithThePlantAllocatesNothing) {
   }
   EXPECT_EQ(allocations, 0U);
   EXPECT_GE(s.host->plant_outputs().phase_index, 0);  // into the first phase (after 1 s)
+}
+
+// teleassist-hil --loop: a new Plant moved into the host's and its clock restarted begins with
+// the start delay again (phase -1), then the first phase.
+TEST(HilNodeHostPlant, ARestartedPlantClockBeginsTheScenarioAgain) {
+  const auto c = mem_config();
+  Plant plant(c, 4);
+  HilNodeHostOptions o;
+  o.plant = &plant;
+  LockStep s(c, o);
+  s.start();
+  for (int i = 0; i < 1500; ++i) s.cycle();
+  ASSERT_GE(s.host->plant_outputs().phase_index, 0);
+  plant = Plant(c, 5);
+  s.host->restart_plant_clock();
+  s.cycle();
+  EXPECT_EQ(s.host->plant_outputs().phase_index, -1);
+  for (int i = 0; i < 1500; ++i) s.cycle();
+  EXPECT_GE(s.host->plant_outputs().phase_index, 0);
 }
 
 TEST(HilNodeHostPlant, WithoutAPlantTheOutputsStayDefault) {

@@ -227,9 +227,17 @@ TEST_F(HilProcess, BadArgumentsExitTwoNamingTheProblem) {
        "operator profile 'sleepy' is not in simulation.operator.profiles (nominal, firm, "
        "gentle)"},
       {"--config " + config_.string() + " --plant scripted --operator firm",
-       "--operator and --until-finished need the scenario plant"},
+       "--operator, --until-finished and --loop need the scenario plant"},
       {"--config " + config_.string() + " --push-amplitude 0 --until-finished",
-       "--operator and --until-finished need the scenario plant"},
+       "--operator, --until-finished and --loop need the scenario plant"},
+      {"--config " + config_.string() + " --plant scripted --loop",
+       "--operator, --until-finished and --loop need the scenario plant"},
+      {"--config " + config_.string() + " --loop --until-finished",
+       "--loop and --until-finished exclude each other"},
+      {"--config " + config_.string() + " --plant scripted --inject recover@1",
+       "--inject recover@T: needs the scenario plant"},
+      {"--config " + config_.string() + " --inject recover:master@1",
+       "--inject recover:master: expected no bus"},
   };
   for (const auto& c : cases) {
     const Result r = run(hil + " " + c.args);

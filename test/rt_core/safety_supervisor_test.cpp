@@ -163,11 +163,13 @@ TEST_P(SafetyTrigger, LatchesRampsQuickStopsAndRecoversOnlyWhenClear) {
   run(s, bad, 100);
   EXPECT_EQ(s.outputs().state, SafetyState::stopped);
 
-  // Recovery refused while the cause is present (drive faults/EMCY: after the fault reset).
+  // Recovery refused while the cause is present (drive faults/EMCY/heartbeat loss: after the
+  // fault reset).
   s.request_recovery();
   s.update(bad);
   ++bad.cycle;
-  if (t.cause == SafetyCause::drive_fault || t.cause == SafetyCause::drive_emcy) {
+  if (t.cause == SafetyCause::drive_fault || t.cause == SafetyCause::drive_emcy ||
+      t.cause == SafetyCause::heartbeat_loss) {
     EXPECT_EQ(s.outputs().recovery.result, RecoveryResult::pending);
     EXPECT_EQ(s.outputs().drive_command, DriveCommand::fault_reset);
     run(s, bad, 60);
@@ -373,23 +375,40 @@ TEST(SafetySupervisor, RecoveryRequestsOutsideStoppedAreAnswered) {
   EXPECT_EQ(s.last_recovery().result, RecoveryResult::still_ramping);
 }
 
-TEST(SafetySupervisor, DriveFaultClearedByTheFaultResetIsAccepted) {
-  SafetySupervisor s(parameters(), kPeriod);
-  SafetyInputs in = nominal();
-  in.drives[4].fault = true;
-  in.drives[4].emcy_active = true;
-  run(s, in, 300);
-  ASSERT_EQ(s.state(), SafetyState::stopped);
-  s.request_recovery();
-  run(s, in, 5);
-  EXPECT_EQ(s.outputs().recovery.result, RecoveryResult::pending);
-  EXPECT_EQ(s.outputs().drive_command, DriveCommand::fault_reset);
-  // The drive answers the fault reset.
-  in.drives[4].fault = false;
-  in.drives[4].emcy_active = false;
-  s.update(in);
-  EXPECT_EQ(s.state(), SafetyState::running);
-  EXPECT_EQ(s.outputs().recovery.result, RecoveryResult::accepted);
+// A drive fault (with its EMCY) and a lost heartbeat are cleared by the fault reset that a
+// recovery with only them present sends. A drive whose heartbeat was lost (a pulled connector, a
+// bus-off longer than heartbeat_timeout_s) keeps `heartbeat_lost` latched in its driver until a
+// fault reset clears it (docs/cia402.md); before, its recovery was refused for ever once the
+// heartbeat was back (found by scripts/soak.sh).
+TEST(SafetySupervisor, AFaultResetRecoversDriveFaultsAndHeartbeatLoss) {
+  struct Case {
+    const char* name;
+    void (*set)(DriveSafetyInputs&, bool);
+  };
+  const Case cases[] = {
+      {"drive fault",
+       [](DriveSafetyInputs& d, bool on) {
+         d.fault = on;
+         d.emcy_active = on;
+       }},
+      {"heartbeat loss", [](DriveSafetyInputs& d, bool on) { d.heartbeat_lost = on; }},
+  };
+  for (const auto& c : cases) {
+    SafetySupervisor s(parameters(), kPeriod);
+    SafetyInputs in = nominal();
+    c.set(in.drives[4], true);
+    run(s, in, 300);
+    ASSERT_EQ(s.state(), SafetyState::stopped) << c.name;
+    s.request_recovery();
+    run(s, in, 5);
+    EXPECT_EQ(s.outputs().recovery.result, RecoveryResult::pending) << c.name;
+    EXPECT_EQ(s.outputs().drive_command, DriveCommand::fault_reset) << c.name;
+    // The drive (its driver) answers the fault reset.
+    c.set(in.drives[4], false);
+    s.update(in);
+    EXPECT_EQ(s.state(), SafetyState::running) << c.name;
+    EXPECT_EQ(s.outputs().recovery.result, RecoveryResult::accepted) << c.name;
+  }
 }
 
 TEST(SafetySupervisor, PendingFaultResetIsRefusedWhenAnotherCauseAppears) {

@@ -23,6 +23,9 @@ enum class HilFaultKind : std::uint8_t {
   bus_restart,      // the bus is error-active again
   error_passive,    // an error-passive error frame to every endpoint
   malformed,        // each drive sends a TPDO1 of 3 bytes, each JR3 a FORCES of 5 bytes
+  jr3_resume,       // SimulatedJr3::set_silent(false), set_frozen(false): the sensor is back
+  recover,          // the simulated operator requests a recovery (OperatorInput
+                    // recovery_requests + 1); not a node fault: teleassist-hil applies it
 };
 
 struct HilFault {
@@ -37,7 +40,7 @@ struct HilFault {
 [[nodiscard]] std::string_view to_string(HilFaultKind kind) noexcept;
 
 // Applies the fault to every matching node or bus of `host`; returns how many it touched
-// (0 when BUS names no bus). RT-safe.
+// (0 when BUS names no bus, and for `recover`, which is the operator's, not the host's). RT-safe.
 std::size_t apply_hil_fault(HilNodeHost& host, const HilFault& fault) noexcept;
 
 }  // namespace teleassist::hil_mocks

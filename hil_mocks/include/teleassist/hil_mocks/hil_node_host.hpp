@@ -100,6 +100,9 @@ class HilNodeHost {
   // RT-safe. One tick at `now_ns` (the clock's time): per bus receive, plant, transmit; the
   // candump listeners are drained last so the tick's own frames are in the log.
   void step(std::int64_t now_ns) noexcept;
+  // RT-safe. The plant's time starts again at 0 in the next step() (teleassist-hil --loop: a
+  // new Plant object moved into the one options.plant points at starts from the measured joints).
+  void restart_plant_clock() noexcept { restart_plant_clock_ = true; }
 
   [[nodiscard]] std::size_t bus_count() const noexcept { return buses_.size(); }
   [[nodiscard]] const std::string& bus_name(std::size_t bus) const { return buses_[bus]->name; }
@@ -170,7 +173,9 @@ class HilNodeHost {
   std::array<double, 3> gravity_{};
   double phase_rad_ = 0.0;
   std::int64_t start_ns_ = 0;
+  std::int64_t plant_start_ns_ = 0;
   bool started_ = false;
+  bool restart_plant_clock_ = false;
 };
 
 }  // namespace teleassist::hil_mocks
