@@ -253,10 +253,11 @@ def write_config(root, out, tag, domain):
         ("models: models/", f"models: {root}/config/models/"),
         ("name: /teleassist-events", f"name: /{tag}-events"),
         ("domain_id: 0", f"domain_id: {domain}"),
-        # A shared non-RT machine: a scheduling hiccup of teleassist-hil (an ordinary process)
-        # must not read as a dead sensor or drive, nor a preempted RT thread as an overrun stop.
-        # The injected silences last 1.5 s and are still caught (0.5 s).
-        ("stale_sensor_cycles: 10", "stale_sensor_cycles: 500"),
+        # A shared non-RT machine: a scheduling hiccup of teleassist-hil must not read as a dead
+        # sensor or drive, nor a preempted RT thread as an overrun stop. Not longer for the
+        # sensor: while it is silent the admittance integrates the last force, and 0.5 s of that
+        # took the master out of the workspace (a stop no recovery clears) in the first hour run.
+        ("stale_sensor_cycles: 10", "stale_sensor_cycles: 50"),
         ("stale_drive_cycles: 10", "stale_drive_cycles: 500"),
         ("max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"),
         ("timeout_s: 0.5", "timeout_s: 1.0"),
