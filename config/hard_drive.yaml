@@ -546,3 +546,4 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
       visual_time_constant_s: [0.15, 0.5]   # visually guided corrections
       max_force_n: [40.0, 80.0]
       weight_feedforward: [0.8, 1.2]
+      intrinsic_share: [0.45, 0.99]         # muscle impedance acting without the reflex delay

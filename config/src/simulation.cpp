@@ -52,6 +52,7 @@ OperatorRanges default_population_ranges() noexcept {
       {0.15, 0.5},     // visual_time_constant_s: visual feedback loop
       {40.0, 80.0},    // max_force_n
       {0.8, 1.2},      // weight_feedforward
+      {0.45, 0.99},    // intrinsic_share: the reflex share of the impedance is 1–55 %
   }};
 }
 

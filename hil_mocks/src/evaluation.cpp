@@ -409,6 +409,11 @@ TrialSafety trial_safety(const std::vector<ipc::RecordingRow>& rows, bool finish
   for (const auto& r : rows) {
     t.max_environment_force_n = std::max(t.max_environment_force_n, norm(r.environment_force_n));
     t.max_slave_speed_m_per_s = std::max(t.max_slave_speed_m_per_s, norm(r.slave_velocity_m_per_s));
+    t.max_commanded_speed_m_per_s =
+        std::max({t.max_commanded_speed_m_per_s, norm(r.master_command_velocity_m_per_s),
+                  norm(r.slave_command_velocity_m_per_s)});
+    t.min_network_energy_j = std::min(t.min_network_energy_j, r.network_energy_j);
+    t.min_master_port_energy_j = std::min(t.min_master_port_energy_j, r.master_port_energy_j);
     if (r.safe_stop && !stopped) {
       if (t.safe_stops == 0) t.causes = rt_core::describe_causes(r.safety_causes);
       ++t.safe_stops;

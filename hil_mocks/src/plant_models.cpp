@@ -140,7 +140,14 @@ Eigen::Vector3d OperatorModel::step(const Eigen::Vector3d& reference,
   const Eigen::Vector3d& delayed_position = position_line_[head_];
   const Eigen::Vector3d& delayed_velocity = velocity_line_[head_];
 
+  // The reflex (and voluntary) share of the impedance acts on the hand as it was τ ago, the
+  // intrinsic (muscle) share on the hand as it is (docs/simulation.md).
   error_ = reference - delayed_position;
+  const Eigen::Vector3d current_error = reference - master_position;
+  const double intrinsic = profile_.intrinsic_share;
+  const Eigen::Vector3d spring_error = (1.0 - intrinsic) * error_ + intrinsic * current_error;
+  const Eigen::Vector3d damper_error =
+      reference_velocity - ((1.0 - intrinsic) * delayed_velocity + intrinsic * master_velocity);
   const double factor =
       std::min(1.0 + profile_.stiffening_per_m * error_.norm(), profile_.max_stiffness_factor);
   stiffness_ = profile_.stiffness_n_per_m * factor;
@@ -156,9 +163,8 @@ Eigen::Vector3d OperatorModel::step(const Eigen::Vector3d& reference,
     const double p = persistence_.norm();
     if (p > limit) persistence_ *= limit / p;
   }
-  Eigen::Vector3d force = stiffness_ * error_ +
-                          profile_.damping_ns_per_m * (reference_velocity - delayed_velocity) +
-                          persistence_;
+  Eigen::Vector3d force =
+      stiffness_ * spring_error + profile_.damping_ns_per_m * damper_error + persistence_;
   for (int k = 0; k < 3; ++k) {
     drift_[k] = drift_a_ * drift_[k] + drift_b_ * normal_(rng_);
     noise_[k] = tremor_[static_cast<std::size_t>(k)].step() + drift_[k] +

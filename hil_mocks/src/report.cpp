@@ -335,6 +335,9 @@ Json jsafety(const std::vector<GroupSafety>& groups) {
                                    {"finished", {t.finished}},
                                    {"max_environment_force_n", {t.max_environment_force_n}},
                                    {"max_slave_speed_m_per_s", {t.max_slave_speed_m_per_s}},
+                                   {"max_commanded_speed_m_per_s", {t.max_commanded_speed_m_per_s}},
+                                   {"min_network_energy_j", {t.min_network_energy_j}},
+                                   {"min_master_port_energy_j", {t.min_master_port_energy_j}},
                                    {"safe_stops", {static_cast<std::size_t>(t.safe_stops)}},
                                    {"causes", {t.causes}}}});
     }
@@ -349,16 +352,19 @@ Json jsafety(const std::vector<GroupSafety>& groups) {
 std::string safety_markdown(const std::vector<GroupSafety>& groups) {
   if (groups.empty()) return {};
   std::string md =
-      "\n## Safety per trial\n\nThe largest contact force and slave speed of each trial and the "
-      "safe stops it reached (the supervisor's limits are the last line of defence: normal "
-      "operation never reaches them).\n\n| Group | trial | finished | max \\|f_e\\| [N] | max "
-      "\\|v_s\\| [m/s] | safe stops | causes | operator |\n|---|---|---|---|---|---|---|---|\n";
+      "\n## Safety per trial\n\nThe largest contact force, measured slave speed and commanded "
+      "speed of each trial, the passivity observer's minimum energy (network; ≥ 0 is passive) "
+      "and the safe stops it reached (the supervisor's limits are the last line of defence: "
+      "normal operation never reaches them).\n\n| Group | trial | finished | max \\|f_e\\| [N] | "
+      "max \\|v_s\\| [m/s] | max \\|v_cmd\\| [m/s] | min E_obs [J] | safe stops | causes | "
+      "operator |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const GroupSafety& g : groups) {
     for (std::size_t i = 0; i < g.trials.size(); ++i) {
       const TrialSafety& t = g.trials[i];
-      md += fmt::format("| {} | {} | {} | {:.1f} | {:.3f} | {} | {} | {} |\n", g.group, i,
-                        t.finished ? "yes" : "no", t.max_environment_force_n,
-                        t.max_slave_speed_m_per_s, t.safe_stops, t.causes.empty() ? "—" : t.causes,
+      md += fmt::format("| {} | {} | {} | {:.1f} | {:.3f} | {:.3f} | {:.3f} | {} | {} | {} |\n",
+                        g.group, i, t.finished ? "yes" : "no", t.max_environment_force_n,
+                        t.max_slave_speed_m_per_s, t.max_commanded_speed_m_per_s,
+                        t.min_network_energy_j, t.safe_stops, t.causes.empty() ? "—" : t.causes,
                         t.operator_header);
     }
   }

@@ -46,6 +46,11 @@ std::vector<std::string> make_columns() {
   c.emplace_back("symbols");
   c.emplace_back("safe_stop");
   c.emplace_back("safety_causes");
+  // Optional trailing columns (kOptionalRecordingColumns).
+  add_vec3(c, "v_m_cmd", "m_per_s");
+  add_vec3(c, "v_s_cmd", "m_per_s");
+  c.emplace_back("e_master_port_j");
+  c.emplace_back("e_network_j");
   return c;
 }
 
@@ -241,7 +246,11 @@ void RecordingWriter::write(const RecordingRow& r) {
   }
   l.push_back(',');
   uns(r.safe_stop ? 1 : 0);
-  append_unsigned(l, r.safety_causes);
+  uns(r.safety_causes);
+  vec(r.master_command_velocity_m_per_s);
+  vec(r.slave_command_velocity_m_per_s);
+  num(r.master_port_energy_j);
+  append_number(l, r.network_energy_j);
   l.push_back('\n');
   out_ << l;
   ++rows_;
@@ -269,10 +278,16 @@ std::vector<RecordingRow> read_recording(std::istream& in, const std::string& so
     throw config::ConfigError(source, "", "the header row", "the end of the file",
                               config::SourceLocation{2, 1});
   }
+  // Older recordings stop before the optional trailing columns; every row then has as many
+  // fields as its header.
+  std::size_t expected_fields = columns.size();
   {
     const auto header = split(line);
-    for (std::size_t i = 0; i < std::max(header.size(), columns.size()); ++i) {
-      const std::string want = i < columns.size() ? columns[i] : std::string("no more columns");
+    if (header.size() == columns.size() - kOptionalRecordingColumns) {
+      expected_fields = header.size();
+    }
+    for (std::size_t i = 0; i < std::max(header.size(), expected_fields); ++i) {
+      const std::string want = i < expected_fields ? columns[i] : std::string("no more columns");
       const std::string got = i < header.size() ? std::string(header[i].text) : "no column";
       if (want != got) {
         throw config::ConfigError(
@@ -286,8 +301,8 @@ std::vector<RecordingRow> read_recording(std::istream& in, const std::string& so
   while (next()) {
     if (line.empty()) continue;
     auto fields = split(line);
-    if (fields.size() != columns.size()) {
-      throw config::ConfigError(source, "", std::to_string(columns.size()) + " fields",
+    if (fields.size() != expected_fields) {
+      throw config::ConfigError(source, "", std::to_string(expected_fields) + " fields",
                                 std::to_string(fields.size()), config::SourceLocation{line_no, 1});
     }
     const RowParser p(source, line_no, std::move(fields));
@@ -315,6 +330,14 @@ std::vector<RecordingRow> read_recording(std::istream& in, const std::string& so
     r.symbol_count = p.symbols(i++, r.symbols);
     r.safe_stop = p.flag(i++);
     r.safety_causes = static_cast<std::uint32_t>(p.unsigned_value(i++, UINT32_MAX));
+    if (expected_fields == columns.size()) {
+      r.master_command_velocity_m_per_s = p.vec3(i);
+      i += 3;
+      r.slave_command_velocity_m_per_s = p.vec3(i);
+      i += 3;
+      r.master_port_energy_j = p.number(i++);
+      r.network_energy_j = p.number(i++);
+    }
     rows.push_back(r);
   }
   return rows;

@@ -81,6 +81,23 @@ bool TranslationalAdmittance::limit_speed(const Eigen::Vector3d& position_before
   return true;
 }
 
+bool TranslationalAdmittance::limit_approach(const Eigen::Vector3d& position_before,
+                                             const Eigen::Vector3d& velocity_before,
+                                             const Eigen::Vector3d& scale,
+                                             const Eigen::Vector3d& direction,
+                                             double max_approach_speed) noexcept {
+  const double approach = scale.cwiseProduct(velocity_).dot(direction);
+  if (!(approach > max_approach_speed)) return false;
+  // ẋ ← ẋ − k n with (s ⊙ (ẋ − k n))·n = max: k = excess / Σ sᵢ nᵢ² (s > 0, |n| = 1). For s = 1
+  // this removes kinetic energy only: |ẋ − k n|² = |ẋ|² − k (2 ẋ·n − k), 0 < k ≤ ẋ·n.
+  const double gain = scale.cwiseProduct(direction).dot(direction);
+  if (!(gain > 0.0)) return false;
+  velocity_ -= ((approach - max_approach_speed) / gain) * direction;
+  position_ = position_before + 0.5 * period_s_ * (velocity_before + velocity_);
+  acceleration_ = (velocity_ - velocity_before) / period_s_;
+  return true;
+}
+
 // ---------------------------------------------------------------------------------------------
 
 RotationalAdmittance::RotationalAdmittance(const config::RotationalAdmittanceParameters& p,
@@ -129,6 +146,28 @@ Eigen::Vector3d RotationalAdmittance::orientation_error() const noexcept {
   const double s = error.vec().norm();
   if (s == 0.0) return Eigen::Vector3d::Zero();
   return (2.0 * std::atan2(s, error.w()) / s) * error.vec();
+}
+
+void PassivityObserver::step(const Eigen::Vector3d& human_force_n,
+                             const Eigen::Vector3d& master_velocity_m_per_s,
+                             const Eigen::Vector3d& environment_force_n,
+                             const Eigen::Vector3d& slave_velocity_m_per_s) noexcept {
+  const double into_master = human_force_n.dot(master_velocity_m_per_s);
+  const double out_of_slave = environment_force_n.dot(slave_velocity_m_per_s);
+  // A non-finite sample (a sensor fault the supervisor stops on) must not poison the sums.
+  if (std::isfinite(into_master)) master_port_energy_j_ += period_s_ * into_master;
+  if (std::isfinite(out_of_slave)) slave_port_energy_j_ += period_s_ * out_of_slave;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+double CommandShaping::max_approach_speed(double contact_force_n) const noexcept {
+  if (!(contact_force_n > contact_soft_force_n)) return max_speed_m_per_s;
+  if (!(contact_force_n < contact_firm_force_n)) return 0.0;
+  // Linear from the speed limit at the soft force to 0 at the firm one.
+  const double share =
+      (contact_firm_force_n - contact_force_n) / (contact_firm_force_n - contact_soft_force_n);
+  return share * max_speed_m_per_s;  // (an unbounded speed stays unbounded up to the firm force)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -191,6 +230,21 @@ bool BilateralAdmittance::step(const Eigen::Vector3d& human_force_n,
   (void)nominal_.limit_speed(nominal_position_before, nominal_velocity_before,
                              Eigen::Vector3d::Ones(), nominal_velocity_before.norm(),
                              shaping_.max_speed_m_per_s, shaping_.max_speed_rate_m_per_s2);
+  // Contact shaping (docs/control.md): pressed harder than the soft contact force, the speed
+  // commanded into the contact falls to zero at the firm one — on master, slave and nominal
+  // alike, so the operator feels the contact stop the master rather than the slave alone.
+  const double contact_force = environment_force_n.norm();
+  if (contact_force > shaping_.contact_soft_force_n) {
+    const Eigen::Vector3d into = environment_force_n / contact_force;
+    const double allowed = shaping_.max_approach_speed(contact_force);
+    const bool master_held = master_.limit_approach(master_position_before, master_velocity_before,
+                                                    Eigen::Vector3d::Ones(), into, allowed);
+    const bool slave_held = slave_.limit_approach(slave_before, slave_velocity_before,
+                                                  terms.slave_velocity_scale, into, allowed);
+    (void)nominal_.limit_approach(nominal_position_before, nominal_velocity_before,
+                                  Eigen::Vector3d::Ones(), into, allowed);
+    if ((master_held || slave_held) && !(master_shaped || slave_shaped)) ++shaped_cycles_;
+  }
   // ∫ ẋ_sa dt over the period, exact for the scale held over the period.
   const Eigen::Vector3d scale_minus_one = terms.slave_velocity_scale - Eigen::Vector3d::Ones();
   slave_offset_ += scale_minus_one.cwiseProduct(slave_.position() - slave_before);

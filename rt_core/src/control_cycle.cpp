@@ -14,9 +14,19 @@ namespace {
 // reach of the task peaks near 0.5 m/s²).
 constexpr double kRecommendedSpeedShare = 0.6;
 constexpr double kRecommendedSpeedRate_m_per_s2 = 3.0;
+// Contact: above 40 % of safety.max_environment_force_n the speed commanded into the contact
+// falls, at 70 % it is zero (80 N and 140 N with the shipped 200 N; an operator's steady push is
+// at most 80 N, a 500 Ns/m wall hit at 0.36 m/s gives 180 N).
+constexpr double kContactSoftForceShare = 0.4;
+constexpr double kContactFirmForceShare = 0.7;
 
 CommandShaping recommended_shaping(const config::SafetyParameters& safety) noexcept {
-  return {kRecommendedSpeedShare * safety.max_velocity_m_per_s, kRecommendedSpeedRate_m_per_s2};
+  CommandShaping s;
+  s.max_speed_m_per_s = kRecommendedSpeedShare * safety.max_velocity_m_per_s;
+  s.max_speed_rate_m_per_s2 = kRecommendedSpeedRate_m_per_s2;
+  s.contact_soft_force_n = kContactSoftForceShare * safety.max_environment_force_n;
+  s.contact_firm_force_n = kContactFirmForceShare * safety.max_environment_force_n;
+  return s;
 }
 
 using classifier::Task;
@@ -136,6 +146,7 @@ ControlCycle::ControlCycle(const config::Configuration& c, const FeatureThreshol
                       c.scenario.sample_period_s())},
       admittance_(c.control.admittance, c.scenario.sample_period_s(),
                   recommended_shaping(c.safety)),
+      passivity_(c.scenario.sample_period_s()),
       blender_(c.control.assistance, c.control.admittance, c.scenario.sample_period_s()),
       agreement_(c.agreement, c.scenario.sample_period_s()),
       correction_(c.agreement, c.scenario.sample_period_s()),
@@ -487,6 +498,10 @@ void ControlCycle::step(const CycleInputs& in, CycleOutputs& out) noexcept {
     for (Device& dev : devices_) (void)dev.rotation.step(torque_);
   }
 
+  // Passivity observer (Hannaford & Ryu 2002) on what was measured this cycle.
+  passivity_.step(human_force_, devices_[kMasterDevice].velocity, environment_force_,
+                  devices_[kSlaveDevice].velocity);
+
   // 6. Safety supervisor over everything measured and commanded.
   fill_safety_inputs(in);
   const SafetyOutputs& safety = supervisor_.update(safety_in_);
@@ -566,6 +581,10 @@ void ControlCycle::write_outputs(const CycleInputs& in, CycleOutputs& out) noexc
   t.master_velocity_m_per_s = to_array(devices_[kMasterDevice].velocity);
   t.slave_position_m = to_array(devices_[kSlaveDevice].position);
   t.slave_velocity_m_per_s = to_array(devices_[kSlaveDevice].velocity);
+  t.master_command_velocity_m_per_s = to_array(devices_[kMasterDevice].desired_velocity);
+  t.slave_command_velocity_m_per_s = to_array(devices_[kSlaveDevice].desired_velocity);
+  t.master_port_energy_j = passivity_.master_port_energy_j();
+  t.network_energy_j = passivity_.network_energy_j();
   t.interactive_force_n = out.interactive_force_n;
   t.interactive_acceleration_m_per_s2 = out.interactive_acceleration_m_per_s2;
   t.grasp = grasp_;

@@ -416,8 +416,13 @@ namespace {
 // safe_stop counted, the causes of the first stop named.
 TEST(TrialSafety, TakesTheMaximaCountsTheStopsAndNamesTheFirstCauses) {
   std::vector<ipc::RecordingRow> rows(6);
-  rows[1].environment_force_n = {3.0, 4.0, 0.0};     // |f_e| = 5
-  rows[2].slave_velocity_m_per_s = {0.0, 0.6, 0.8};  // |ẋ_s| = 1
+  rows[1].environment_force_n = {3.0, 4.0, 0.0};              // |f_e| = 5
+  rows[2].slave_velocity_m_per_s = {0.0, 0.6, 0.8};           // |ẋ_s| = 1
+  rows[2].slave_command_velocity_m_per_s = {0.0, 0.3, 0.4};   // 0.5 commanded
+  rows[1].master_command_velocity_m_per_s = {0.0, 0.0, 0.7};  // 0.7 commanded: the max
+  rows[1].network_energy_j = 2.0;
+  rows[2].network_energy_j = -0.25;  // the minimum
+  rows[2].master_port_energy_j = -1.5;
   rows[3].safe_stop = true;
   rows[3].safety_causes = (1U << 2) | (1U << 3);  // environment_force | velocity
   rows[4].safe_stop = true;                       // the same stop
@@ -428,6 +433,9 @@ TEST(TrialSafety, TakesTheMaximaCountsTheStopsAndNamesTheFirstCauses) {
   const TrialSafety t = trial_safety(rows, false, "operator x");
   EXPECT_DOUBLE_EQ(t.max_environment_force_n, 5.0);
   EXPECT_DOUBLE_EQ(t.max_slave_speed_m_per_s, 1.0);
+  EXPECT_DOUBLE_EQ(t.max_commanded_speed_m_per_s, 0.7);
+  EXPECT_DOUBLE_EQ(t.min_network_energy_j, -0.25);
+  EXPECT_DOUBLE_EQ(t.min_master_port_energy_j, -1.5);
   EXPECT_EQ(t.safe_stops, 1U);
   EXPECT_EQ(t.causes, "environment_force|velocity");
   EXPECT_EQ(t.operator_header, "operator x");

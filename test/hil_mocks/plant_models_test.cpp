@@ -321,6 +321,26 @@ TEST(OperatorModel, TheReactionDelayShiftsTheResponse) {
   EXPECT_EQ(first, 80);
 }
 
+TEST(OperatorModel, TheIntrinsicShareActsWithoutTheReflexDelay) {
+  // Muscle impedance acts on the hand at once, the reflex share only after τ (docs/simulation.md).
+  auto p = quiet_profile();
+  p.reaction_delay_s = 0.08;
+  p.intrinsic_share = 0.6;
+  OperatorModel op(p, kPeriod, 8);
+  op.reset(Vector3d::Zero(), Vector3d::Zero());
+  // The master jumps 1 cm away from a still reference at sample 0.
+  const auto step = [&] {
+    return op.step(Vector3d::Zero(), Vector3d::Zero(), Vector3d(0.01, 0, 0), Vector3d::Zero(),
+                   Vector3d::Zero());
+  };
+  // At once: the intrinsic share of the spring (the stiffening is neural: delayed too).
+  EXPECT_NEAR(step().x(), -0.6 * p.stiffness_n_per_m * 0.01, 1e-9);
+  for (int i = 1; i < 80; ++i) EXPECT_NEAR(step().x(), -0.6 * p.stiffness_n_per_m * 0.01, 1e-9);
+  // After τ: the whole (stiffened) spring.
+  const Vector3d late = step();
+  EXPECT_NEAR(late.x(), -p.stiffness_n_per_m * (1.0 + p.stiffening_per_m * 0.01) * 0.01, 1e-9);
+}
+
 TEST(OperatorModel, PersistencePushesHarderWhileTheErrorStaysAndIsBounded) {
   auto p = quiet_profile();
   p.reaction_delay_s = 0.0;

@@ -40,6 +40,10 @@ RecordingRow sample_row() {
   r.symbols = {17, 200, 0, 0};
   r.safe_stop = false;
   r.safety_causes = 0;
+  r.master_command_velocity_m_per_s = {0.0, 0.01, -0.03};
+  r.slave_command_velocity_m_per_s = {0.0, 0.015, -0.045};
+  r.master_port_energy_j = 3.25;
+  r.network_energy_j = -0.125;
   return r;
 }
 
@@ -97,6 +101,44 @@ TEST(Recording, RoundTripIsBitExact) {
   EXPECT_EQ(rows[0], sample_row());
   EXPECT_EQ(rows[1], second);
   EXPECT_EQ(text.substr(0, text.find('\n')), "# teleassist-recording/1");
+}
+
+// Cuts the last `n` comma-separated fields off every line after the format line.
+std::string without_trailing_fields(const std::string& text, std::size_t n) {
+  std::istringstream in(text);
+  std::string out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.starts_with("#")) {
+      for (std::size_t k = 0; k < n; ++k) line.erase(line.rfind(','));
+    }
+    out += line + '\n';
+  }
+  return out;
+}
+
+TEST(Recording, AnOlderRecordingWithoutTheOptionalColumnsStillReads) {
+  // Before the commanded velocities and the passivity observer were recorded.
+  const std::string old = without_trailing_fields(write_rows({sample_row()}), 8);
+  std::istringstream in(old);
+  const auto rows = read_recording(in, "old.csv");
+  ASSERT_EQ(rows.size(), 1U);
+  RecordingRow expected = sample_row();
+  expected.master_command_velocity_m_per_s = {};
+  expected.slave_command_velocity_m_per_s = {};
+  expected.master_port_energy_j = 0.0;
+  expected.network_energy_j = 0.0;
+  EXPECT_EQ(rows[0], expected);
+  // Only a part of the optional columns is a wrong header, naming the first missing column.
+  const std::string e = error_of(without_trailing_fields(write_rows({sample_row()}), 3));
+  EXPECT_NE(e.find("'v_s_cmd_z_m_per_s', got 'no column'"), std::string::npos) << e;
+  // An old header with a new row: the row has the wrong field count.
+  std::string mixed = without_trailing_fields(write_rows({}), 8) +
+                      write_rows({sample_row()}).substr(write_rows({}).size());
+  EXPECT_NE(error_of(mixed).find(
+                "expected " +
+                std::to_string(recording_columns().size() - kOptionalRecordingColumns) + " fields"),
+            std::string::npos);
 }
 
 TEST(Recording, TaskNames) {

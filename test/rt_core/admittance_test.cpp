@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <complex>
+#include <numbers>
 
 #include "alloc_counter.hpp"
 
@@ -312,6 +313,95 @@ TEST(AdmittanceBilateral, ShapingBoundsTheCommandedSpeedAndItsGrowthButNotBrakin
   // Braking: a hard pull stops the slave faster than max_rate would let it speed up.
   ASSERT_TRUE(b.step(-push, Eigen::Vector3d::Zero(), t));
   EXPECT_LT(b.master().velocity().norm(), 0.6 - 3.0 * kH);
+}
+
+TEST(AdmittanceBilateral, ContactShapingStopsTheApproachBeforeTheHardForceLimit) {
+  // f_e is the force the slave exerts on the environment (+x: a wall ahead). Soft limit 80 N,
+  // firm 140 N: between them the speed commanded into the contact falls linearly to zero.
+  CommandShaping shaping{0.6, 3.0};
+  shaping.contact_soft_force_n = 80.0;
+  shaping.contact_firm_force_n = 140.0;
+  BilateralAdmittance b(config::AdmittanceParameters{}, kH, shaping);
+  b.reset(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  AssistanceTerms t;
+  t.slave_velocity_scale.setConstant(1.5);  // CA: the slave's command is what must stop
+  const Eigen::Vector3d push(60.0, 20.0, 0.0);
+  for (int k = 0; k < 400; ++k) ASSERT_TRUE(b.step(push, Eigen::Vector3d::Zero(), t));
+  const double free_speed_x = b.slave_command_velocity().x();
+  ASSERT_GT(free_speed_x, 0.3);
+  // A light contact (below the soft limit) is not touched.
+  const Eigen::Vector3d light(50.0, 0.0, 0.0);
+  ASSERT_TRUE(b.step(push, light, t));
+  EXPECT_GT(b.slave_command_velocity().x(), 0.9 * free_speed_x);
+  // Half way between soft and firm: at most half the speed limit into the contact, the master
+  // alike (the operator feels the contact), the sideways motion untouched.
+  const Eigen::Vector3d half(110.0, 0.0, 0.0);
+  const double side_before = b.slave_command_velocity().y();
+  ASSERT_TRUE(b.step(push + half, half, t));
+  EXPECT_LE(b.slave_command_velocity().x(), 0.3 + 1e-12);
+  EXPECT_LE(b.master().velocity().x(), 0.3 + 1e-12);
+  EXPECT_LE(b.nominal().velocity().x(), 0.3 + 1e-12);
+  EXPECT_GT(b.slave_command_velocity().y(), 0.9 * side_before);
+  // At the firm limit nothing more is commanded into the contact, whatever the push.
+  const Eigen::Vector3d firm(150.0, 0.0, 0.0);
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector3d x0 = b.slave_command_position();
+    const double v0 = b.slave_command_velocity().x();
+    ASSERT_TRUE(b.step(push + 3.0 * firm, firm, t));
+    EXPECT_LE(b.slave_command_velocity().x(), 1e-12);
+    EXPECT_LE(b.master().velocity().x(), 1e-12);
+    // The position follows the shaped velocity (trapezoid from the last cycle's).
+    EXPECT_LE((b.slave_command_position() - x0).x(), 0.5 * kH * std::max(v0, 0.0) + 1e-12);
+  }
+  // Moving out of the contact is never held back.
+  ASSERT_TRUE(b.step(-push, firm, t));
+  EXPECT_LT(b.slave_command_velocity().x(), 0.0);
+  EXPECT_GT(b.shaped_cycles(), 0U);
+}
+
+TEST(PassivityObserver, SumsThePowerIntoTheMasterAndOutOfTheSlave) {
+  PassivityObserver o(kH);
+  EXPECT_EQ(o.master_port_energy_j(), 0.0);
+  // 10 N pushing the master at 0.2 m/s for 1 s: 2 J in; the slave gives 5 N · 0.2 m/s to the
+  // environment: 1 J out. The network kept 1 J (dissipated): passive.
+  for (int k = 0; k < 1000; ++k) {
+    o.step(Eigen::Vector3d(10.0, 0, 0), Eigen::Vector3d(0.2, 0, 0), Eigen::Vector3d(5.0, 0, 0),
+           Eigen::Vector3d(0.2, 0, 0));
+  }
+  EXPECT_NEAR(o.master_port_energy_j(), 2.0, 1e-9);
+  EXPECT_NEAR(o.network_energy_j(), 1.0, 1e-9);
+  // An active network: the master pushes the operator back (force against the motion) while the
+  // slave takes nothing from the environment: the energy falls below zero.
+  for (int k = 0; k < 1000; ++k) {
+    o.step(Eigen::Vector3d(-20.0, 0, 0), Eigen::Vector3d(0.2, 0, 0), Eigen::Vector3d::Zero(),
+           Eigen::Vector3d::Zero());
+  }
+  EXPECT_NEAR(o.master_port_energy_j(), -2.0, 1e-9);
+  EXPECT_NEAR(o.network_energy_j(), -3.0, 1e-9);
+  // A non-finite sample is skipped, reset starts again.
+  o.step(Eigen::Vector3d::Constant(std::nan("")), Eigen::Vector3d::Ones(), Eigen::Vector3d::Zero(),
+         Eigen::Vector3d::Zero());
+  EXPECT_NEAR(o.master_port_energy_j(), -2.0, 1e-9);
+  o.reset();
+  EXPECT_EQ(o.network_energy_j(), 0.0);
+}
+
+TEST(PassivityObserver, TheAdmittanceDrivenByAnOperatorSpringIsPassive) {
+  // The master admittance (12 kg, 70 Ns/m) in free space under a spring-like operator pulling it
+  // back and forth: the damper dissipates, E stays ≥ 0 at every sample.
+  BilateralAdmittance b(config::AdmittanceParameters{}, kH, CommandShaping{0.6, 3.0});
+  b.reset(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  PassivityObserver o(kH);
+  double min_energy = 0.0;
+  for (int k = 0; k < 5000; ++k) {
+    const double target = 0.1 * std::sin(2.0 * std::numbers::pi * k * kH);
+    const Eigen::Vector3d f_h(300.0 * (target - b.master().position().x()), 0, 0);
+    o.step(f_h, b.master().velocity(), Eigen::Vector3d::Zero(), b.slave().velocity());
+    ASSERT_TRUE(b.step(f_h, Eigen::Vector3d::Zero(), {}));
+    min_energy = std::min(min_energy, o.network_energy_j());
+  }
+  EXPECT_GE(min_energy, -1e-6);
+  EXPECT_GT(o.network_energy_j(), 0.1);
 }
 
 TEST(AdmittanceRealTime, EveryStepIsAllocationFree) {

@@ -8,7 +8,7 @@ target_link_libraries(teleassist_tool_checks PUBLIC teleassist::rt_core teleassi
   teleassist::ipc PRIVATE teleassist::ipc_dds teleassist::classifier_service teleassist_warnings fmt::fmt)
 
 add_executable(teleassist main.cpp check_config.cpp hmm.cpp can.cpp train.cpp report.cpp
-  simulate.cpp eval.cpp console.cpp preflight.cpp)
+  simulate.cpp eval.cpp operator_options.cpp console.cpp preflight.cpp)
 target_link_libraries(teleassist PRIVATE teleassist_tool_checks teleassist::classifier_service
   teleassist::config teleassist::drivers teleassist::hil_mocks teleassist::ipc_dds
   teleassist_warnings CLI11::CLI11 fmt::fmt)

@@ -44,9 +44,7 @@ struct EvalArgs {
   std::uint64_t seed = 1;
   std::string out;
   std::string score;
-  std::string operator_profile;
-  std::size_t population = 0;  // --population N: N trials per group, operator i drawn
-  std::optional<std::uint64_t> population_seed;
+  OperatorSelection operator_selection;  // --operator, --population N, --population-seed
   unsigned jobs = 0;
   double max_duration_s = 600.0;
   bool no_plots = false;
@@ -83,11 +81,9 @@ int run_eval(const EvalArgs& a) {
           fmt::format("--score: expected per_symbol or raw, got '{}'", a.score));
     }
   }
-  if (a.population_seed && a.population == 0) {
-    throw std::invalid_argument("--population-seed: expected --population N with it");
-  }
-  const std::size_t trials = a.population > 0 ? a.population : a.trials;
-  const std::uint64_t population_seed = a.population_seed.value_or(a.seed);
+  const OperatorSelection& who = a.operator_selection;
+  const std::uint64_t population_seed = who.population_seed_or(a.seed);
+  const std::size_t trials = who.population > 0 ? who.population : a.trials;
   std::vector<Group> groups;
   groups.push_back({"classical", false, std::nullopt, {}});
   groups.push_back({"correction", true, std::nullopt, {}});
@@ -122,8 +118,8 @@ int run_eval(const EvalArgs& a) {
         o.assistance = g.assistance;
         o.models = &models;
         o.score = score;
-        o.operator_profile = a.operator_profile;
-        if (a.population > 0) {
+        o.operator_profile = who.profile;
+        if (who.population > 0) {
           // Operator i of the population, the same in every group.
           o.drawn_operator = config::draw_operator(config.simulation.operator_model.population,
                                                    population_seed, i);
@@ -204,17 +200,7 @@ void add_eval_command(CLI::App& app, std::function<int()>& run) {
   cmd->add_option("--out", args->out, "output directory (created if needed)")->required();
   cmd->add_option("--score", args->score,
                   "per_symbol or raw (default: recognition.classifier.score of the config)");
-  auto* profile =
-      cmd->add_option("--operator", args->operator_profile,
-                      "operator profile of simulation.operator.profiles (default: as configured)");
-  cmd->add_option("--population", args->population,
-                  "N trials per group, trial i with operator i drawn from "
-                  "simulation.operator.population (instead of --trials and --operator)")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{10000}))
-      ->excludes(trials)
-      ->excludes(profile);
-  cmd->add_option("--population-seed", args->population_seed,
-                  "seed of the population draw (default: --seed)");
+  add_operator_options(*cmd, trials, args->operator_selection, 10000, " per group");
   cmd->add_option("--jobs", args->jobs, "trials run in parallel (0 = one per CPU)")
       ->capture_default_str();
   cmd->add_option("--max-duration", args->max_duration_s, "cap on simulated seconds per trial")

@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
-#include <charconv>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -27,9 +26,7 @@ struct SimulateArgs {
   std::string assistance = "auto";
   std::string correction;  // empty = as configured
   std::string models;      // empty = recognition.classifier.models of the configuration
-  std::string operator_profile;
-  std::size_t population = 0;   // --population N: N trials, operator i drawn from the population
-  std::string population_seed;  // empty = --seed
+  OperatorSelection operator_selection;  // --operator, --population N, --population-seed
   double max_duration_s = 600.0;
   std::string out;
 };
@@ -46,17 +43,6 @@ config::ForcedAssistance parse_assistance(const std::string& text) {
   bad_argument("--assistance", "one of auto, none, transportation, positioning, carrying", text);
 }
 
-// CLI11 would wrap "-1" into 2^64 − 1 for an unsigned option: parse it here, digits only.
-std::uint64_t parse_seed(const std::string& text, const std::string& option = "--seed") {
-  std::uint64_t v = 0;
-  const char* end = text.data() + text.size();
-  const auto r = std::from_chars(text.data(), end, v);
-  if (text.empty() || r.ec != std::errc{} || r.ptr != end) {
-    bad_argument(option, "a whole number in [0, 2^64)", text);
-  }
-  return v;
-}
-
 std::optional<bool> parse_correction(const std::string& text) {
   if (text.empty()) return std::nullopt;
   if (text == "on") return true;
@@ -65,18 +51,15 @@ std::optional<bool> parse_correction(const std::string& text) {
 }
 
 int run_simulate(const SimulateArgs& a) {
-  const std::uint64_t seed = parse_seed(a.seed);
-  if (a.trials == 0 && a.population == 0) {
+  const std::uint64_t seed = parse_seed(a.seed, "--seed");
+  const OperatorSelection& who = a.operator_selection;
+  if (a.trials == 0 && who.population == 0) {
     throw std::invalid_argument("--trials is required (or --population N)");
   }
   hil_mocks::LockstepOptions options;
-  if (a.population > 0) {
-    options.population_seed =
-        a.population_seed.empty() ? seed : parse_seed(a.population_seed, "--population-seed");
-  } else if (!a.population_seed.empty()) {
-    bad_argument("--population-seed", "--population N with it", a.population_seed);
-  }
-  const std::size_t trials = a.population > 0 ? a.population : a.trials;
+  const std::uint64_t population_seed = who.population_seed_or(seed);
+  if (who.population > 0) options.population_seed = population_seed;
+  const std::size_t trials = who.population > 0 ? who.population : a.trials;
   options.assistance = parse_assistance(a.assistance);
   options.correction = parse_correction(a.correction);
   if (!(a.max_duration_s > 0.0 && a.max_duration_s <= 1e6)) {
@@ -84,7 +67,7 @@ int run_simulate(const SimulateArgs& a) {
                  fmt::format("{}", a.max_duration_s));
   }
   options.max_duration_s = a.max_duration_s;
-  options.operator_profile = a.operator_profile;
+  options.operator_profile = who.profile;
   const config::Configuration cfg = config::load_configuration(a.config);
 
   std::optional<classifier::ModelSet> models;
@@ -125,9 +108,9 @@ int run_simulate(const SimulateArgs& a) {
   double wall = 0.0;
   std::size_t finished = 0;
   hil_mocks::TrialCounters total;
-  std::cout
-      << "trial,seed,file,finished,simulated_s,wall_s,labels_accepted,labels_rejected,"
-         "events,safe_stops,first_cause,max_environment_force_n,max_slave_speed_m_per_s,operator\n";
+  std::cout << "trial,seed,file,finished,simulated_s,wall_s,labels_accepted,labels_rejected,"
+               "events,safe_stops,first_cause,max_environment_force_n,max_slave_speed_m_per_s,"
+               "max_commanded_speed_m_per_s,min_network_energy_j,operator\n";
   for (std::size_t i = 0; i < results.size(); ++i) {
     const auto& r = results[i];
     const auto& k = r.counters;
@@ -139,13 +122,14 @@ int run_simulate(const SimulateArgs& a) {
     total.events += k.events;
     total.safe_stops += k.safe_stops;
     std::cout << fmt::format(
-        "{},{},{},{},{:.3f},{:.3f},{},{},{},{},{},{:.1f},{:.3f},{}\n", i, r.seed,
+        "{},{},{},{},{:.3f},{:.3f},{},{},{},{},{},{:.1f},{:.3f},{:.3f},{:.4f},{}\n", i, r.seed,
         r.recording.filename().string(), r.finished ? "yes" : "no", r.simulated_s, r.wall_s,
         k.labels_accepted, k.labels_rejected, k.events, k.safe_stops,
         k.safe_stops > 0
             ? std::string(rt_core::to_string(static_cast<rt_core::SafetyCause>(k.first_cause)))
             : std::string("none"),
         r.safety.max_environment_force_n, r.safety.max_slave_speed_m_per_s,
+        r.safety.max_commanded_speed_m_per_s, r.safety.min_network_energy_j,
         r.operator_profile.name.empty() ? std::string("none") : r.operator_profile.name);
   }
   std::cout << fmt::format(
@@ -176,16 +160,7 @@ void add_simulate_command(CLI::App& app, std::function<int()>& run) {
                 "on or off: the agreement criterion and correction (default: as configured)");
   s->add_option("--models", args->models,
                 "model file (default: recognition.classifier.models; none = no classifier)");
-  auto* profile = s->add_option("--operator", args->operator_profile,
-                                "operator profile (default: simulation.operator.profile)");
-  s->add_option("--population", args->population,
-                "N trials, trial i with operator i drawn from simulation.operator.population "
-                "(instead of --trials and --operator)")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}))
-      ->excludes(trials)
-      ->excludes(profile);
-  s->add_option("--population-seed", args->population_seed,
-                "seed of the population draw (default: --seed)");
+  add_operator_options(*s, trials, args->operator_selection, 100000, "");
   s->add_option("--max-duration", args->max_duration_s, "cap on each trial's simulated seconds")
       ->capture_default_str();
   s->add_option("--out", args->out, "directory for trial_000.csv, …")->required();

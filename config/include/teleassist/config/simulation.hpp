@@ -104,9 +104,9 @@ struct SlidingObjectSimulationParameters {
 };
 
 // One operator parameter set. f_h = K(e)(x_ref − x_m(t−τ)) + D(ẋ_ref − ẋ_m(t−τ)) + f_p + f_ff
-// + noise, K(e) = K·min(1 + stiffening·|e|, max_stiffness_factor), ḟ_p = K(e)·e / T_p (the
-// operator pushes harder while an error persists; |f_p| ≤ max_force_n / 2 and per axis
-// ≤ persistence_ratio·K(e)|e|).
+// + noise (with intrinsic_share ι: that share of K and D acts on x_m(t), ẋ_m(t) instead), K(e) =
+// K·min(1 + stiffening·|e|, max_stiffness_factor), ḟ_p = K(e)·e / T_p (the operator pushes harder
+// while an error persists; |f_p| ≤ max_force_n / 2 and per axis ≤ persistence_ratio·K(e)|e|).
 struct OperatorProfile {
   std::string name;
   double stiffness_n_per_m = 300.0;  // K; (0, 5000]
@@ -130,6 +130,9 @@ struct OperatorProfile {
   double visual_time_constant_s = 0.3;
   double max_force_n = 60.0;        // the operator's strength: bound on |f_h|; (0, 300]
   double weight_feedforward = 1.0;  // share of the expected object weight fed forward; [0, 2]
+  // Share of K and D that is intrinsic (muscle visco-elasticity, acting on x_m(t) without the
+  // reflex delay τ); the rest acts on x_m(t − τ). 0 = all delayed (the named profiles); [0, 1].
+  double intrinsic_share = 0.0;
   friend bool operator==(const OperatorProfile&, const OperatorProfile&) = default;
 };
 
@@ -141,7 +144,7 @@ struct OperatorParameterInfo {
   Range range;
   std::string_view note;  // unit and meaning, for written files
 };
-inline constexpr std::array<OperatorParameterInfo, 16> kOperatorParameters = {{
+inline constexpr std::array<OperatorParameterInfo, 17> kOperatorParameters = {{
     {"stiffness_n_per_m", &OperatorProfile::stiffness_n_per_m, Range::open_closed(0.0, 5000.0),
      "K, N/m"},
     {"damping_ns_per_m", &OperatorProfile::damping_ns_per_m, Range::closed(0.0, 500.0), "D, Ns/m"},
@@ -165,6 +168,8 @@ inline constexpr std::array<OperatorParameterInfo, 16> kOperatorParameters = {{
     {"max_force_n", &OperatorProfile::max_force_n, Range::open_closed(0.0, 300.0), "N"},
     {"weight_feedforward", &OperatorProfile::weight_feedforward, Range::closed(0.0, 2.0),
      "share of the weight"},
+    {"intrinsic_share", &OperatorProfile::intrinsic_share, Range::closed(0.0, 1.0),
+     "share of K, D acting without delay"},
 }};
 
 // A population of operators [DESIGN §3.7, §8]: per parameter of kOperatorParameters a range

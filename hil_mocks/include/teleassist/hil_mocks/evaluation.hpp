@@ -168,8 +168,13 @@ struct TrialSafety {
   bool finished = false;                 // the plant reported its last phase done
   double max_environment_force_n = 0.0;  // max |f_e| over the trial
   double max_slave_speed_m_per_s = 0.0;  // max |ẋ_s| (measured) over the trial
-  std::uint64_t safe_stops = 0;          // rising edges of safe_stop
-  std::string causes;                    // the causes present when the first stop latched
+  // max of |ẋ_m| and |ẋ_s| commanded (the shaped admittance output) over the trial
+  double max_commanded_speed_m_per_s = 0.0;
+  // The passivity observer's minimum over the trial (≤ 0: it starts at 0): network and master port
+  double min_network_energy_j = 0.0;
+  double min_master_port_energy_j = 0.0;
+  std::uint64_t safe_stops = 0;  // rising edges of safe_stop
+  std::string causes;            // the causes present when the first stop latched
   friend bool operator==(const TrialSafety&, const TrialSafety&) = default;
 };
 

@@ -154,11 +154,13 @@ class TremorFilter {
 };
 
 // The operator's arm as an impedance around the reference [DESIGN §8]:
-//   e   = x_ref − x_m(t − τ)
+//   e   = x_ref − x_m(t − τ)                    (what the reflexes and the operator react to)
 //   K_e = K · min(1 + stiffening·|e|, max_stiffness_factor)      (co-contraction as e grows)
 //   f_p += h K_e e / T_p, |f_p| ≤ max force / 2,       (pushing harder while the error persists,
 //         per axis 0 ≤ f_p·sign(e) ≤ ratio·K_e|e|       fading as the error closes)
-//   f_h = K_e e + D (ẋ_ref − ẋ_m(t − τ)) + f_p + f_ff + tremor + drift + noise,  |f_h| ≤ max force
+//   ι   = intrinsic_share: the muscles' own visco-elasticity acts without delay, the rest after τ
+//   f_h = K_e [(1−ι) e + ι (x_ref − x_m(t))] + D [ẋ_ref − (1−ι) ẋ_m(t − τ) − ι ẋ_m(t)]
+//         + f_p + f_ff + tremor + drift + noise,                                |f_h| ≤ max force
 // τ is a preallocated ring buffer of the master's position/velocity, one entry per period. The
 // drift is an Ornstein-Uhlenbeck process (σ drift_n, time constant drift_time_constant_s); the
 // noise is white (σ force_noise_n). All per axis, seeded.

@@ -58,11 +58,18 @@ struct RecordingRow {
   std::array<std::uint32_t, kMaxSignals> symbols{};
   bool safe_stop = false;           // supervisor not running
   std::uint32_t safety_causes = 0;  // SafetyCauseMask bits present this cycle
+  // Optional trailing columns (absent in older recordings: read as 0).
+  RecordedVec3 master_command_velocity_m_per_s{};  // desired velocities sent to IK
+  RecordedVec3 slave_command_velocity_m_per_s{};
+  double master_port_energy_j = 0.0;  // passivity observer: ΔT Σ f_h·ẋ_m
+  double network_energy_j = 0.0;      // ΔT Σ (f_h·ẋ_m − f_e·ẋ_s)
   friend bool operator==(const RecordingRow&, const RecordingRow&) = default;
 };
 
-// The header row, in order.
+// The header row, in order. The last kOptionalRecordingColumns (commanded velocities and the
+// passivity observer) came later: a recording whose header stops before them still reads.
 [[nodiscard]] const std::vector<std::string>& recording_columns();
+inline constexpr std::size_t kOptionalRecordingColumns = 8;
 
 // "idle" … "carrying", or "unknown" for kNoLabel / out of range.
 [[nodiscard]] std::string_view task_name(std::uint8_t task_id) noexcept;

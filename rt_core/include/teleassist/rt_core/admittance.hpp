@@ -56,6 +56,13 @@ class TranslationalAdmittance {
   bool limit_speed(const Eigen::Vector3d& position_before, const Eigen::Vector3d& velocity_before,
                    const Eigen::Vector3d& scale, double speed_before, double max_speed,
                    double max_rate) noexcept;
+  // Contact shaping (docs/control.md): removes the part of the velocity that makes the commanded
+  // speed into the unit direction n, (scale ⊙ ẋ)·n, exceed max_approach_speed (≥ 0); only along
+  // n, so motion along or out of the contact is untouched. The position follows (trapezoid).
+  // True when it acted.
+  bool limit_approach(const Eigen::Vector3d& position_before,
+                      const Eigen::Vector3d& velocity_before, const Eigen::Vector3d& scale,
+                      const Eigen::Vector3d& direction, double max_approach_speed) noexcept;
 
  private:
   double period_s_;
@@ -105,6 +112,41 @@ struct CommandShaping {
   double max_speed_m_per_s = std::numeric_limits<double>::infinity();  // |ẋ| commanded
   // Growth of the commanded speed per second (braking is never held back).
   double max_speed_rate_m_per_s2 = std::numeric_limits<double>::infinity();
+  // Contact: above the soft contact force |f_e| the speed commanded into the contact (along
+  // f_e, the force the slave exerts) falls linearly from max_speed to 0 at the firm one.
+  double contact_soft_force_n = std::numeric_limits<double>::infinity();
+  double contact_firm_force_n = std::numeric_limits<double>::infinity();
+  // The speed allowed into a contact pressed with |f_e| (max_speed when not above the soft force).
+  [[nodiscard]] double max_approach_speed(double contact_force_n) const noexcept;
+};
+
+// Time-domain passivity observer (Hannaford & Ryu 2002, IEEE T-RA 18(1), eq. 7; for the
+// two-port network Ryu, Kwon & Hannaford 2004, IEEE T-RA 20(2)), sampled every cycle:
+//   master port:  E_m(n) = ΔT Σ_{k≤n} f_h(k)·ẋ_m(k)            (energy the operator puts in)
+//   network:      E(n)   = E_m(n) − ΔT Σ_{k≤n} f_e(k)·ẋ_s(k)   (minus what the slave gives to
+//                                                                the environment)
+// f_e is the force the slave exerts on the environment, so f_e·ẋ_s > 0 is power flowing out of
+// the slave port. The teleoperator is passive while E(n) ≥ 0; the master port alone can go
+// negative when the environment itself gives energy (a carried weight being lowered). RT-safe.
+class PassivityObserver {
+ public:
+  explicit PassivityObserver(double period_s) noexcept : period_s_(period_s) {}
+  void reset() noexcept {
+    master_port_energy_j_ = 0.0;
+    slave_port_energy_j_ = 0.0;
+  }
+  void step(const Eigen::Vector3d& human_force_n, const Eigen::Vector3d& master_velocity_m_per_s,
+            const Eigen::Vector3d& environment_force_n,
+            const Eigen::Vector3d& slave_velocity_m_per_s) noexcept;
+  [[nodiscard]] double master_port_energy_j() const noexcept { return master_port_energy_j_; }
+  [[nodiscard]] double network_energy_j() const noexcept {
+    return master_port_energy_j_ - slave_port_energy_j_;
+  }
+
+ private:
+  double period_s_;
+  double master_port_energy_j_ = 0.0;
+  double slave_port_energy_j_ = 0.0;  // ΔT Σ f_e·ẋ_s, energy out of the slave port
 };
 
 // Master and slave admittances of the bilateral force-force architecture (AGR §3.1):

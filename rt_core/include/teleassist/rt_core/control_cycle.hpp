@@ -84,6 +84,8 @@ class ControlCycle {
   }
   [[nodiscard]] const SafetySupervisor& supervisor() const noexcept { return supervisor_; }
   [[nodiscard]] const BilateralAdmittance& admittance() const noexcept { return admittance_; }
+  // The time-domain passivity observer over the measured forces and velocities of every cycle.
+  [[nodiscard]] const PassivityObserver& passivity() const noexcept { return passivity_; }
   [[nodiscard]] const AssistanceBlender& blender() const noexcept { return blender_; }
   [[nodiscard]] const classifier::FeatureExtractor& features() const noexcept { return extractor_; }
   [[nodiscard]] const CorrectionStateMachine& correction() const noexcept { return correction_; }
@@ -142,6 +144,7 @@ class ControlCycle {
 
   std::array<Device, kCycleDevices> devices_;
   BilateralAdmittance admittance_;
+  PassivityObserver passivity_;
   AssistanceBlender blender_;
   AgreementCriterion agreement_;
   CorrectionStateMachine correction_;

@@ -101,6 +101,10 @@ struct TelemetryRecord {
   Vec3 master_velocity_m_per_s{};
   Vec3 slave_position_m{};
   Vec3 slave_velocity_m_per_s{};
+  Vec3 master_command_velocity_m_per_s{};  // desired (admittance, shaped) velocities
+  Vec3 slave_command_velocity_m_per_s{};
+  double master_port_energy_j = 0.0;  // passivity observer (PassivityObserver)
+  double network_energy_j = 0.0;
   Vec3 interactive_force_n{};                // f_i (AGR eq. 1)
   Vec3 interactive_acceleration_m_per_s2{};  // CA criterion input, low-passed
   bool grasp = false;
