@@ -149,6 +149,11 @@ struct Binding<RtStatus> {
     s.operator_input_lease_valid = m.operator_input_lease_valid;
     s.operator_input_rejected = m.operator_input_rejected;
     s.console_instance = m.console_instance;
+    static_assert(sizeof(s.bus_state) == kStatusBuses);
+    s.bus_count = m.bus_count;
+    std::copy(m.bus_state.begin(), m.bus_state.end(), s.bus_state);
+    std::copy(m.bus_tx_errors.begin(), m.bus_tx_errors.end(), s.bus_tx_errors);
+    std::copy(m.bus_rx_errors.begin(), m.bus_rx_errors.end(), s.bus_rx_errors);
   }
   static void from_dds(const Sample& s, RtStatus& m) {
     m = RtStatus{};
@@ -182,6 +187,10 @@ struct Binding<RtStatus> {
     m.operator_input_lease_valid = s.operator_input_lease_valid;
     m.operator_input_rejected = s.operator_input_rejected;
     m.console_instance = s.console_instance;
+    m.bus_count = std::min<std::uint8_t>(s.bus_count, kStatusBuses);
+    std::copy(std::begin(s.bus_state), std::end(s.bus_state), m.bus_state.begin());
+    std::copy(std::begin(s.bus_tx_errors), std::end(s.bus_tx_errors), m.bus_tx_errors.begin());
+    std::copy(std::begin(s.bus_rx_errors), std::end(s.bus_rx_errors), m.bus_rx_errors.begin());
   }
 };
 

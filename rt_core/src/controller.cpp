@@ -277,7 +277,13 @@ void Controller::fill_inputs(std::int64_t now, bool overrun_limit) noexcept {
   in_.time_ns = now;
   in_.overrun_limit_reached = overrun_limit;
   for (std::size_t b = 0; b < buses_.size(); ++b) {
-    in_.bus_off[b] = buses_[b]->port->state() == drv::CanBusState::bus_off;
+    const drv::CanBusState state = buses_[b]->port->state();
+    in_.bus_off[b] = state == drv::CanBusState::bus_off;
+    if (b < ipc::kStatusBuses) {
+      const drv::CanPortCounters c = buses_[b]->port->counters();
+      counters_.bus_errors[b].store(bus_error_word(state, c.tx_error_count, c.rx_error_count),
+                                    std::memory_order_relaxed);
+    }
   }
   for (const auto& d : drives_) {
     const auto js = d->node->joint_state();

@@ -11,6 +11,7 @@
 
 #include "teleassist/config/loader.hpp"
 #include "teleassist/drivers/can_clock.hpp"
+#include "teleassist/drivers/can_error.hpp"
 #include "teleassist/hil_mocks/hil_node_host.hpp"
 #include "teleassist/hil_mocks/lockstep.hpp"
 #include "teleassist/rt_core/controller.hpp"
@@ -276,6 +277,32 @@ TEST(ControllerStatus, RtStatusCarriesTheStopRecordTheRefusedRecoveryAndTheConso
   EXPECT_EQ(stopped.recovery_blocking_causes, estop);
   EXPECT_GT(stopped.recovery_cycle, stopped.stop_cycle);
   EXPECT_EQ(stopped.console_instance, kConsoleA);
+}
+
+// RtStatus carries every bus's controller state and TEC/REC as the error frames reported them
+// (linux/can/error.h: CAN_ERR_CRTL warning/passive in data[1], CAN_ERR_CNT TEC data[6], REC
+// data[7]); the other bus stays error-active at 0/0.
+TEST(ControllerStatus, EachBusesErrorStateAndCountersAreInTheStatus) {
+  Rig rig;
+  rt::CycleStatistics statistics(rig.period_ns);
+  rt::StatisticsSnapshot scratch;
+  ASSERT_TRUE(rig.run_until([&] { return rig.controller->started(); }, 3000));
+  ASSERT_GE(rig.controller->bus_count(), 2U);
+  const auto clean = rt::build_status(*rig.controller, statistics, scratch, 1);
+  EXPECT_EQ(clean.bus_count, rig.controller->bus_count());
+  EXPECT_EQ(clean.bus_state[0], 0);
+  EXPECT_EQ(clean.bus_tx_errors[0], 0);
+  ASSERT_TRUE(rig.host->inject_error_frame(
+      1, drivers::make_can_error_frame(drivers::kCanErrCrtl | drivers::kCanErrCnt,
+                                       drivers::kCanErrCrtlTxPassive, 131, 7)));
+  rig.ticks(3);
+  const auto passive = rt::build_status(*rig.controller, statistics, scratch, 2);
+  EXPECT_EQ(passive.bus_state[1], static_cast<std::uint8_t>(drivers::CanBusState::error_passive));
+  EXPECT_EQ(passive.bus_tx_errors[1], 131);
+  EXPECT_EQ(passive.bus_rx_errors[1], 7);
+  EXPECT_EQ(passive.bus_state[0], static_cast<std::uint8_t>(drivers::CanBusState::error_active));
+  EXPECT_EQ(passive.bus_tx_errors[0], 0);
+  EXPECT_EQ(passive.bus_rx_errors[0], 0);
 }
 
 // max_wakeup_latency_ns is the largest wake-up latency of the cycles since the previous status.

@@ -334,6 +334,11 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   s.operator_input_lease_valid = 1;
   s.operator_input_rejected = 77;
   s.console_instance = 0xC0FFEE;
+  s.bus_count = 14;
+  s.bus_state[13] = 2;  // error-passive
+  s.bus_tx_errors[13] = 131;
+  s.bus_rx_errors[13] = 9;
+  s.bus_rx_errors[0] = 96;
   RtStatus s_got;
   // Best effort: repeat until one arrives.
   ASSERT_TRUE(eventually([&] {
@@ -363,6 +368,10 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   EXPECT_EQ(s_got.operator_input_lease_valid, 1);
   EXPECT_EQ(s_got.operator_input_rejected, 77U);
   EXPECT_EQ(s_got.console_instance, 0xC0FFEEU);
+  EXPECT_EQ(s_got.bus_count, 14);
+  EXPECT_EQ(s_got.bus_state, s.bus_state);
+  EXPECT_EQ(s_got.bus_tx_errors, s.bus_tx_errors);
+  EXPECT_EQ(s_got.bus_rx_errors, s.bus_rx_errors);
 }
 
 TEST(IpcDds, FeatureEventsAndSignalSamplesRoundTripWithTheirEpoch) {

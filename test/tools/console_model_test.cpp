@@ -207,6 +207,20 @@ TEST(ConsoleScreen, ARunningControllerWithALabelAndTheAgreement) {
   EXPECT_THAT(screen, HasSubstr("DEADMAN HELD"));
 }
 
+// Each CAN bus's controller state with TEC/REC, anything but error-active in capitals.
+TEST(ConsoleScreen, ShowsEachBusesErrorStateAndCounters) {
+  OperatorPanel panel({.deadman = windows()}, 9);
+  ipc::RtStatus s = stopped_by_deadman();
+  s.bus_count = 2;
+  s.bus_state[1] = 2;
+  s.bus_tx_errors[1] = 131;
+  s.bus_rx_errors[1] = 4;
+  const std::string screen = render_console({s, 10ms}, panel, t0, 1000ms, "heading");
+  EXPECT_THAT(
+      screen,
+      HasSubstr("CAN buses:    0: error-active TEC 0 REC 0; 1: ERROR-PASSIVE TEC 131 REC 4"));
+}
+
 TEST(ConsoleScreen, ALostOrMissingStatusIsSaid) {
   OperatorPanel panel({.deadman = windows()}, 9);
   EXPECT_THAT(render_console({}, panel, t0, 1000ms, "h"), HasSubstr("NO STATUS yet"));

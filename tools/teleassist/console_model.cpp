@@ -151,6 +151,20 @@ std::string recovery_hint(std::uint32_t blocking) {
   return "clear the cause, then r and hold SPACE";
 }
 
+// Each bus's controller state and error counters; anything but error-active in capitals.
+std::string bus_line(const ipc::RtStatus& s) {
+  static constexpr std::array<const char*, 4> kStates{"error-active", "ERROR-WARNING",
+                                                      "ERROR-PASSIVE", "BUS-OFF"};
+  std::string out = "CAN buses:   ";
+  if (s.bus_count == 0) return out + " -";
+  for (std::size_t b = 0; b < std::min<std::size_t>(s.bus_count, ipc::kStatusBuses); ++b) {
+    const char* state = s.bus_state[b] < kStates.size() ? kStates[s.bus_state[b]] : "?";
+    out += fmt::format("{} {}: {} TEC {} REC {}", b == 0 ? "" : ";", b, state, s.bus_tx_errors[b],
+                       s.bus_rx_errors[b]);
+  }
+  return out;
+}
+
 std::string recovery_line(const ipc::RtStatus& s) {
   const auto result = static_cast<rt::RecoveryResult>(s.recovery_result);
   if (result == rt::RecoveryResult::none) return "Recovery:     none requested";
@@ -191,6 +205,7 @@ std::string render_console(const StatusSeen& seen, const OperatorPanel& panel,
     }
     out += recovery_line(s) + "\n";
     out += fmt::format("Drives:       {}/{} enabled\n", s.drives_enabled, s.drives_configured);
+    out += bus_line(s) + "\n";
     out += fmt::format("Label:        {}{}   assistance {}\n", task_name(s.active_task),
                        s.label_valid != 0 ? "" : " (no valid label)",
                        assistance_name(s.active_assistance));

@@ -116,6 +116,9 @@ struct OperatorInput {
 };
 
 // RT → supervisor: a status snapshot, published at ipc.dds.status_rate_hz by a non-RT thread.
+// Buses whose error state RtStatus carries (the robot has 14).
+inline constexpr std::size_t kStatusBuses = 16;
+
 struct RtStatus {
   std::uint64_t sequence = 0;
   std::int64_t timestamp_ns = 0;
@@ -153,6 +156,14 @@ struct RtStatus {
   std::uint8_t operator_input_lease_valid = 0;  // the accepted console's input is within its lease
   std::uint64_t operator_input_rejected = 0;    // OperatorInput samples from a foreign writer
   std::uint64_t console_instance = 0;           // the accepted console's instance, 0 = none
+  // Per CAN bus (can.buses order, the first kStatusBuses): the controller's error state
+  // (drivers::CanBusState: error-active 0, error-warning 1, error-passive 2, bus-off 3) and its
+  // transmit/receive error counters TEC/REC as the last error frame reported them
+  // (linux/can/error.h CAN_ERR_CNT: data[6], data[7]; ISO 11898-1 §12.1.4).
+  std::uint8_t bus_count = 0;
+  std::array<std::uint8_t, kStatusBuses> bus_state{};
+  std::array<std::uint8_t, kStatusBuses> bus_tx_errors{};
+  std::array<std::uint8_t, kStatusBuses> bus_rx_errors{};
 };
 
 // The event stream over DDS (DESIGN §6 "Remote classifier", docs/ipc.md): the same records, each

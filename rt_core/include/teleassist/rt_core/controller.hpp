@@ -57,6 +57,14 @@ class EventSink {
   EventSink& operator=(EventSink&&) = default;
 };
 
+// A bus's error state and counters in one word (ControllerCounters::bus_errors).
+[[nodiscard]] constexpr std::uint32_t bus_error_word(drivers::CanBusState state,
+                                                     std::uint8_t tx_errors,
+                                                     std::uint8_t rx_errors) noexcept {
+  return static_cast<std::uint32_t>(state) << 16U | static_cast<std::uint32_t>(tx_errors) << 8U |
+         rx_errors;
+}
+
 struct ControllerCounters {
   std::atomic<std::uint64_t> cycles{0};
   std::atomic<std::uint64_t> labels_accepted{0};
@@ -91,6 +99,9 @@ struct ControllerCounters {
   std::atomic<bool> operator_input_lease_valid{false};
   std::atomic<std::uint64_t> operator_input_rejected{0};
   std::atomic<std::uint64_t> console_instance{0};
+  // Per bus (the first ipc::kStatusBuses): CanBusState << 16 | TEC << 8 | REC, copied by the
+  // stepping thread every cycle from the port (bus_error_word), for RtStatus.
+  std::array<std::atomic<std::uint32_t>, ipc::kStatusBuses> bus_errors{};
   std::atomic<std::uint8_t> active_task{ipc::kNoLabel};  // TaskId of the valid label
   std::atomic<std::uint8_t> active_assistance{0};        // AssistanceId
   std::atomic<bool> safe_stop_latched{false};
