@@ -60,6 +60,7 @@ ClassifierServiceOptions service_options(const config::RecognitionParameters& r,
   } else {
     o.initial_thresholds = r.features.thresholds;
   }
+  if (models.agreement_thresholds) o.agreement_thresholds = *models.agreement_thresholds;
   o.adaptation_enabled = r.adaptation.enabled && !o.initial_thresholds.empty();
   if (!r.adaptation.decay_c_per_signal.empty()) {
     o.decay_per_signal = r.adaptation.decay_c_per_signal;
@@ -121,6 +122,26 @@ ClassifierService::ClassifierService(std::span<const TaskClassifierModel> classi
   if (republish_period_ns_ < 0) {
     throw std::invalid_argument("label republish period must not be negative");
   }
+  const auto check_threshold = [](const char* name, double v) {
+    if (!(std::isfinite(v) && v > 0.0)) {
+      throw std::invalid_argument(
+          fmt::format("agreement threshold {}: expected a finite number > 0, got {}", name, v));
+    }
+  };
+  const AgreementThresholdModel& agreement = options.agreement_thresholds;
+  if (agreement.transportation_interactive_force_n) {
+    check_threshold("transportation.interactive_force_n",
+                    *agreement.transportation_interactive_force_n);
+  }
+  if (agreement.positioning_interactive_force_n) {
+    check_threshold("positioning.interactive_force_n", *agreement.positioning_interactive_force_n);
+  }
+  if (agreement.carrying_interactive_acceleration_m_per_s2) {
+    for (const double v : *agreement.carrying_interactive_acceleration_m_per_s2) {
+      check_threshold("carrying.interactive_acceleration_m_per_s2", v);
+    }
+  }
+  agreement_ = agreement;
   adaptation_index_.fill(-1);
   for (std::size_t i = 0; i < adaptation_tasks_.size(); ++i) {
     adaptation_index_[static_cast<std::size_t>(adaptation_tasks_[i])] = static_cast<int>(i);
@@ -275,20 +296,36 @@ std::optional<ipc::ThresholdUpdate> ClassifierService::on_sample(
 
 std::optional<ipc::ThresholdUpdate> ClassifierService::threshold_update(std::int64_t now_ns) {
   const std::vector<std::vector<double>> in_force = thresholds();
-  if (in_force.empty() || in_force[0].empty()) {
+  const bool has_features = !in_force.empty() && !in_force[0].empty();
+  ipc::ThresholdUpdate u;
+  if (agreement_.transportation_interactive_force_n) {
+    u.agreement_present |= ipc::kAgreementTransportation;
+    u.agreement_transportation_force_n = *agreement_.transportation_interactive_force_n;
+  }
+  if (agreement_.positioning_interactive_force_n) {
+    u.agreement_present |= ipc::kAgreementPositioning;
+    u.agreement_positioning_force_n = *agreement_.positioning_interactive_force_n;
+  }
+  if (agreement_.carrying_interactive_acceleration_m_per_s2) {
+    u.agreement_present |= ipc::kAgreementCarrying;
+    u.agreement_carrying_acceleration_m_per_s2 =
+        *agreement_.carrying_interactive_acceleration_m_per_s2;
+  }
+  if (!has_features && u.agreement_present == 0) {
     return std::nullopt;
   }
-  ipc::ThresholdUpdate u;
   u.sequence = threshold_sequence_++;
   u.publish_timestamp_ns = now_ns;
-  u.signal_count = static_cast<std::uint8_t>(in_force.size());
-  u.thresholds_per_signal = static_cast<std::uint8_t>(in_force[0].size());
-  for (std::size_t d = 0; d < in_force.size(); ++d) {
-    std::copy(in_force[d].begin(), in_force[d].end(), u.thresholds[d].begin());
-  }
-  if (hysteresis_.size() == in_force.size()) {
-    u.has_hysteresis = 1;
-    std::copy(hysteresis_.begin(), hysteresis_.end(), u.hysteresis.begin());
+  if (has_features) {
+    u.signal_count = static_cast<std::uint8_t>(in_force.size());
+    u.thresholds_per_signal = static_cast<std::uint8_t>(in_force[0].size());
+    for (std::size_t d = 0; d < in_force.size(); ++d) {
+      std::copy(in_force[d].begin(), in_force[d].end(), u.thresholds[d].begin());
+    }
+    if (hysteresis_.size() == in_force.size()) {
+      u.has_hysteresis = 1;
+      std::copy(hysteresis_.begin(), hysteresis_.end(), u.hysteresis.begin());
+    }
   }
   ++stats_.threshold_updates;
   return u;

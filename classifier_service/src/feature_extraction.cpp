@@ -322,11 +322,17 @@ double hysteresis_within_bands(double hysteresis, std::span<const double> thresh
     throw std::invalid_argument(
         "hysteresis_within_bands: needs thresholds, a finite hysteresis >= 0 and a finite minimum");
   }
+  return std::min(hysteresis, hysteresis_bound(thresholds, signal_min));
+}
+
+double hysteresis_bound(std::span<const double> thresholds, double signal_min) noexcept {
+  if (thresholds.empty() || !std::isfinite(signal_min)) return 0.0;
   double narrowest = thresholds[0] - signal_min;
   for (std::size_t g = 1; g < thresholds.size(); ++g) {
     narrowest = std::min(narrowest, thresholds[g] - thresholds[g - 1]);
   }
-  return std::clamp(hysteresis, 0.0, std::max(0.0, kHysteresisBandShare * narrowest));
+  // NaN-safe: a non-finite band gives 0.
+  return narrowest > 0.0 && std::isfinite(narrowest) ? kHysteresisBandShare * narrowest : 0.0;
 }
 
 }  // namespace teleassist::classifier

@@ -346,32 +346,68 @@ std::optional<SeparatingThreshold> separating_threshold(std::span<const double> 
   if (correct.empty() || wrong.empty()) {
     return std::nullopt;
   }
-  std::vector<double> c(correct.begin(), correct.end());
-  std::vector<double> w(wrong.begin(), wrong.end());
-  std::sort(c.begin(), c.end());
-  std::sort(w.begin(), w.end());
-  std::vector<double> all = c;
-  all.insert(all.end(), w.begin(), w.end());
-  std::sort(all.begin(), all.end());
-  all.erase(std::unique(all.begin(), all.end()), all.end());
-  std::optional<SeparatingThreshold> best;
-  double best_gap = 0.0;
-  for (std::size_t i = 0; i + 1 < all.size(); ++i) {
-    const double t = 0.5 * (all[i] + all[i + 1]);
-    const double gap = all[i + 1] - all[i];
-    // AGR eq. 2: DC fires at |f_i| ≥ DT; correct segments should stay below, wrong ones reach it.
-    const auto correct_below =
-        static_cast<double>(std::lower_bound(c.begin(), c.end(), t) - c.begin());
-    const auto wrong_above = static_cast<double>(w.end() - std::lower_bound(w.begin(), w.end(), t));
-    const double ba = 0.5 * (correct_below / static_cast<double>(c.size()) +
-                             wrong_above / static_cast<double>(w.size()));
-    if (ba > 0.5 && (!best || ba > best->balanced_accuracy ||
-                     (ba == best->balanced_accuracy && gap > best_gap))) {
-      best = SeparatingThreshold{t, ba};
-      best_gap = gap;
-    }
+  // AGR eq. 2: DC fires at |f_i| ≥ DT; every correct peak stays below, wrong ones above reach it.
+  const double top = *std::max_element(correct.begin(), correct.end());
+  double next = std::numeric_limits<double>::infinity();
+  for (const double w : wrong) {
+    if (w > top) next = std::min(next, w);
   }
-  return best;
+  if (!std::isfinite(next)) {
+    return std::nullopt;
+  }
+  const double threshold = 0.5 * (top + next);
+  return SeparatingThreshold{threshold, *agreement_balanced_accuracy(correct, wrong, threshold)};
+}
+
+std::optional<double> agreement_balanced_accuracy(std::span<const double> correct,
+                                                  std::span<const double> wrong, double dt) {
+  if (correct.empty() || wrong.empty()) return std::nullopt;
+  const auto below =
+      std::count_if(correct.begin(), correct.end(), [&](double v) { return v < dt; });
+  const auto above = std::count_if(wrong.begin(), wrong.end(), [&](double v) { return v >= dt; });
+  return 0.5 * (static_cast<double>(below) / static_cast<double>(correct.size()) +
+                static_cast<double>(above) / static_cast<double>(wrong.size()));
+}
+
+PeakSummary summarise_peaks(std::span<const double> peaks) {
+  PeakSummary s;
+  s.segments = peaks.size();
+  if (peaks.empty()) return s;
+  std::vector<double> v(peaks.begin(), peaks.end());
+  std::sort(v.begin(), v.end());
+  s.min = v.front();
+  s.max = v.back();
+  const std::size_t n = v.size();
+  s.median = n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  return s;
+}
+
+std::string describe(const AgreementCriterionReport& c) {
+  const auto peaks = [](const PeakSummary& p) {
+    return p.segments == 0 ? std::string("none")
+                           : fmt::format("{:.3g}/{:.3g}/{:.3g}", p.min, p.median, p.max);
+  };
+  const std::string accuracy =
+      c.balanced_accuracy ? fmt::format("balanced accuracy {}", percent(*c.balanced_accuracy))
+                          : std::string("balanced accuracy n/a");
+  const std::string tail = fmt::format("({}; peaks min/median/max correct {}, wrong {})", accuracy,
+                                       peaks(c.correct_peaks), peaks(c.wrong_peaks));
+  switch (c.basis) {
+    case AgreementBasis::separated:
+      return fmt::format("agreement {}: {:.6g} separates {} correct from {} wrong segments {}",
+                         c.name, c.chosen, c.correct_segments, c.wrong_segments, tail);
+    case AgreementBasis::above_correct:
+      return fmt::format(
+          "agreement {}: {:.6g} = {:g} x the largest of {} correct peaks: the {} wrong-assistance "
+          "peaks are not larger, nothing fires on wrong assistance only (inverted) {}",
+          c.name, c.chosen, kAboveCorrectPeakFactor, c.correct_segments, c.wrong_segments, tail);
+    case AgreementBasis::configured:
+      break;
+  }
+  return fmt::format(
+      "agreement {}: kept the configured {:.6g} ({} correct, {} wrong-assistance segments: "
+      "nothing to separate)",
+      c.name, c.configured, c.correct_segments, c.wrong_segments);
 }
 
 AgreementResult agreement_thresholds(std::span<const TrainingTrial> trials,
@@ -430,8 +466,20 @@ AgreementResult agreement_thresholds(std::span<const TrainingTrial> trials,
     r.correct_segments = correct[c].size();
     r.wrong_segments = wrong[c].size();
     r.configured = configured;
+    r.correct_peaks = summarise_peaks(correct[c]);
+    r.wrong_peaks = summarise_peaks(wrong[c]);
     r.learnt = separating_threshold(correct[c], wrong[c]);
-    r.chosen = r.learnt ? r.learnt->threshold : configured;
+    if (r.learnt) {
+      r.basis = AgreementBasis::separated;
+      r.chosen = r.learnt->threshold;
+    } else if (!correct[c].empty() && !wrong[c].empty() && r.correct_peaks.max > 0.0) {
+      r.basis = AgreementBasis::above_correct;
+      r.chosen = kAboveCorrectPeakFactor * r.correct_peaks.max;
+    } else {
+      r.basis = AgreementBasis::configured;
+      r.chosen = configured;
+    }
+    r.balanced_accuracy = agreement_balanced_accuracy(correct[c], wrong[c], r.chosen);
     result.criteria.push_back(r);
     return r.chosen;
   };
@@ -671,18 +719,7 @@ ModelSet train_models(std::span<const TrainingTrial> trials,
     set.header_comments.push_back("skipped " + why);
   }
   for (const auto& c : rep.agreement.criteria) {
-    std::string line;
-    if (c.learnt) {
-      line = fmt::format(
-          "agreement {}: {:.6g} separates {} correct from {} wrong segments (balanced accuracy {})",
-          c.name, c.chosen, c.correct_segments, c.wrong_segments,
-          percent(c.learnt->balanced_accuracy));
-    } else {
-      line = fmt::format(
-          "agreement {}: kept the configured {:.6g} ({} correct, {} wrong-assistance segments: "
-          "nothing to separate)",
-          c.name, c.configured, c.correct_segments, c.wrong_segments);
-    }
+    const std::string line = describe(c);
     say(line);
     set.header_comments.push_back(line);
   }

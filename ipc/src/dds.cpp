@@ -95,6 +95,12 @@ struct Binding<ThresholdUpdate> {
     }
     s.has_hysteresis = m.has_hysteresis;
     std::copy(m.hysteresis.begin(), m.hysteresis.end(), s.hysteresis);
+    s.agreement_present = m.agreement_present;
+    s.agreement_transportation_force_n = m.agreement_transportation_force_n;
+    s.agreement_positioning_force_n = m.agreement_positioning_force_n;
+    std::copy(m.agreement_carrying_acceleration_m_per_s2.begin(),
+              m.agreement_carrying_acceleration_m_per_s2.end(),
+              s.agreement_carrying_acceleration_m_per_s2);
   }
   static void from_dds(const Sample& s, ThresholdUpdate& m) {
     m = ThresholdUpdate{};
@@ -107,6 +113,12 @@ struct Binding<ThresholdUpdate> {
     }
     m.has_hysteresis = s.has_hysteresis;
     std::copy(std::begin(s.hysteresis), std::end(s.hysteresis), m.hysteresis.begin());
+    m.agreement_present = s.agreement_present;
+    m.agreement_transportation_force_n = s.agreement_transportation_force_n;
+    m.agreement_positioning_force_n = s.agreement_positioning_force_n;
+    std::copy(std::begin(s.agreement_carrying_acceleration_m_per_s2),
+              std::end(s.agreement_carrying_acceleration_m_per_s2),
+              m.agreement_carrying_acceleration_m_per_s2.begin());
   }
 };
 

@@ -66,6 +66,26 @@ void AgreementCriterion::reset() noexcept {
   dc_ = false;
 }
 
+bool AgreementThresholdsInput::valid() const noexcept {
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  return (!has_transportation || positive(transportation_force_n)) &&
+         (!has_positioning || positive(positioning_force_n)) &&
+         (!has_carrying || std::all_of(carrying_acceleration_m_per_s2.begin(),
+                                       carrying_acceleration_m_per_s2.end(), positive));
+}
+
+bool AgreementCriterion::set_thresholds(const AgreementThresholdsInput& t) noexcept {
+  if (!t.valid()) return false;
+  if (t.has_transportation)
+    parameters_.transportation.interactive_force_n = t.transportation_force_n;
+  if (t.has_positioning) parameters_.positioning.interactive_force_n = t.positioning_force_n;
+  if (t.has_carrying) {
+    const Vec3& a = t.carrying_acceleration_m_per_s2;
+    parameters_.carrying.interactive_acceleration_m_per_s2 = Eigen::Vector3d(a[0], a[1], a[2]);
+  }
+  return true;
+}
+
 bool AgreementCriterion::evaluate(config::AssistanceLaw active,
                                   const AgreementSignals& s) noexcept {
   force_ = rt_core::interactive_force(s.human_force_n, s.assistance_force_n);

@@ -149,7 +149,9 @@ ControlCycle::ControlCycle(const config::Configuration& c, const FeatureThreshol
   signal_count_ = static_cast<int>(c.recognition.features.signals.size());
   for (std::size_t i = 0; i < c.recognition.features.signals.size(); ++i) {
     signals_[i] = c.recognition.features.signals[i];
+    requested_hysteresis_[i] = extractor_.quantizer(static_cast<int>(i)).hysteresis();
   }
+  if (features_active_) bound_hysteresis();  // the placeholder thresholds bound nothing
   if (devices_[kMasterDevice].chain.dof() + devices_[kSlaveDevice].chain.dof() >
       static_cast<int>(kMaxSafetyDrives)) {
     throw std::invalid_argument("control cycle: more joints than the supervisor's " +
@@ -262,8 +264,12 @@ void ControlCycle::align(const CycleInputs& in) noexcept {
 void ControlCycle::apply_thresholds(const ThresholdUpdateInput& update,
                                     CycleOutputs& out) noexcept {
   if (!update.pending) return;
-  bool valid = update.signals == signal_count_ && update.thresholds == thresholds_per_signal_;
-  for (int s = 0; valid && s < signal_count_; ++s) {
+  // signals = thresholds = 0: the update carries only agreement thresholds.
+  const bool has_features = update.signals != 0 || update.thresholds != 0;
+  bool valid = update.agreement.valid() &&
+               (!has_features ||
+                (update.signals == signal_count_ && update.thresholds == thresholds_per_signal_));
+  for (int s = 0; valid && has_features && s < signal_count_; ++s) {
     const auto i = static_cast<std::size_t>(s);
     valid = classifier::SignalQuantizer::valid_thresholds(std::span<const double>(
                 update.values[i].data(), static_cast<std::size_t>(thresholds_per_signal_))) &&
@@ -275,19 +281,31 @@ void ControlCycle::apply_thresholds(const ThresholdUpdateInput& update,
     out.thresholds_rejected = true;
     return;
   }
+  (void)agreement_.set_thresholds(update.agreement);  // valid: checked above
+  out.thresholds_applied = true;
+  if (!has_features) return;
   for (int s = 0; s < signal_count_; ++s) {
     const auto i = static_cast<std::size_t>(s);
     (void)extractor_.set_thresholds(
         s, std::span<const double>(update.values[i].data(),
                                    static_cast<std::size_t>(thresholds_per_signal_)));
-    if (update.has_hysteresis) (void)extractor_.set_hysteresis(s, update.hysteresis[i]);
+    if (update.has_hysteresis) requested_hysteresis_[i] = update.hysteresis[i];
   }
+  bound_hysteresis();
   if (!features_active_) {
     // The placeholder levels mean nothing: start the symbol stream from the real thresholds.
     extractor_.reset();
     features_active_ = true;
   }
-  out.thresholds_applied = true;
+}
+
+void ControlCycle::bound_hysteresis() noexcept {
+  for (int s = 0; s < signal_count_; ++s) {
+    const double bound =
+        classifier::hysteresis_bound(extractor_.quantizer(s).thresholds(), kFeatureSignalMinimum);
+    (void)extractor_.set_hysteresis(
+        s, std::min(requested_hysteresis_[static_cast<std::size_t>(s)], bound));
+  }
 }
 
 void ControlCycle::extract_features(const CycleInputs& in, CycleOutputs& out) noexcept {

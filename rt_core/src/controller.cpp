@@ -359,6 +359,13 @@ void Controller::read_thresholds() noexcept {
       in_.thresholds.values[s][g] = u.thresholds[s][g];
     }
   }
+  AgreementThresholdsInput& a = in_.thresholds.agreement;
+  a.has_transportation = (u.agreement_present & ipc::kAgreementTransportation) != 0;
+  a.transportation_force_n = u.agreement_transportation_force_n;
+  a.has_positioning = (u.agreement_present & ipc::kAgreementPositioning) != 0;
+  a.positioning_force_n = u.agreement_positioning_force_n;
+  a.has_carrying = (u.agreement_present & ipc::kAgreementCarrying) != 0;
+  a.carrying_acceleration_m_per_s2 = u.agreement_carrying_acceleration_m_per_s2;
 }
 
 void Controller::read_operator(std::int64_t now) noexcept {

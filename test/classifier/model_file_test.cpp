@@ -227,6 +227,43 @@ TEST(ModelFileErrors, FeaturesMustBeFinite) {
   EXPECT_THAT(msg, HasSubstr("features.hysteresis[0]"));
 }
 
+// AGR §2.5 thresholds: a criterion's section needs its threshold, a finite number > 0 (three for
+// carrying); every problem names the file and the key.
+TEST(ModelFileErrors, AgreementThresholdsMustBePositiveFiniteNumbers) {
+  const auto with = [](const std::string& section) {
+    return replace(kValid, "classifiers:\n",
+                   "agreement_thresholds:\n" + section + "classifiers:\n");
+  };
+  EXPECT_EQ(error_of(with("  transportation: {interactive_force_n: 17.8}\n")), "(no error)");
+  const struct {
+    const char* section;
+    const char* expected;
+  } cases[] = {
+      {"  transportation: {}\n", "agreement_thresholds.transportation.interactive_force_n"},
+      {"  positioning: {interactive_force_n: abc}\n",
+       "agreement_thresholds.positioning.interactive_force_n: expected a number"},
+      {"  positioning: {interactive_force_n: -19.8}\n",
+       "agreement_thresholds.positioning.interactive_force_n: expected a number in (0, inf)"},
+      {"  transportation: {interactive_force_n: 0}\n",
+       "agreement_thresholds.transportation.interactive_force_n: expected a number in (0, inf)"},
+      {"  transportation: {interactive_force_n: .nan}\n",
+       "agreement_thresholds.transportation.interactive_force_n"},
+      {"  carrying: {interactive_acceleration_m_per_s2: [1.2, .inf, 1.2]}\n",
+       "agreement_thresholds.carrying.interactive_acceleration_m_per_s2[1]"},
+      {"  carrying: {interactive_acceleration_m_per_s2: [1.2, 1.2]}\n",
+       "agreement_thresholds.carrying.interactive_acceleration_m_per_s2: expected a sequence of "
+       "exactly 3"},
+      {"  carrying: {interactive_force_n: 1.2}\n",
+       "agreement_thresholds.carrying.interactive_force_n"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.section);
+    const std::string msg = error_of(with(c.section));
+    EXPECT_THAT(msg, HasSubstr("models.yaml:"));
+    EXPECT_THAT(msg, HasSubstr(c.expected));
+  }
+}
+
 TEST(ModelFileErrors, DirectoriesAreNotFiles) {
   EXPECT_THROW(read_model_file(std::filesystem::temp_directory_path()), config::ConfigError);
   try {

@@ -412,6 +412,37 @@ TEST(ServiceClassifierService, TheInitialThresholdsArePublishableWithAndWithoutA
   EXPECT_FALSE(without.threshold_update(0).has_value());
 }
 
+// AGR §2.5: the model file's agreement thresholds travel with the feature thresholds, in the
+// initial update and in every adapted one; without features they still go out on their own.
+TEST(ServiceClassifierService, TheModelFilesAgreementThresholdsGoWithEveryUpdate) {
+  config::RecognitionParameters r;
+  ModelSet models = hard_drive_models();
+  models.agreement_thresholds =
+      AgreementThresholdModel{23.5, 1.75, std::array<double, 3>{2.5, 3.5, 4.5}};
+  ClassifierService service(models.classifiers, service_options(r, models, 9));
+  const auto u = service.threshold_update(1);
+  ASSERT_TRUE(u.has_value());
+  EXPECT_EQ(u->agreement_present, ipc::kAgreementAll);
+  EXPECT_EQ(u->agreement_transportation_force_n, 23.5);
+  EXPECT_EQ(u->agreement_positioning_force_n, 1.75);
+  EXPECT_EQ(u->agreement_carrying_acceleration_m_per_s2, (std::array<double, 3>{2.5, 3.5, 4.5}));
+
+  models.features.reset();
+  models.agreement_thresholds->transportation_interactive_force_n.reset();
+  ClassifierService only_agreement(models.classifiers, service_options(r, models, 9));
+  const auto a = only_agreement.threshold_update(2);
+  ASSERT_TRUE(a.has_value());
+  EXPECT_EQ(a->signal_count, 0);
+  EXPECT_EQ(a->thresholds_per_signal, 0);
+  EXPECT_EQ(a->agreement_present, ipc::kAgreementPositioning | ipc::kAgreementCarrying);
+
+  models.agreement_thresholds->positioning_interactive_force_n = -1.0;
+  EXPECT_THAT([&] { ClassifierService bad(models.classifiers, service_options(r, models, 9)); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  HasSubstr("agreement threshold positioning.interactive_force_n: expected a "
+                            "finite number > 0, got -1")));
+}
+
 TEST(ServiceClassifierService, AlphabetCheckNamesBothSizes) {
   config::FeatureParameters f;  // 4 signals, G = 4: M = 256
   EXPECT_EQ(check_alphabet(f, hard_drive_models()), "");

@@ -8,6 +8,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "teleassist/classifier_service/hmm.hpp"
+#include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/config/error.hpp"
 #include "teleassist/config/loader.hpp"
 #include "training_synthetic.hpp"
@@ -226,7 +228,7 @@ TEST(TrainingPipeline, PerAssistanceCutsAlsoAtAssistanceChanges) {
   EXPECT_EQ(split.sequences[1].segment_begin, mid);
 }
 
-TEST(TrainingPipeline, SeparatingThresholdMaximisesBalancedAccuracy) {
+TEST(TrainingPipeline, SeparatingThresholdLiesAboveEveryCorrectPeak) {
   const std::vector<double> correct{1.0, 2.0, 3.0};
   const std::vector<double> wrong{10.0, 11.0};
   const auto t = separating_threshold(correct, wrong);
@@ -244,6 +246,16 @@ TEST(TrainingPipeline, SeparatingThresholdMaximisesBalancedAccuracy) {
   // Wrong peaks below the correct ones: no threshold makes DC fire on the wrong ones only.
   const std::vector<double> low{0.1, 0.2};
   EXPECT_FALSE(separating_threshold(correct, low));
+  // Wrong executions that look like correct ones (CT's law during CP: peaks < 2 N) and ones far
+  // above (CT's law during carrying: 45 N). A balanced-accuracy optimum would cut at 2.55, among
+  // the correct peaks, and fire under the correct assistance; AGR §2.5 separates the wrong peaks
+  // "considerably above" the correct ones: DT between 9 and 20.
+  const std::vector<double> correct_with_tail{1.0, 2.0, 3.0, 9.0};
+  const std::vector<double> bimodal{2.5, 2.6, 2.7, 20.0};
+  const auto t3 = separating_threshold(correct_with_tail, bimodal);
+  ASSERT_TRUE(t3);
+  EXPECT_DOUBLE_EQ(t3->threshold, 14.5);
+  EXPECT_DOUBLE_EQ(t3->balanced_accuracy, 0.5 * (1.0 + 0.25));
 }
 
 TEST(TrainingPipeline, AgreementThresholdsSeparateCorrectFromWrongAssistance) {
@@ -272,6 +284,61 @@ TEST(TrainingPipeline, AgreementThresholdsSeparateCorrectFromWrongAssistance) {
     EXPECT_GT(ca[k], 0.25 + 0.5);
     EXPECT_LT(ca[k], 2.0);
   }
+}
+
+// AGR §2.5 in a plant where the criterion is inverted: CA's interactive acceleration is high
+// under the correct (carrying) assistance and low when carrying's law runs during CT or CP. No
+// DT fires on the wrong executions only, so DT goes above every correct peak (DC quiet under the
+// correct assistance), and the balanced accuracy of that choice (0.5: it detects nothing) is
+// reported; separable data still gets the separating DT with its balanced accuracy.
+TEST(TrainingPipeline, InvertedAgreementPeaksPutTheThresholdAboveEveryCorrectPeak) {
+  SyntheticParameters inverted;
+  inverted.correct_acceleration = 2.0;
+  inverted.wrong_acceleration = 0.25;
+  std::vector<TrainingTrial> trials;
+  trials.push_back(trial("a0.csv", true, AL::none, 200, 2, inverted));
+  trials.push_back(trial("c0.csv", false, AL::carrying, 201, 2, inverted));
+  trials.push_back(trial("c1.csv", false, AL::carrying, 202, 2, inverted));
+  const auto r = agreement_thresholds(trials, test_config(), 16);
+  ASSERT_EQ(r.criteria.size(), 5U);
+  const auto& ca = *r.thresholds.carrying_interactive_acceleration_m_per_s2;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto& c = r.criteria[2 + k];
+    SCOPED_TRACE(c.name);
+    EXPECT_FALSE(c.learnt);
+    EXPECT_EQ(c.basis, AgreementBasis::above_correct);
+    EXPECT_EQ(c.correct_segments, 2U + 4U);  // automatic carrying + forced during carrying
+    EXPECT_EQ(c.wrong_segments, 8U);         // forced carrying during CT and CP
+    // Correct peaks 2 + 0.1·|N(0,1)| (below ~2.5), wrong ones below ~0.75.
+    EXPECT_GT(c.correct_peaks.min, 2.0);
+    EXPECT_LT(c.wrong_peaks.max, 0.75);
+    EXPECT_DOUBLE_EQ(ca[k], kAboveCorrectPeakFactor * c.correct_peaks.max);
+    ASSERT_TRUE(c.balanced_accuracy);
+    EXPECT_DOUBLE_EQ(*c.balanced_accuracy, 0.5);
+    EXPECT_THAT(describe(c), HasSubstr("(inverted) (balanced accuracy 50.0 %; peaks"));
+  }
+  const auto separable = agreement_thresholds(mixed_trials(), test_config(), 16);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto& c = separable.criteria[2 + k];
+    EXPECT_EQ(c.basis, AgreementBasis::separated);
+    ASSERT_TRUE(c.balanced_accuracy);
+    EXPECT_DOUBLE_EQ(*c.balanced_accuracy, c.learnt->balanced_accuracy);
+    EXPECT_GT(c.wrong_peaks.min, c.correct_peaks.max);
+  }
+}
+
+TEST(TrainingPipeline, AgreementBalancedAccuracyCountsBothSituations) {
+  const std::vector<double> correct{1.0, 2.0, 3.0, 4.0};
+  const std::vector<double> wrong{2.5, 10.0};
+  EXPECT_DOUBLE_EQ(*agreement_balanced_accuracy(correct, wrong, 3.0), 0.5 * (0.5 + 0.5));
+  EXPECT_DOUBLE_EQ(*agreement_balanced_accuracy(correct, wrong, 2.5), 0.5 * (0.5 + 1.0));
+  EXPECT_DOUBLE_EQ(*agreement_balanced_accuracy(correct, wrong, 100.0), 0.5);
+  EXPECT_FALSE(agreement_balanced_accuracy(correct, {}, 1.0));
+  const PeakSummary s = summarise_peaks(correct);
+  EXPECT_EQ(s.segments, 4U);
+  EXPECT_DOUBLE_EQ(s.min, 1.0);
+  EXPECT_DOUBLE_EQ(s.median, 2.5);
+  EXPECT_DOUBLE_EQ(s.max, 4.0);
 }
 
 TEST(TrainingPipeline, AgreementUsesOnlyTheConfiguredAxes) {
@@ -346,8 +413,28 @@ TEST(TrainingPipeline, ModelFileCommentsSayHowAgreementThresholdsWereObtained) {
     return false;
   };
   EXPECT_TRUE(has("agreement transportation: "));
-  EXPECT_TRUE(has("separates 8 correct from 8 wrong segments"));
+  EXPECT_TRUE(has("separates 8 correct from 8 wrong segments (balanced accuracy 100.0 %; peaks"));
   EXPECT_TRUE(has("agreement positioning: kept the configured 19.8"));
+  for (const char* ca :
+       {"agreement carrying.x: ", "agreement carrying.y: ", "agreement carrying.z: "}) {
+    EXPECT_TRUE(has(ca)) << ca;
+  }
+  // The header survives the model file: written and read back, the same lines (with every
+  // learnt threshold's balanced accuracy) are there.
+  const auto dir =
+      fs::temp_directory_path() / ("teleassist_agreement_header_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  write_model_file(set, dir / "models.yaml");
+  const ModelSet back = read_model_file(dir / "models.yaml");
+  fs::remove_all(dir);
+  EXPECT_EQ(back.header_comments, set.header_comments);
+  std::size_t with_accuracy = 0;
+  for (const auto& line : back.header_comments) {
+    if (line.starts_with("agreement ") && line.find("balanced accuracy ") != std::string::npos) {
+      ++with_accuracy;
+    }
+  }
+  EXPECT_EQ(with_accuracy, 4U);  // transportation and carrying x, y, z (positioning: configured)
   EXPECT_TRUE(has("mode pooled, seed 1, 48 sequences"));
 }
 

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <filesystem>
 #include <string>
 
@@ -203,6 +204,31 @@ TEST(LockstepTrial, CorrectionOffReportsTheRawLabel) {
     ASSERT_FALSE(row.disagreement);
   }
   EXPECT_EQ(r.counters.telemetry_dropped, 0U);
+}
+
+// AGR §2.5: the agreement thresholds learnt into the model file are the ones the RT criterion
+// uses (they travel with the feature thresholds in the ThresholdUpdate). The same trial with the
+// model file's thresholds far below every interactive force and acceleration fires DC, with them
+// far above never does; the configured thresholds (agreement.*) are the same in both runs.
+TEST(LockstepTrial, TheModelFileAgreementThresholdsDecideTheDisagreement) {
+  const auto disagreement_rows = [](double threshold) {
+    classifier::ModelSet models = hard_drive_models();
+    models.agreement_thresholds = classifier::AgreementThresholdModel{
+        threshold, threshold, std::array<double, 3>{threshold, threshold, threshold}};
+    LockstepOptions o;
+    o.seed = 7;
+    o.models = &models;
+    o.max_duration_s = 10.0;
+    o.correction = true;
+    const TrialResult r = run_lockstep_trial(shipped("hard_drive.yaml"), o);
+    EXPECT_GT(r.rows.size(), 5000U);
+    return std::count_if(r.rows.begin(), r.rows.end(),
+                         [](const ipc::RecordingRow& row) { return row.disagreement; });
+  };
+  const auto low = disagreement_rows(1e-6);
+  const auto high = disagreement_rows(1e9);
+  EXPECT_GT(low, 0) << "thresholds of 1e-6 in the model file";
+  EXPECT_EQ(high, 0) << "thresholds of 1e9 in the model file";
 }
 
 TEST(LockstepTrial, OptionsOverrideTheConfiguration) {

@@ -228,6 +228,10 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   t.thresholds[3][14] = 9.0;
   t.has_hysteresis = 1;
   t.hysteresis = {0.1, 0.2, 0.003, 0.004};
+  t.agreement_present = kAgreementTransportation | kAgreementCarrying;
+  t.agreement_transportation_force_n = 23.25;
+  t.agreement_positioning_force_n = 1.5;
+  t.agreement_carrying_acceleration_m_per_s2 = {3.5, 4.0, 4.5};
   thresholds_out.write(t);
   Writer<OperatorInput> input_out(a);
   OperatorInput in;
@@ -249,6 +253,11 @@ TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {
   EXPECT_EQ(t_got.thresholds, t.thresholds);
   EXPECT_EQ(t_got.has_hysteresis, 1);
   EXPECT_EQ(t_got.hysteresis, t.hysteresis);
+  EXPECT_EQ(t_got.agreement_present, kAgreementTransportation | kAgreementCarrying);
+  EXPECT_EQ(t_got.agreement_transportation_force_n, 23.25);
+  EXPECT_EQ(t_got.agreement_positioning_force_n, 1.5);
+  EXPECT_EQ(t_got.agreement_carrying_acceleration_m_per_s2,
+            t.agreement_carrying_acceleration_m_per_s2);
   OperatorInput in_got;
   ASSERT_TRUE(eventually([&] { return input_in.take({&in_got, 1}) == 1; }));
   EXPECT_EQ(in_got.sequence, 8U);

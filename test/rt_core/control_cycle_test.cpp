@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "control_cycle_test_support.hpp"
@@ -287,6 +288,48 @@ TEST(ControlCycle, PersistentDisagreementEndsTheCorrectionAtTheTimer) {
   EXPECT_EQ(plant.out.assistance, AssistanceLaw::transportation);
 }
 
+// AGR §2.5: the model file's DT arrive in a ThresholdUpdateInput (here without feature
+// thresholds) and replace the configured ones. CT's DT raised to 25 N: the 18.9 N of the test
+// above no longer fires DC; lowered to 10 N it does. Invalid thresholds reject the whole update.
+TEST(ControlCycle, AgreementThresholdsOfTheUpdateDecideTheDisagreement) {
+  const auto c = hard_drive();
+  for (const double dt : {25.0, 10.0}) {
+    SCOPED_TRACE(dt);
+    ControlCycle cycle(c);
+    TrivialPlant plant(c);
+    ThresholdUpdateInput& u = plant.in.thresholds;
+    u.pending = true;  // signals = thresholds = 0: agreement thresholds only
+    u.agreement.has_transportation = true;
+    u.agreement.transportation_force_n = dt;
+    (void)plant.cycle(cycle);
+    EXPECT_TRUE(plant.out.thresholds_applied);
+    EXPECT_FALSE(plant.out.features_active);  // no feature thresholds came with it
+    EXPECT_EQ(cycle.agreement().parameters().transportation.interactive_force_n, dt);
+    EXPECT_EQ(cycle.agreement().parameters().positioning.interactive_force_n,
+              c.agreement.positioning.interactive_force_n);  // not in the update: kept
+    u.pending = false;
+    hold_label(plant, cycle, Task::transportation, Task::positioning, 30);
+    plant.human_force = {0.0, 0.0, 21.0};
+    plant.run(cycle, 2);
+    EXPECT_NEAR(vec(plant.out.interactive_force_n).z(), 18.9, 1e-6);
+    EXPECT_EQ(plant.out.disagreement, dt < 18.9);
+  }
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  ThresholdUpdateInput& u = plant.in.thresholds;
+  u.pending = true;
+  u.agreement.has_transportation = true;
+  u.agreement.transportation_force_n = 30.0;
+  u.agreement.has_carrying = true;
+  for (const double bad : {-1.0, 0.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    u.agreement.carrying_acceleration_m_per_s2 = {1.0, bad, 1.0};
+    (void)plant.cycle(cycle);
+    EXPECT_TRUE(plant.out.thresholds_rejected) << bad;
+  }
+  EXPECT_EQ(cycle.rejected_threshold_updates(), 4U);
+  EXPECT_EQ(cycle.agreement().parameters(), c.agreement);  // nothing of them applied
+}
+
 TEST(ControlCycle, GraspRegistersTheFieldAtTheSlavePosition) {
   const auto c = hard_drive();
   ControlCycle cycle(c);
@@ -363,6 +406,49 @@ TEST(ControlCycle, ThresholdUpdateChangesTheSymbols) {
   (void)plant.cycle(cycle);
   EXPECT_TRUE(plant.out.thresholds_rejected);
   EXPECT_EQ(cycle.features().quantizer(0).thresholds()[0], 1.0);
+}
+
+// THMS eq. 1–2: with δ of a band or more a level can never be left (or entered). Training bounds
+// δ to half the narrowest band; the RT side bounds the δ in force the same way (signal minimum 0,
+// the signals are norms) for every threshold update, also when an adapted update narrows the
+// bands without sending a new δ, and for explicit thresholds at construction.
+TEST(ControlCycle, HysteresisIsBoundedToHalfTheNarrowestBand) {
+  const auto c = hard_drive();
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  ThresholdUpdateInput& u = plant.in.thresholds;
+  u.pending = true;
+  u.signals = 4;
+  u.thresholds = 3;
+  for (std::size_t s = 0; s < 4; ++s) u.values[s] = {};
+  u.values[0] = {6.5, 14.5, 30.0};   // narrowest band 6.5 (the lowest): δ ≤ 3.25
+  u.values[1] = {2.0, 7.75, 25.0};   // 2.0: δ ≤ 1.0
+  u.values[2] = {0.05, 0.09, 0.15};  // 0.04: δ ≤ 0.02
+  u.values[3] = {0.02, 0.05, 0.15};  // 0.02: δ ≤ 0.01
+  u.has_hysteresis = true;
+  u.hysteresis = {6.6, 6.4, 0.001, 0.5};
+  (void)plant.cycle(cycle);
+  ASSERT_TRUE(plant.out.thresholds_applied);
+  EXPECT_DOUBLE_EQ(cycle.features().quantizer(0).hysteresis(), 3.25);
+  EXPECT_DOUBLE_EQ(cycle.features().quantizer(1).hysteresis(), 1.0);
+  EXPECT_DOUBLE_EQ(cycle.features().quantizer(2).hysteresis(), 0.001);  // within: as sent
+  EXPECT_DOUBLE_EQ(cycle.features().quantizer(3).hysteresis(), 0.01);
+  // An adapted update narrows signal 0's bands and sends no δ: the δ in force is bounded again;
+  // when the bands widen, the requested 6.6 comes back.
+  u.has_hysteresis = false;
+  u.values[0] = {6.5, 8.0, 30.0};
+  (void)plant.cycle(cycle);
+  EXPECT_DOUBLE_EQ(cycle.features().quantizer(0).hysteresis(), 0.75);
+  u.values[0] = {20.0, 40.0, 60.0};
+  (void)plant.cycle(cycle);
+  EXPECT_DOUBLE_EQ(cycle.features().quantizer(0).hysteresis(), 6.6);
+
+  FeatureThresholds t;
+  t.thresholds = {{6.5, 14.5, 30.0}, {2.0, 7.75, 25.0}, {0.05, 0.09, 0.15}, {0.02, 0.05, 0.15}};
+  t.hysteresis = {6.6, 6.4, 0.001, 0.5};
+  ControlCycle at_start(c, t);
+  EXPECT_DOUBLE_EQ(at_start.features().quantizer(0).hysteresis(), 3.25);
+  EXPECT_DOUBLE_EQ(at_start.features().quantizer(3).hysteresis(), 0.01);
 }
 
 TEST(ControlCycle, ExplicitThresholdsOfTheWrongShapeAreRejectedAtConstruction) {

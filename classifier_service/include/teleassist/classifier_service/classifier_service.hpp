@@ -39,6 +39,9 @@ struct ClassifierServiceOptions {
   // δ_d per signal sent with every ThresholdUpdate (the model file's trained hysteresis); empty =
   // none sent, the RT side keeps its configured hysteresis.
   std::vector<double> hysteresis;
+  // The model file's agreement thresholds DT [AGR §2.5], sent with every ThresholdUpdate; an
+  // unset one leaves the RT side's configured agreement.* threshold in force.
+  AgreementThresholdModel agreement_thresholds;
   std::vector<double> decay_per_signal;  // c_d < 0, one per signal (or one for all)
   std::size_t min_samples_per_task = 5000;
   // Least time between two threshold updates, measured on the samples' RT clock.
@@ -68,7 +71,8 @@ struct ClassifierServiceStats {
 
 // Options from the validated configuration and the model file. Initial thresholds for the
 // adaptation come from the model file's features, else from recognition.features.thresholds;
-// without either, adaptation stays off (`adaptation_enabled` false).
+// without either, adaptation stays off (`adaptation_enabled` false). The agreement thresholds
+// are the model file's agreement_thresholds (none when it has no such section).
 [[nodiscard]] ClassifierServiceOptions service_options(const config::RecognitionParameters& r,
                                                        const ModelSet& models,
                                                        std::uint64_t classifier_instance);
@@ -85,8 +89,8 @@ struct ClassifierServiceStats {
 
 class ClassifierService {
  public:
-  // Throws std::invalid_argument when the bank cannot serve the mode or the adaptation options
-  // are invalid.
+  // Throws std::invalid_argument when the bank cannot serve the mode, the adaptation options
+  // are invalid or an agreement threshold is not finite and > 0.
   ClassifierService(std::span<const TaskClassifierModel> classifiers,
                     const ClassifierServiceOptions& options);
 
@@ -116,10 +120,12 @@ class ClassifierService {
   // The thresholds in force (D × (G−1)): the adapted ones, else the initial ones; empty when the
   // options had none.
   [[nodiscard]] std::vector<std::vector<double>> thresholds() const;
-  // The thresholds in force as a ThresholdUpdate, or nullopt when there are none. Published once
-  // at start-up and whenever an RT writer attaches: the RT side's feature extraction is inactive
-  // until its first update, and without symbols there are no labels to sort adaptation samples
-  // by (docs/classifier_service.md).
+  // The thresholds in force as a ThresholdUpdate (feature thresholds, hysteresis and the agreement
+  // thresholds), or nullopt when there are none of either kind. Published once at start-up and
+  // whenever an RT writer attaches: the RT side's feature extraction is inactive until its first
+  // update, and without symbols there are no labels to sort adaptation samples by
+  // (docs/classifier_service.md). Adapted updates carry the agreement thresholds too: the topic
+  // keeps only the last update for a late-joining RT process.
   [[nodiscard]] std::optional<ipc::ThresholdUpdate> threshold_update(std::int64_t now_ns);
   // Tasks the adaptation sorts samples into (the modelled tasks of all classifiers).
   [[nodiscard]] std::span<const Task> adaptation_tasks() const noexcept {
@@ -140,6 +146,7 @@ class ClassifierService {
   std::array<int, kTaskCount> adaptation_index_{};  // Task → index into adaptation_tasks_, or −1
   std::vector<std::vector<double>> initial_thresholds_;  // from the options, D × (G−1)
   std::vector<double> hysteresis_;                       // D, or empty
+  AgreementThresholdModel agreement_;                    // the model file's DT
   std::vector<ThresholdAdaptation> adaptation_;          // one per signal
   std::int64_t update_period_ns_;
   std::optional<std::int64_t> last_update_attempt_ns_;

@@ -194,6 +194,12 @@ using HysteresisStatistic = config::HysteresisStatistic;
 
 // The share of a band the hysteresis may take (hysteresis_within_bands).
 inline constexpr double kHysteresisBandShare = 0.5;
+// kHysteresisBandShare × the narrowest threshold band of a signal: the lowest level's band
+// [signal_min, th_1] and every [th_g, th_g+1]; 0 without thresholds, for a non-finite input or
+// an empty band. The largest δ hysteresis_within_bands lets through. RT-safe: the RT cycle bounds
+// the δ of every threshold update with it (docs/cycle.md).
+[[nodiscard]] double hysteresis_bound(std::span<const double> thresholds,
+                                      double signal_min) noexcept;
 // δ bounded by kHysteresisBandShare × the narrowest threshold band of the signal: the lowest
 // level's band [signal_min, th_1] and every [th_g, th_g+1]. With δ ≥ a band a level can never
 // be left downwards (u < th_1 − δ ≤ signal_min, THMS eq. 1) or never be entered (th_g + δ ≥

@@ -163,11 +163,40 @@ struct SeparatingThreshold {
   double threshold = 0.0;
   double balanced_accuracy = 0.0;  // ½(share of correct < DT + share of wrong ≥ DT)
 };
-// Candidates are the midpoints between consecutive distinct values of both sets; the best
-// balanced accuracy wins, ties go to the widest gap, then the lowest. nullopt when either set
-// is empty or no candidate beats 0.5 (wrong peaks are not larger than correct ones).
+// AGR §2.5's procedure: first the peaks under the correct assistance, then the wrong-assistance
+// peaks "lying considerably above these values"; DT separates the two clearly. So DT is the
+// midpoint between the largest correct peak and the smallest wrong peak above it: DC never fires
+// under the correct assistance of the training data and fires in every wrong execution above
+// the correct ones (wrong executions whose peaks lie among the correct ones are not detectable by
+// this criterion). nullopt when either set is empty or no wrong peak lies above every correct
+// one (the criterion is inverted in this data).
 std::optional<SeparatingThreshold> separating_threshold(std::span<const double> correct,
                                                         std::span<const double> wrong);
+
+// ½(share of `correct` < DT + share of `wrong` ≥ DT): how well DT tells the two apart in AGR
+// eq. 2's direction. nullopt when either set is empty.
+std::optional<double> agreement_balanced_accuracy(std::span<const double> correct,
+                                                  std::span<const double> wrong, double dt);
+
+// An inverted criterion's DT: this factor above the largest correct-assistance peak (20 % margin
+// for operators and trials the training did not see).
+inline constexpr double kAboveCorrectPeakFactor = 1.2;
+
+// Smallest, median and largest per-segment peak of one situation (correct or wrong assistance).
+struct PeakSummary {
+  std::size_t segments = 0;
+  double min = 0.0;
+  double median = 0.0;
+  double max = 0.0;
+};
+[[nodiscard]] PeakSummary summarise_peaks(std::span<const double> peaks);
+
+// How a criterion's DT was obtained.
+enum class AgreementBasis : std::uint8_t {
+  separated,      // separating_threshold: wrong-assistance peaks above the correct ones
+  above_correct,  // inverted: no DT fires on wrong only; DT above every correct peak
+  configured,     // no correct or no wrong segment: the configured agreement.* value
+};
 
 struct AgreementCriterionReport {
   std::string name;  // "transportation", "positioning", "carrying.x", …
@@ -175,8 +204,18 @@ struct AgreementCriterionReport {
   std::size_t wrong_segments = 0;
   double configured = 0.0;
   double chosen = 0.0;
-  std::optional<SeparatingThreshold> learnt;  // nullopt: `chosen` is the configured value
+  std::optional<SeparatingThreshold> learnt;  // nullopt: `chosen` is not a separating DT
+  AgreementBasis basis = AgreementBasis::configured;
+  // Of `chosen` on the training segments; nullopt when either set is empty.
+  std::optional<double> balanced_accuracy;
+  PeakSummary correct_peaks;
+  PeakSummary wrong_peaks;
 };
+
+// The model file comment / progress line of one criterion, e.g.
+// "agreement transportation: 23.3 separates 12 correct from 16 wrong segments (balanced accuracy
+// 87.5 %; peaks correct 2.1/9.8/20.4, wrong 8.8/31.2/54.1)".
+[[nodiscard]] std::string describe(const AgreementCriterionReport& criterion);
 
 struct AgreementResult {
   AgreementThresholdModel thresholds;  // every member set (learnt or configured)
@@ -188,6 +227,11 @@ struct AgreementResult {
 // counts for L's criterion (static friction: the positioning criterion, as in the RT
 // criterion); it is correct when L is the law the configuration assigns to its task
 // (control.assistance.task_assistance), wrong otherwise. CA gets one threshold per axis.
+// DT: separating_threshold when there is one; when both situations have segments but none
+// separates them (the wrong peaks are not larger: the criterion is inverted in this data),
+// kAboveCorrectPeakFactor × the largest correct peak, so DC does not fire under the correct
+// assistance (AGR §2.5: a high threshold for a task recognised well; docs/decisions.md);
+// otherwise the configured value.
 AgreementResult agreement_thresholds(std::span<const TrainingTrial> trials,
                                      const config::Configuration& configuration,
                                      std::size_t transition_exclusion_rows);

@@ -82,18 +82,34 @@ struct TaskLabel {
   [[nodiscard]] constexpr TaskId best() const noexcept { return static_cast<TaskId>(ranking[0]); }
 };
 
-// Classifier → RT: adapted thresholds th_g(d) (THMS eq. 7–8), applied between samples.
+// Bits of ThresholdUpdate::agreement_present: which of the model file's agreement thresholds
+// [AGR §2.5] the update carries.
+inline constexpr std::uint8_t kAgreementTransportation = 1U << 0U;
+inline constexpr std::uint8_t kAgreementPositioning = 1U << 1U;
+inline constexpr std::uint8_t kAgreementCarrying = 1U << 2U;
+inline constexpr std::uint8_t kAgreementAll =
+    kAgreementTransportation | kAgreementPositioning | kAgreementCarrying;
+
+// Classifier → RT: adapted thresholds th_g(d) (THMS eq. 7–8), applied between samples, and the
+// model file's agreement thresholds DT (AGR eq. 2, §2.5). signal_count = thresholds_per_signal
+// = 0: no feature thresholds, only the agreement thresholds (a model file without features).
 struct ThresholdUpdate {
   std::uint64_t sequence = 0;
   std::int64_t publish_timestamp_ns = 0;
   std::uint8_t signal_count = 0;           // D, ≤ kMaxSignals
   std::uint8_t thresholds_per_signal = 0;  // G − 1, ≤ kMaxThresholdsPerSignal
   std::uint8_t has_hysteresis = 0;         // 1: apply `hysteresis` with the thresholds
-  std::uint8_t reserved[5] = {};
+  std::uint8_t agreement_present = 0;      // kAgreement* bits: the DT below to apply
+  std::uint8_t reserved[4] = {};
   std::array<std::array<double, kMaxThresholdsPerSignal>, kMaxSignals> thresholds{};
   // δ_d per signal (THMS eq. 1–2), the trained values of the model file: the RT quantiser must
   // use the hysteresis the HMMs were trained with.
   std::array<double, kMaxSignals> hysteresis{};
+  // DT of the transportation and positioning criteria (on their configured axes) and of the
+  // carrying criterion per axis x, y, z; each > 0 and finite when its bit is set.
+  double agreement_transportation_force_n = 0.0;
+  double agreement_positioning_force_n = 0.0;
+  std::array<double, 3> agreement_carrying_acceleration_m_per_s2{};
 };
 
 // Supervisor / operator console → RT.

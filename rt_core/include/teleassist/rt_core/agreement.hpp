@@ -14,6 +14,7 @@
 #include "teleassist/classifier_service/task.hpp"
 #include "teleassist/config/control.hpp"
 #include "teleassist/config/parameters.hpp"
+#include "teleassist/rt_core/cycle_io.hpp"
 
 namespace teleassist::rt_core {
 
@@ -67,6 +68,13 @@ class AgreementCriterion {
   AgreementCriterion(const config::AgreementParameters& parameters, double period_s) noexcept;
   void reset() noexcept;
   bool evaluate(config::AssistanceLaw active, const AgreementSignals& signals) noexcept;
+  // The model file's DT [AGR §2.5] in place of the configured ones (axes, filter and timer stay
+  // as configured); from the next evaluate() on. Returns false and changes nothing unless
+  // thresholds.valid(). RT-safe.
+  bool set_thresholds(const AgreementThresholdsInput& thresholds) noexcept;
+  [[nodiscard]] const config::AgreementParameters& parameters() const noexcept {
+    return parameters_;
+  }
 
   [[nodiscard]] bool disagreement() const noexcept { return dc_; }
   [[nodiscard]] const Eigen::Vector3d& interactive_force() const noexcept { return force_; }

@@ -25,6 +25,9 @@ namespace teleassist::rt_core {
 
 // Feature thresholds from outside the config (e.g. a model file's FeatureModel), as plain
 // vectors so rt_core needs no model-file reader. Empty = use recognition.features.
+// Lower end of every feature signal (all are norms): the lowest level's band starts here.
+inline constexpr double kFeatureSignalMinimum = 0.0;
+
 struct FeatureThresholds {
   std::vector<std::vector<double>> thresholds;  // D × (G − 1)
   std::vector<double> hysteresis;               // D, or empty
@@ -87,6 +90,7 @@ class ControlCycle {
   [[nodiscard]] const AssistanceBlender& blender() const noexcept { return blender_; }
   [[nodiscard]] const classifier::FeatureExtractor& features() const noexcept { return extractor_; }
   [[nodiscard]] const CorrectionStateMachine& correction() const noexcept { return correction_; }
+  [[nodiscard]] const AgreementCriterion& agreement() const noexcept { return agreement_; }
   // Rejected threshold updates since construction.
   [[nodiscard]] std::uint64_t rejected_threshold_updates() const noexcept {
     return rejected_thresholds_;
@@ -125,6 +129,9 @@ class ControlCycle {
   void measure(const CycleInputs& in) noexcept;
   void extract_features(const CycleInputs& in, CycleOutputs& out) noexcept;
   void apply_thresholds(const ThresholdUpdateInput& update, CycleOutputs& out) noexcept;
+  // δ of every signal = min(requested δ, classifier::hysteresis_bound of its thresholds in
+  // force): a δ of a band or more freezes a level (THMS eq. 1–2; docs/cycle.md).
+  void bound_hysteresis() noexcept;
   [[nodiscard]] TaskRanking ranking(const CycleInputs& in) noexcept;
   void fill_safety_inputs(const CycleInputs& in) noexcept;
   void solve_ik(CycleOutputs& out) noexcept;
@@ -156,6 +163,8 @@ class ControlCycle {
   std::size_t checked_count_ = 0;
   std::array<double, 2 * kMaxCycleJoints> target_values_{};
   std::array<double, kMaxCycleSignals> sample_{};
+  // δ per signal as configured or last sent, before bound_hysteresis().
+  std::array<double, kMaxCycleSignals> requested_hysteresis_{};
   Eigen::Vector3d human_force_ = Eigen::Vector3d::Zero();        // f_h
   Eigen::Vector3d environment_force_ = Eigen::Vector3d::Zero();  // f_e
   Eigen::Vector3d torque_ = Eigen::Vector3d::Zero();             // τ_h − τ_e

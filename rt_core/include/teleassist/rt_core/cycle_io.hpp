@@ -63,16 +63,33 @@ struct OperatorInput {
   std::uint8_t ground_truth_task = 0xFF;
 };
 
-// New feature thresholds (and optionally hysteresis) to apply before this cycle's sample
-// (DESIGN §7: "applied between samples"). Exactly G − 1 strictly increasing thresholds per signal
-// for all D signals, or the update is rejected and counted.
+// Disagreement thresholds DT (AGR eq. 2) of the model file [AGR §2.5], replacing the configured
+// agreement.* values; an unset member keeps the threshold in force. A set value must be finite
+// and > 0.
+struct AgreementThresholdsInput {
+  bool has_transportation = false;
+  double transportation_force_n = 0.0;  // on agreement.transportation.axes
+  bool has_positioning = false;
+  double positioning_force_n = 0.0;  // on agreement.positioning.axes
+  bool has_carrying = false;
+  Vec3 carrying_acceleration_m_per_s2{};  // per axis x, y, z
+
+  // Every set value finite and > 0. RT-safe.
+  [[nodiscard]] bool valid() const noexcept;
+};
+
+// New feature thresholds (and optionally hysteresis) and agreement thresholds to apply before
+// this cycle's sample (DESIGN §7: "applied between samples"). Exactly G − 1 strictly increasing
+// thresholds per signal for all D signals (or signals = thresholds = 0: no feature thresholds in
+// this update) and valid agreement thresholds, or the whole update is rejected and counted.
 struct ThresholdUpdateInput {
   bool pending = false;
-  std::int32_t signals = 0;     // must equal D
+  std::int32_t signals = 0;     // must equal D (or 0 with thresholds 0)
   std::int32_t thresholds = 0;  // per signal, must equal G − 1
   std::array<std::array<double, kMaxCycleThresholds>, kMaxCycleSignals> values{};
   bool has_hysteresis = false;
   std::array<double, kMaxCycleSignals> hysteresis{};
+  AgreementThresholdsInput agreement;
 };
 
 struct CycleInputs {
