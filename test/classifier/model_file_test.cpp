@@ -243,16 +243,16 @@ TEST(ModelFileErrors, AgreementThresholdsMustBePositiveFiniteNumbers) {
       {"  positioning: {interactive_force_n: abc}\n",
        "agreement_thresholds.positioning.interactive_force_n: expected a number"},
       {"  positioning: {interactive_force_n: -19.8}\n",
-       "agreement_thresholds.positioning.interactive_force_n: expected a number in (0, inf)"},
+       "agreement_thresholds.positioning.interactive_force_n: expected a number > 0, got -19.8"},
       {"  transportation: {interactive_force_n: 0}\n",
-       "agreement_thresholds.transportation.interactive_force_n: expected a number in (0, inf)"},
+       "agreement_thresholds.transportation.interactive_force_n: expected a number > 0, got 0"},
       {"  transportation: {interactive_force_n: .nan}\n",
        "agreement_thresholds.transportation.interactive_force_n"},
       {"  carrying: {interactive_acceleration_m_per_s2: [1.2, .inf, 1.2]}\n",
        "agreement_thresholds.carrying.interactive_acceleration_m_per_s2[1]"},
       {"  carrying: {interactive_acceleration_m_per_s2: [1.2, 1.2]}\n",
-       "agreement_thresholds.carrying.interactive_acceleration_m_per_s2: expected a sequence of "
-       "exactly 3"},
+       "agreement_thresholds.carrying.interactive_acceleration_m_per_s2: expected a sequence of 3 "
+       "numbers each > 0, got a sequence of 2 elements"},
       {"  carrying: {interactive_force_n: 1.2}\n",
        "agreement_thresholds.carrying.interactive_force_n"},
   };
