@@ -449,7 +449,7 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
     object_mass_kg: 1.5           # 3.5" drive in its sled (~0.7 kg drive + carrier)
     lift_height_m: 0.06           # carry path height above the slot mouth / exchange surface
     grasp_tolerance_m: 0.015      # the gripper grasps a drive whose grasp point is this close
-    settle_s: 0.6                 # hold at each phase goal before the next phase
+    settle_s: 0.6                 # hold at a goal; belongs to the next phase (the operator has switched)
     slot:
       inserted_offset_m: [0, 0, 0]  # the broken drive sits in the slot at the home pose
       pull_direction: [-1, 0, 0]    # out of the rack towards the robot's base
@@ -489,7 +489,7 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
       carry_s: [4.0, 5.5]         # CA (both carries)
       swap_s: [2.0, 3.0]          # idle: release, grasp the new one
       insert_s: [2.5, 4.0]        # CT
-      align_s: [1.5, 2.5]         # CP
+      align_s: [3.0, 5.0]         # CP: 3-5 small corrections (OIR §4, AGR §2.2 T3)
       release_s: [1.0, 1.5]       # idle
   operator:                       # f_h = K(e)(x_ref − x_m(t−τ)) + D(ẋ_ref − ẋ_m(t−τ)) + f_ff + noise
     profile: nominal              # teleassist-hil --operator PROFILE overrides

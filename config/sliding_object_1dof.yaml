@@ -234,7 +234,7 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
     transportation_distance_m: [0.12, 0.22]   # long moves
     positioning_distance_m: [0.01, 0.04]      # short precise moves (≥ 1 cm: the operator breaks the object away)
     transportation_s: [1.5, 2.5]
-    positioning_s: [1.2, 2.0]
+    positioning_s: [2.5, 4.0]     # 3-5 small corrections: "several iterations" (OIR §4)
     travel_limit_m: 0.25          # goals within ±0.25 m of home (joint ±0.5 m, workspace ±0.3 m)
     settle_s: 0.8
   operator:                       # f_h = K(e)(x_ref − x_m(t−τ)) + D(ẋ_ref − ẋ_m(t−τ)) + f_p + noise

@@ -1,7 +1,9 @@
 #include "teleassist/classifier_service/model_file.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -235,6 +237,49 @@ std::optional<AgreementThresholdModel> read_agreement(MapReader& map) {
   return a;
 }
 
+std::optional<TrainingSeeds> read_training_seeds(MapReader& map) {
+  TrainingSeeds t;
+  bool ok = true;
+  if (auto list = map.optional("trials")) {
+    if (auto ranges = list->elements()) {
+      for (const NodeReader& r : *ranges) {
+        auto pair = r.elements(Length::exactly(2));
+        if (!pair) {
+          ok = false;
+          continue;
+        }
+        const auto first = (*pair)[0].as_uint64();
+        const auto last = (*pair)[1].as_uint64();
+        if (!first || !last) {
+          ok = false;
+        } else if (*first > *last) {
+          r.error("[first, last] with first <= last");
+          ok = false;
+        } else {
+          t.trial_ranges.push_back({*first, *last});
+        }
+      }
+    } else {
+      ok = false;
+    }
+  }
+  if (auto list = map.optional("populations")) {
+    if (auto seeds = list->elements()) {
+      for (const NodeReader& s : *seeds) {
+        if (auto v = s.as_uint64()) {
+          t.population_seeds.push_back(*v);
+        } else {
+          ok = false;
+        }
+      }
+    } else {
+      ok = false;
+    }
+  }
+  map.finish();
+  return ok ? std::optional<TrainingSeeds>(std::move(t)) : std::nullopt;
+}
+
 // The comment lines before the first YAML line: provenance that a rewrite keeps.
 std::vector<std::string> leading_comments(std::string_view text) {
   std::vector<std::string> comments;
@@ -268,6 +313,9 @@ ModelSet read_document(config::YamlDocument& doc, std::string_view text) {
     }
     if (auto a = root->map("agreement_thresholds")) {
       set.agreement_thresholds = read_agreement(*a);
+    }
+    if (auto t = root->map("training_seeds")) {
+      set.training_seeds = read_training_seeds(*t);
     }
     if (auto list = root->required("classifiers", "a sequence of classifiers")) {
       if (auto elements = list->elements(Length::at_least(1))) {
@@ -352,6 +400,43 @@ int ModelSet::symbols() const noexcept {
   return 0;
 }
 
+std::vector<std::array<std::uint64_t, 2>> TrainingSeeds::ranges_of(
+    std::vector<std::uint64_t> seeds) {
+  std::sort(seeds.begin(), seeds.end());
+  std::vector<std::array<std::uint64_t, 2>> ranges;
+  for (const std::uint64_t s : seeds) {
+    if (!ranges.empty() && s <= ranges.back()[1] + 1) {
+      ranges.back()[1] = std::max(ranges.back()[1], s);
+    } else {
+      ranges.push_back({s, s});
+    }
+  }
+  return ranges;
+}
+
+std::string training_seed_overlap(const ModelSet& models, std::uint64_t first_seed,
+                                  std::size_t trials,
+                                  std::optional<std::uint64_t> population_seed) {
+  if (!models.training_seeds || trials == 0) {
+    return {};
+  }
+  const TrainingSeeds& t = *models.training_seeds;
+  const std::uint64_t last_seed = first_seed + (trials - 1);
+  std::string out;
+  for (const auto& r : t.trial_ranges) {
+    if (first_seed <= r[1] && r[0] <= last_seed) {
+      out += fmt::format("{}trial seeds {}..{} overlap training seeds {}..{}",
+                         out.empty() ? "" : "; ", first_seed, last_seed, r[0], r[1]);
+    }
+  }
+  if (population_seed && std::find(t.population_seeds.begin(), t.population_seeds.end(),
+                                   *population_seed) != t.population_seeds.end()) {
+    out += fmt::format("{}population seed {} drew the training operators", out.empty() ? "" : "; ",
+                       *population_seed);
+  }
+  return out;
+}
+
 ModelSet read_model_file(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in || !std::filesystem::is_regular_file(file)) {
@@ -414,6 +499,15 @@ std::string format_model_file(const ModelSet& models) {
       out += " {}";
     }
     out += '\n';
+  }
+  if (models.training_seeds) {
+    const TrainingSeeds& t = *models.training_seeds;
+    out += "training_seeds:\n  trials: [";
+    for (std::size_t i = 0; i < t.trial_ranges.size(); ++i) {
+      out +=
+          fmt::format("{}[{}, {}]", i > 0 ? ", " : "", t.trial_ranges[i][0], t.trial_ranges[i][1]);
+    }
+    out += fmt::format("]\n  populations: [{}]\n", fmt::join(t.population_seeds, ", "));
   }
   out += "classifiers:\n";
   for (const auto& c : models.classifiers) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -118,6 +119,22 @@ std::vector<TrainingTrial> read_training_directory(const fs::path& directory) {
     const auto rows = ipc::read_recording(f);
     trials.push_back(make_training_trial(f.string(), rows));
     trials.back().name = f.filename().string();
+    for (const std::string& line : ipc::read_recording_header_lines(f)) {
+      const auto value = [&](std::string_view key) -> std::optional<std::uint64_t> {
+        if (!line.starts_with(key)) return std::nullopt;
+        std::uint64_t v = 0;
+        const char* begin = line.data() + key.size();
+        const char* end = line.data() + line.size();
+        const auto r = std::from_chars(begin, end, v);
+        if (r.ec != std::errc{} || r.ptr != end || begin == end) {
+          throw std::invalid_argument(fmt::format(
+              "{}: header line '# {}': expected '{}<unsigned integer>'", f.string(), line, key));
+        }
+        return v;
+      };
+      if (auto s = value("seed ")) trials.back().seed = s;
+      if (auto s = value("population_seed ")) trials.back().population_seed = s;
+    }
   }
   return trials;
 }
@@ -688,6 +705,23 @@ ModelSet train_models(std::span<const TrainingTrial> trials,
   }
   set.features = std::move(features);
   set.agreement_thresholds = rep.agreement.thresholds;
+  // Seeds are recorded only when every recording names its seed: a partial list would let an
+  // evaluation on the others' seeds pass as disjoint.
+  if (std::all_of(trials.begin(), trials.end(), [](const TrainingTrial& t) { return t.seed; })) {
+    TrainingSeeds seeds;
+    std::vector<std::uint64_t> trial_seeds;
+    for (const auto& t : trials) {
+      trial_seeds.push_back(*t.seed);
+      if (t.population_seed &&
+          std::find(seeds.population_seeds.begin(), seeds.population_seeds.end(),
+                    *t.population_seed) == seeds.population_seeds.end()) {
+        seeds.population_seeds.push_back(*t.population_seed);
+      }
+    }
+    std::sort(seeds.population_seeds.begin(), seeds.population_seeds.end());
+    seeds.trial_ranges = TrainingSeeds::ranges_of(std::move(trial_seeds));
+    set.training_seeds = std::move(seeds);
+  }
   return set;
 }
 

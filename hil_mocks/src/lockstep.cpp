@@ -423,6 +423,10 @@ void write_trial_recording(const TrialResult& result) {
   std::vector<std::string> header;
   if (!result.operator_profile.name.empty())
     header.push_back(operator_header(result.operator_profile));
+  // The seeds, so that training records what it learnt from (model file training_seeds).
+  header.push_back(fmt::format("seed {}", result.seed));
+  if (result.population_seed)
+    header.push_back(fmt::format("population_seed {}", *result.population_seed));
   ipc::write_recording(result.recording, result.rows, header);
 }
 
@@ -450,6 +454,7 @@ std::vector<TrialResult> run_trials(const cfg::Configuration& config,
                                             *options.population_seed, i);
     }
     TrialResult r = run_one(config, o, i, trials);
+    r.population_seed = options.population_seed;
     r.recording = out_dir / trial_file_name(i);
     write_trial_recording(r);
     r.rows.clear();

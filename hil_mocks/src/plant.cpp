@@ -19,7 +19,11 @@ namespace {
 using config::SimulationScenario;
 using Eigen::Vector3d;
 
-constexpr std::size_t kMaxWaypoints = 4;
+// Positioning: the number of small corrections, uniform in [min, max] per phase (see
+// add_corrections); each takes two waypoints (move, look).
+constexpr int kMinPositioningCorrections = 3;
+constexpr int kMaxPositioningCorrections = 5;
+constexpr std::size_t kMaxWaypoints = 2 * kMaxPositioningCorrections;
 
 Vector3d vec(const std::array<double, 3>& a) noexcept {
   return {a[0], a[1], a[2]};
@@ -115,9 +119,10 @@ struct PhaseDef {
     waypoints[waypoint_count++] = {p, arrive};
   }
   [[nodiscard]] bool closed_at(double t_in_phase) const noexcept {
+    const double t_in_motion = t_in_phase - info.hold_s;
     bool closed = closed_at_start;
-    if (open_at >= 0.0 && t_in_phase >= open_at * info.motion_s) closed = false;
-    if (close_at >= 0.0 && t_in_phase >= close_at * info.motion_s) closed = true;
+    if (open_at >= 0.0 && t_in_motion >= open_at * info.motion_s) closed = false;
+    if (close_at >= 0.0 && t_in_motion >= close_at * info.motion_s) closed = true;
     return closed;
   }
 };
@@ -125,6 +130,38 @@ struct PhaseDef {
 double draw(std::mt19937_64& rng, const config::UniformRange& r) {
   if (r.max <= r.min) return r.min;
   return std::uniform_real_distribution<double>(r.min, r.max)(rng);
+}
+
+int draw_corrections(std::mt19937_64& rng) {
+  return std::uniform_int_distribution<int>(kMinPositioningCorrections,
+                                            kMaxPositioningCorrections)(rng);
+}
+
+// Positioning as the papers' operators did it: "positioning tasks require several iterations
+// even when assistance is applied" (OIR §4), small-scale motions against stick and slip until
+// the holes of drive and rack coincide (AGR §2.1, §2.2 T3). The phase's motion is split into
+// p.info.corrections equal parts; in each the operator moves for kMoveShare of it towards the
+// goal and then holds still to look. Every correction but the last leaves a fraction
+// U(0.2, 0.5) of the remaining error, short of the goal or past it (at random) except along
+// `stop_axis` (the slot's end stop: there only short of it); the last one reaches the goal.
+void add_corrections(PhaseDef& p, const Vector3d& from, const Vector3d& goal,
+                     const Vector3d& stop_axis, std::mt19937_64& rng) {
+  constexpr double kMoveShare = 0.6;
+  const int n = p.info.corrections;
+  Vector3d error = from - goal;
+  for (int k = 0; k < n; ++k) {
+    if (k + 1 == n) {
+      error.setZero();
+    } else {
+      const double left = std::uniform_real_distribution<double>(0.2, 0.5)(rng);
+      const Vector3d along = stop_axis * stop_axis.dot(error);
+      const double side = std::bernoulli_distribution(0.5)(rng) ? 1.0 : -1.0;
+      error = left * (along + side * (error - along));
+    }
+    const double begin = static_cast<double>(k) / n;
+    p.add(goal + error, begin + kMoveShare / n);
+    p.add(goal + error, static_cast<double>(k + 1) / n);  // look
+  }
 }
 
 }  // namespace
@@ -316,8 +353,9 @@ void Plant::Impl::build_hard_drive(std::mt19937_64& rng) {
     p.info.task = task;
     p.info.name = name;
     p.info.start_s = t;
+    p.info.hold_s = t > first_phase_s ? hd.settle_s : 0.0;
     p.info.motion_s = draw(rng, range) / speed;
-    p.info.end_s = t + p.info.motion_s + hd.settle_s;
+    p.info.end_s = t + p.info.hold_s + p.info.motion_s;
     t = p.info.end_s;
     return p;
   };
@@ -358,7 +396,8 @@ void Plant::Impl::build_hard_drive(std::mt19937_64& rng) {
   }
   {
     auto p = phase(ipc::TaskId::positioning, "align", hd.align_s);
-    p.add(aligned, 1.0);
+    p.info.corrections = draw_corrections(rng);
+    add_corrections(p, connector, aligned, slot_axis, rng);
     phases.push_back(p);
   }
   {
@@ -404,6 +443,7 @@ void Plant::Impl::build_sliding_object(std::mt19937_64& rng) {
   double x = 0.0;  // goal along the axis, relative to home
   for (auto task : tasks) {
     const bool transport = task == ipc::TaskId::transportation;
+    const double previous_x = x;
     double distance =
         draw(rng, transport ? so.transportation_distance_m : so.positioning_distance_m);
     distance = std::min(distance, so.travel_limit_m);
@@ -415,10 +455,17 @@ void Plant::Impl::build_sliding_object(std::mt19937_64& rng) {
     p.info.task = task;
     p.info.name = transport ? "transportation" : "positioning";
     p.info.start_s = t;
+    p.info.hold_s = t > first_phase_s ? so.settle_s : 0.0;
     p.info.motion_s = draw(rng, transport ? so.transportation_s : so.positioning_s) / speed;
-    p.info.end_s = t + p.info.motion_s + so.settle_s;
+    p.info.end_s = t + p.info.hold_s + p.info.motion_s;
     t = p.info.end_s;
-    p.add(dev.home_position + axis * x, 1.0);
+    const Vector3d goal = dev.home_position + axis * x;
+    if (transport) {
+      p.add(goal, 1.0);
+    } else {
+      p.info.corrections = draw_corrections(rng);
+      add_corrections(p, dev.home_position + axis * previous_x, goal, Vector3d::Zero(), rng);
+    }
     phases.push_back(p);
   }
   check_reachable(dev.home_position + axis * so.travel_limit_m, "positive travel limit");
@@ -434,7 +481,7 @@ void Plant::Impl::enter_phase(std::size_t index) noexcept {
     auto& s = segments[i];
     s.from = from;
     s.to = p.waypoints[i].position;
-    s.start_s = p.info.start_s + prev * p.info.motion_s;
+    s.start_s = p.info.start_s + p.info.hold_s + prev * p.info.motion_s;
     s.duration_s = std::max(1e-3, (p.waypoints[i].arrive - prev) * p.info.motion_s);
     from = s.to;
     prev = p.waypoints[i].arrive;

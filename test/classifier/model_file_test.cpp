@@ -120,6 +120,50 @@ TEST(ModelFile, RoundTripIsExactTo17SignificantDigits) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(ModelFile, TrainingSeedsRoundTripAndTellWhatAnEvaluationWouldReuse) {
+  const std::string text = replace(kValid, "classifiers:",
+                                   "training_seeds:\n  trials: [[10, 19], [1000, 1000]]\n"
+                                   "  populations: [7]\nclassifiers:");
+  const ModelSet set = parse_model_file(text, "models.yaml");
+  ASSERT_TRUE(set.training_seeds.has_value());
+  EXPECT_EQ(set.training_seeds->trial_ranges,
+            (std::vector<std::array<std::uint64_t, 2>>{{10, 19}, {1000, 1000}}));
+  EXPECT_EQ(set.training_seeds->population_seeds, std::vector<std::uint64_t>{7});
+  EXPECT_EQ(format_model_file(parse_model_file(format_model_file(set), "again.yaml")),
+            format_model_file(set));
+  // Disjoint: before, between and after the ranges, and another population.
+  EXPECT_EQ(training_seed_overlap(set, 0, 10, std::nullopt), "");
+  EXPECT_EQ(training_seed_overlap(set, 20, 980, 8), "");
+  EXPECT_EQ(training_seed_overlap(set, 1001, 25, std::nullopt), "");
+  // Overlapping at either end of a range, or the training population.
+  EXPECT_EQ(training_seed_overlap(set, 5, 6, std::nullopt),
+            "trial seeds 5..10 overlap training seeds 10..19");
+  EXPECT_EQ(training_seed_overlap(set, 19, 982, std::nullopt),
+            "trial seeds 19..1000 overlap training seeds 10..19; trial seeds 19..1000 overlap "
+            "training seeds 1000..1000");
+  EXPECT_EQ(training_seed_overlap(set, 2000, 3, 7),
+            "population seed 7 drew the training operators");
+  // A file without training_seeds overlaps nothing (nothing is known).
+  EXPECT_EQ(training_seed_overlap(parse_model_file(kValid, "m.yaml"), 10, 5, 7), "");
+  EXPECT_EQ(TrainingSeeds::ranges_of({5, 3, 4, 4, 9, 10, 1}),
+            (std::vector<std::array<std::uint64_t, 2>>{{1, 1}, {3, 5}, {9, 10}}));
+}
+
+TEST(ModelFileErrors, TrainingSeedsNameTheBadRange) {
+  const auto with = [](const std::string& block) {
+    return error_of(replace(kValid, "classifiers:", block + "classifiers:"));
+  };
+  EXPECT_THAT(with("training_seeds:\n  trials: [[19, 10]]\n"),
+              HasSubstr("training_seeds.trials[0]: expected [first, last] with first <= last"));
+  EXPECT_THAT(with("training_seeds:\n  trials: [[1, 2, 3]]\n"),
+              HasSubstr("training_seeds.trials[0]: expected a sequence of 2"));
+  EXPECT_THAT(with("training_seeds:\n  trials: [[-1, 2]]\n"),
+              HasSubstr("training_seeds.trials[0][0]: expected"));
+  EXPECT_THAT(with("training_seeds:\n  populations: [x]\n"),
+              HasSubstr("training_seeds.populations[0]: expected"));
+  EXPECT_THAT(with("training_seeds:\n  seeds: []\n"), HasSubstr("training_seeds.seeds"));
+}
+
 TEST(ModelFileErrors, RowNotSummingToOneNamesTheRow) {
   const auto msg =
       error_of(replace(kValid, "[[0.9, 0.1], [0.2, 0.8]]", "[[0.9, 0.1], [0.2, 0.7]]"));

@@ -25,9 +25,10 @@ using test::slurp;
 
 using Result = test::CliResult;
 
-void write_recording(const fs::path& file, const std::vector<ipc::RecordingRow>& rows) {
+void write_recording(const fs::path& file, const std::vector<ipc::RecordingRow>& rows,
+                     const std::vector<std::string>& header = {}) {
   std::ofstream out(file, std::ios::binary);
-  ipc::RecordingWriter w(out);
+  ipc::RecordingWriter w(out, header);
   for (const auto& r : rows) w.write(r);
 }
 
@@ -95,6 +96,36 @@ TEST_F(TrainCli, TrainsPooledByDefaultAndRerunsByteIdentically) {
   std::size_t files = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++files;
   EXPECT_EQ(files, 6U);  // config, rec, m1, m2, stdout, stderr
+}
+
+TEST_F(TrainCli, RecordsTheRecordingsSeedsForEvalToRefuse) {
+  // Lock-step recordings carry `# seed N` (and `# population_seed S`); the model file keeps
+  // them as training_seeds, compacted into ranges. One recording without a seed: no record
+  // (a partial one would pass the others' seeds as disjoint).
+  const auto trial = [](bool automatic, AL a, int seed) {
+    return test::synthetic_trial(test::synthetic_schedule(2), automatic, a,
+                                 static_cast<std::uint64_t>(seed));
+  };
+  write_recording(dir_ / "rec" / "a.csv", trial(true, AL::none, 1), {"seed 11"});
+  write_recording(dir_ / "rec" / "n.csv", trial(false, AL::none, 2),
+                  {"operator x", "seed 12", "population_seed 5"});
+  write_recording(dir_ / "rec" / "t.csv", trial(false, AL::transportation, 3), {"seed 20"});
+  ASSERT_EQ(run(train_args("seeded.yaml")).exit_code, 0);
+  const ModelSet seeded = read_model_file(dir_ / "seeded.yaml");
+  ASSERT_TRUE(seeded.training_seeds.has_value());
+  EXPECT_EQ(seeded.training_seeds->trial_ranges,
+            (std::vector<std::array<std::uint64_t, 2>>{{11, 12}, {20, 20}}));
+  EXPECT_EQ(seeded.training_seeds->population_seeds, std::vector<std::uint64_t>{5});
+
+  write_recording(dir_ / "rec" / "t.csv", trial(false, AL::transportation, 3));
+  ASSERT_EQ(run(train_args("partial.yaml")).exit_code, 0);
+  EXPECT_FALSE(read_model_file(dir_ / "partial.yaml").training_seeds.has_value());
+
+  write_recording(dir_ / "rec" / "t.csv", trial(false, AL::transportation, 3), {"seed twenty"});
+  const auto r = run(train_args("bad.yaml"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("t.csv: header line '# seed twenty': expected 'seed <unsigned "
+                               "integer>'"));
 }
 
 TEST_F(TrainCli, ModeAndSeedOptionsOverrideTheConfiguration) {

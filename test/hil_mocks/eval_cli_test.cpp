@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <string>
 
 #include "cli_fixture.hpp"
@@ -33,6 +34,20 @@ class EvalCli : public test::CliTest {
     return "--config " + shipped("sliding_object_1dof.yaml") + " --models " +
            shipped("models/sliding_object_1dof.yaml") + " --trials 2 --seed 3 --jobs 2" +
            " --max-duration 6 --no-plots --out " + (dir_ / "out").string() + " " + extra;
+  }
+  // Every case exits 2 with its message on stderr and writes no report.
+  struct BadInput {
+    std::string args;
+    std::string message;
+  };
+  void expect_bad_input(std::span<const BadInput> cases) {
+    for (const auto& c : cases) {
+      SCOPED_TRACE(c.args);
+      const Result r = run(c.args);
+      EXPECT_EQ(r.exit_code, 2) << r.err;
+      EXPECT_THAT(r.err, HasSubstr(c.message));
+    }
+    EXPECT_FALSE(fs::exists(dir_ / "o" / "report.json"));
   }
 };
 
@@ -87,8 +102,9 @@ TEST_F(EvalCli, PopulationGivesEveryGroupTheSameDrawnOperatorsAndASafetySummary)
   for (const char* trial : {"trial_000.csv", "trial_001.csv"}) {
     const auto classical =
         ipc::read_recording_header_lines(dir_ / "out" / "recordings" / "classical" / trial);
-    ASSERT_EQ(classical.size(), 1U) << trial;
+    ASSERT_EQ(classical.size(), 2U) << trial;
     EXPECT_THAT(classical[0], ::testing::StartsWith("operator population-"));
+    EXPECT_THAT(classical[1], ::testing::StartsWith("seed "));
     for (const char* group : {"correction", "unassisted"}) {
       EXPECT_EQ(ipc::read_recording_header_lines(dir_ / "out" / "recordings" / group / trial),
                 classical)
@@ -130,11 +146,7 @@ TEST_F(EvalCli, BadInputExitsTwoNamingTheProblem) {
   without = test::replace_all(without, "models: models/", "models: " + shipped("models/"));
   std::ofstream(dir_ / "nosim.yaml") << without;
 
-  struct Case {
-    std::string args;
-    std::string message;
-  };
-  const Case cases[] = {
+  const BadInput cases[] = {
       {"--config " + (dir_ / "nosim.yaml").string() + " --models " + models + " --out " +
            (dir_ / "o").string(),
        "simulation: expected a simulation section"},
@@ -159,13 +171,43 @@ TEST_F(EvalCli, BadInputExitsTwoNamingTheProblem) {
            " --population-seed 4 --out " + (dir_ / "o").string(),
        "--population-seed: expected --population N with it"},
   };
-  for (const auto& c : cases) {
-    SCOPED_TRACE(c.args);
-    const Result r = run(c.args);
-    EXPECT_EQ(r.exit_code, 2) << r.err;
-    EXPECT_THAT(r.err, HasSubstr(c.message));
-  }
-  EXPECT_FALSE(fs::exists(dir_ / "o" / "report.json"));
+  expect_bad_input(cases);
+}
+
+TEST_F(EvalCli, NoUnassistedRunsOnlyTheTwoRecognitionGroups) {
+  const Result r = run(line("--trials 1 --no-unassisted"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir_ / "out/recordings/classical/trial_000.csv"));
+  EXPECT_TRUE(fs::exists(dir_ / "out/recordings/correction/trial_000.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "out/recordings/unassisted"));
+  const YAML::Node report = YAML::LoadFile((dir_ / "out" / "report.json").string());
+  EXPECT_TRUE(report["classical"].IsMap());
+  EXPECT_TRUE(report["unassisted"].IsNull());
+}
+
+TEST_F(EvalCli, RefusesSeedsAndPopulationsTheModelsWereTrainedOn) {
+  // docs/training.md: the model file records its training seeds; an evaluation on any of them
+  // (or on operators of the training population) would measure recall, not recognition.
+  const std::string text = test::slurp(shipped("models/sliding_object_1dof.yaml"));
+  const std::size_t at = text.find("\nclassifiers:");
+  ASSERT_NE(at, std::string::npos);
+  std::string trained = text.substr(0, at + 1);
+  const std::size_t old_block = trained.find("training_seeds:");
+  if (old_block != std::string::npos) trained = trained.substr(0, old_block);
+  trained += "training_seeds:\n  trials: [[4, 6]]\n  populations: [9]\n" + text.substr(at + 1);
+  std::ofstream(dir_ / "trained.yaml") << trained;
+  const std::string models = (dir_ / "trained.yaml").string();
+  const std::string base = "--config " + shipped("sliding_object_1dof.yaml") + " --models " +
+                           models + " --max-duration 6 --no-plots --out " + (dir_ / "o").string();
+  const BadInput cases[] = {
+      {base + " --trials 2 --seed 3",
+       "--seed: expected evaluation seeds disjoint from the training seeds of " + models +
+           " (training_seeds), got trial seeds 3..4 overlap training seeds 4..6"},
+      {base + " --population 2 --seed 100 --population-seed 9",
+       "population seed 9 drew the training operators"},
+      {base + " --population 2 --seed 5", "trial seeds 5..6 overlap training seeds 4..6"},
+  };
+  expect_bad_input(cases);
 }
 
 }  // namespace

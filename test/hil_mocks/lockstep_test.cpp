@@ -301,8 +301,11 @@ TEST(LockstepTrial, PopulationTrialsRunTheDrawnOperatorAndNameItInTheRecording) 
         config::draw_operator(c.simulation.operator_model.population, 77, i);
     EXPECT_EQ(results[i].operator_profile, drawn);
     const auto header = ipc::read_recording_header_lines(results[i].recording);
-    ASSERT_EQ(header.size(), 1U);
+    ASSERT_EQ(header.size(), 3U);
     EXPECT_EQ(header[0], operator_header(drawn));
+    // The seeds, for training's record of them (model file training_seeds).
+    EXPECT_EQ(header[1], "seed " + std::to_string(5 + i));
+    EXPECT_EQ(header[2], "population_seed 77");
     EXPECT_THAT(header[0], ::testing::StartsWith("operator population-" + std::to_string(i) +
                                                  " stiffness_n_per_m="));
     EXPECT_EQ(results[i].safety.operator_header, header[0]);

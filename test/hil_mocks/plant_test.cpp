@@ -212,7 +212,7 @@ TEST(PlantHardDrive, TheWeightActsOnlyWhenGraspedOutsideTheSlot) {
   const PlantPhase& swap = r.plant.phase(2);
   ASSERT_STREQ(swap.name, "swap");
   const Vector3d held_at = vec(r.out.object_position_m);
-  r.at(swap.start_s + 0.5 * swap.motion_s,
+  r.at(swap.start_s + swap.hold_s + 0.5 * swap.motion_s,
        r.inserted + r.axis * (len + 0.03) + Vector3d(0, 0, 0.02));
   EXPECT_FALSE(r.out.grasped);
   EXPECT_LT(vec(r.out.environment_force_n).norm(), 1e-9);
@@ -347,10 +347,18 @@ TEST(PlantPhases, HardDriveFollowsDesignSection31) {
             (std::vector<std::uint8_t>{ipc::kNoLabel, u(T::transportation), u(T::carrying),
                                        u(T::idle), u(T::carrying), u(T::transportation),
                                        u(T::positioning), u(T::idle), ipc::kNoLabel}));
-  // Contiguous phases, each at least its motion and settle time long.
+  // Contiguous phases, each its hold (the settle at the previous goal; none for the first)
+  // and its motion time long; positioning is several corrections, the others none.
   for (std::size_t i = 0; i + 1 < plant.phase_count(); ++i) {
     EXPECT_EQ(plant.phase(i).end_s, plant.phase(i + 1).start_s);
-    EXPECT_GE(plant.phase(i).end_s - plant.phase(i).start_s, plant.phase(i).motion_s);
+    EXPECT_NEAR(plant.phase(i).end_s - plant.phase(i).start_s,
+                plant.phase(i).hold_s + plant.phase(i).motion_s, 1e-12);
+    EXPECT_EQ(plant.phase(i).hold_s, i == 0 ? 0.0 : c.simulation.hard_drive.settle_s);
+    const bool positioning = plant.phase(i).task == ipc::TaskId::positioning;
+    EXPECT_EQ(plant.phase(i).corrections > 0, positioning);
+    if (positioning) {
+      EXPECT_THAT(plant.phase(i).corrections, ::testing::AllOf(::testing::Ge(3), ::testing::Le(5)));
+    }
   }
   EXPECT_NEAR(plant.nominal_duration_s(), plant.phase(6).end_s + c.simulation.end_rest_s, 1e-12);
 }
@@ -405,6 +413,56 @@ TEST(PlantPhases, SlidingObjectConcatenatesBothTasksRandomly) {
   }
   EXPECT_TRUE(differs);
 }
+
+TEST(PlantPhases, GroundTruthSwitchesWhenTheOperatorSwitchesNotAfterAHold) {
+  // AGR §3: the operator indicates the task being performed with a joystick, so the ground
+  // truth changes when the operator's intention changes: when the last motion of a task ends,
+  // not after the hold that follows it. With the devices held still the operator's reference
+  // moves only by the planned motion; it must stop at most a tick before every ground-truth
+  // change and stay still over the hold that opens the next phase.
+  for (const char* name : {"hard_drive.yaml", "sliding_object_1dof.yaml"}) {
+    SCOPED_TRACE(name);
+    const auto c = shipped(name);
+    Plant plant(c, 7);
+    const PlantJointState joints = home_joints(c);
+    PlantOutputs out;
+    std::array<double, 3> last_reference{};
+    double last_motion_s = -1.0;
+    std::uint8_t last_truth = ipc::kNoLabel;
+    int switches = 0;
+    for (int i = 0; i * kPeriod < plant.nominal_duration_s(); ++i) {
+      const double t = i * kPeriod;
+      plant.step(t, joints, out);
+      if (i > 0 && (vec(out.reference_position_m) - vec(last_reference)).norm() > 1e-12) {
+        last_motion_s = t;
+      }
+      last_reference = out.reference_position_m;
+      if (out.phase_index > 0 && out.ground_truth_task != last_truth) {
+        SCOPED_TRACE(plant.phase(static_cast<std::size_t>(out.phase_index)).name);
+        EXPECT_LE(t - last_motion_s, 0.01);  // the previous task's motion just ended
+        ++switches;
+      }
+      last_truth = out.ground_truth_task;
+    }
+    EXPECT_GE(switches, 2);
+  }
+}
+
+// Episodes of `moving` after at least `quiet_s` of `still` in a sampled signal.
+struct EpisodeCounter {
+  double quiet_s;
+  double still_since_s = 0.0;
+  bool armed = false;
+  int count = 0;
+  void sample(double t, bool still, bool moving) {
+    if (!still) still_since_s = t;
+    if (still && t - still_since_s >= quiet_s) armed = true;
+    if (moving && armed) {
+      ++count;
+      armed = false;
+    }
+  }
+};
 
 // ---------------------------------------------------------------------------------------------
 // Determinism
@@ -552,8 +610,12 @@ TEST(PlantClosedLoop, EveryProfileMovesTheSlidingObjectToItsGoalsStably) {
     std::size_t phase = 0;
     for (double t = 0.0; t < loop.plant.nominal_duration_s() + 0.01; t += kPeriod) {
       loop.tick(t, Vector3d::Ones(), adm.mass_kg[0], adm.damping_ns_per_m[0]);
-      if (phase < loop.plant.phase_count() && t >= loop.plant.phase(phase).end_s - kPeriod) {
-        // At the end of each phase the object is near the phase's goal (the reference).
+      const double settled_s =
+          phase < loop.plant.phase_count()
+              ? loop.plant.phase(phase).end_s + loop.c.simulation.sliding_object.settle_s
+              : 0.0;
+      if (phase < loop.plant.phase_count() && t >= settled_s - kPeriod) {
+        // After each phase's settle the object is near the phase's goal (the reference).
         worst_end_error = std::max(worst_end_error, std::abs(loop.out.reference_position_m[0] -
                                                              loop.out.master_position_m[0]));
         ++phase;
@@ -567,29 +629,34 @@ TEST(PlantClosedLoop, EveryProfileMovesTheSlidingObjectToItsGoalsStably) {
   }
 }
 
+// A perfect classifier on the hard drive: the assistance of the ground truth (CT, CP, CA; idle
+// none), AGR §2.2.
+void tick_with_the_right_assistance(Loop& loop, double t) {
+  const std::uint8_t task = loop.out.ground_truth_task;
+  Vector3d scale = Vector3d::Ones();
+  double mass = 12.0;
+  double damping = 70.0;
+  if (task == static_cast<std::uint8_t>(ipc::TaskId::transportation)) {
+    scale = {1, 1, 0.1};
+    damping = 100.0;
+  } else if (task == static_cast<std::uint8_t>(ipc::TaskId::positioning)) {
+    scale = {2, 2, 0.1};
+    damping = 100.0;
+  } else if (task == static_cast<std::uint8_t>(ipc::TaskId::carrying)) {
+    mass = 10.0;
+    damping = 20.0;
+  }
+  loop.tick(t, scale, mass, damping);
+}
+
 TEST(PlantClosedLoop, TheHardDriveExchangeCompletesUnderTheRightAssistance) {
-  // A perfect classifier: the assistance of each phase's ground truth (CT, CP, CA; idle none),
-  // through all seven phases of §3.1. The broken drive comes out, the new one goes back in and
-  // is released in the slot, with forces and speeds well inside the safety limits.
+  // Through all seven phases of §3.1 under the right assistance. The broken drive comes out,
+  // the new one goes back in and is released in the slot, with forces and speeds well inside
+  // the safety limits.
   Loop loop("hard_drive.yaml");
   double max_force = 0.0;
-  std::uint8_t task = ipc::kNoLabel;
   for (double t = 0.0; t < loop.plant.nominal_duration_s() + 0.01; t += kPeriod) {
-    Vector3d scale = Vector3d::Ones();
-    double mass = 12.0;
-    double damping = 70.0;
-    if (task == static_cast<std::uint8_t>(ipc::TaskId::transportation)) {
-      scale = {1, 1, 0.1};
-      damping = 100.0;
-    } else if (task == static_cast<std::uint8_t>(ipc::TaskId::positioning)) {
-      scale = {2, 2, 0.1};
-      damping = 100.0;
-    } else if (task == static_cast<std::uint8_t>(ipc::TaskId::carrying)) {
-      mass = 10.0;
-      damping = 20.0;
-    }
-    loop.tick(t, scale, mass, damping);
-    task = loop.out.ground_truth_task;
+    tick_with_the_right_assistance(loop, t);
     max_force = std::max(max_force, vec(loop.out.human_force_n).norm());
   }
   const auto& o = loop.out;
@@ -602,6 +669,75 @@ TEST(PlantClosedLoop, TheHardDriveExchangeCompletesUnderTheRightAssistance) {
   EXPECT_GT(o.slave_position_m[2], inserted.z() + 0.02);          // the hand withdrew
   EXPECT_LT(max_force, 40.0);                                     // safety: 150 N
   EXPECT_LT(loop.max_speed, 0.6);                                 // safety: 1 m/s
+}
+
+TEST(PlantClosedLoop, PositioningIsSeveralSmallCorrectionsWithStickSlip) {
+  // OIR §4: positioning "requires several iterations even when assistance is applied"; AGR
+  // §2.1-2.2: the drive is positioned against the stick-slip of the rails. Within every
+  // positioning phase the operator's reference makes several small moves separated by looks,
+  // and the object sticks and slips several times.
+  for (const char* name : {"hard_drive.yaml", "sliding_object_1dof.yaml"}) {
+    SCOPED_TRACE(name);
+    Loop loop(name);
+    const auto& adm = loop.c.control.admittance;
+    const bool hard_drive = loop.c.simulation.scenario == config::SimulationScenario::hard_drive;
+    Vector3d last_reference = Vector3d::Zero();
+    Vector3d last_object = Vector3d::Zero();
+    std::int32_t phase = -1;
+    EpisodeCounter moves{0.1};
+    EpisodeCounter slips{0.05};
+    Vector3d move_start = Vector3d::Zero();
+    double largest_move_m = 0.0;
+    int phases = 0;
+    int worst_moves = 1000;
+    int worst_slips = 1000;
+    const auto close_phase = [&] {
+      if (phase < 0) return;
+      worst_moves = std::min(worst_moves, moves.count);
+      worst_slips = std::min(worst_slips, slips.count);
+      ++phases;
+    };
+    for (double t = 0.0; t < loop.plant.nominal_duration_s() + 0.01; t += kPeriod) {
+      if (hard_drive) {
+        tick_with_the_right_assistance(loop, t);
+      } else {
+        loop.tick(t, Vector3d::Ones(), adm.mass_kg[0], adm.damping_ns_per_m[0]);
+      }
+      const Vector3d reference = vec(loop.out.reference_position_m);
+      const Vector3d object = vec(loop.out.object_position_m);
+      const double reference_speed = (reference - last_reference).norm() / kPeriod;
+      const double object_speed = (object - last_object).norm() / kPeriod;
+      last_reference = reference;
+      last_object = object;
+      const bool positioning =
+          loop.out.ground_truth_task == static_cast<std::uint8_t>(ipc::TaskId::positioning);
+      if (!positioning || loop.out.phase_index != phase) {
+        close_phase();
+        phase = positioning ? loop.out.phase_index : -1;
+        move_start = reference;
+        moves = EpisodeCounter{0.1};
+        slips = EpisodeCounter{0.05};
+        if (!positioning) continue;
+      }
+      const int before = moves.count;
+      moves.sample(t, reference_speed<1e-4, reference_speed> 1e-3);
+      if (moves.count != before) move_start = reference;
+      if (reference_speed > 1e-4) {
+        largest_move_m = std::max(largest_move_m, (reference - move_start).norm());
+      }
+      slips.sample(t, object_speed<5e-4, object_speed> 5e-3);
+    }
+    close_phase();
+    std::printf(
+        "%s: %d positioning phases, fewest moves %d, fewest slips %d, largest move %.1f mm\n", name,
+        phases, worst_moves, worst_slips, 1e3 * largest_move_m);
+    ASSERT_GE(phases, 1);
+    EXPECT_GE(worst_moves, 3);
+    EXPECT_GE(worst_slips, 3);
+    // Small: the hard drive's last 10 mm to the holes (+ the 1 mm play), the 1-DOF object's
+    // 1-4 cm with at most half of it past the goal.
+    EXPECT_LE(largest_move_m, hard_drive ? 0.012 : 0.06);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -114,8 +114,10 @@ TEST_F(SimulateCli, PopulationRunsOneDrawnOperatorPerTrial) {
   EXPECT_THAT(lines[1], ::testing::EndsWith(",population-0"));
   EXPECT_THAT(lines[2], ::testing::EndsWith(",population-1"));
   const auto header = ipc::read_recording_header_lines(dir_ / "out" / "trial_001.csv");
-  ASSERT_EQ(header.size(), 1U);
+  ASSERT_EQ(header.size(), 3U);
   EXPECT_THAT(header[0], ::testing::StartsWith("operator population-1 stiffness_n_per_m="));
+  EXPECT_EQ(header[1], "seed 10");
+  EXPECT_EQ(header[2], "population_seed 5");
 }
 
 TEST_F(SimulateCli, HelpNamesEveryOption) {

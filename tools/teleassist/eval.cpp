@@ -50,6 +50,7 @@ struct EvalArgs {
   unsigned jobs = 0;
   double max_duration_s = 600.0;
   bool no_plots = false;
+  bool no_unassisted = false;  // --no-unassisted: classical and correction only
   hil_mocks::EvaluationOptions options;
 };
 
@@ -88,10 +89,22 @@ int run_eval(const EvalArgs& a) {
   }
   const std::size_t trials = a.population > 0 ? a.population : a.trials;
   const std::uint64_t population_seed = a.population_seed.value_or(a.seed);
+  // No evaluation on what the models were trained on (docs/training.md, seed ranges).
+  if (const std::string overlap = classifier::training_seed_overlap(
+          models, a.seed, trials,
+          a.population > 0 ? std::optional<std::uint64_t>(population_seed) : std::nullopt);
+      !overlap.empty()) {
+    throw std::invalid_argument(
+        fmt::format("--seed: expected evaluation seeds disjoint from the training seeds of {} "
+                    "(training_seeds), got {}",
+                    a.models, overlap));
+  }
   std::vector<Group> groups;
   groups.push_back({"classical", false, std::nullopt, {}});
   groups.push_back({"correction", true, std::nullopt, {}});
-  groups.push_back({"unassisted", false, config::ForcedAssistance::none, {}});
+  if (!a.no_unassisted) {
+    groups.push_back({"unassisted", false, config::ForcedAssistance::none, {}});
+  }
   for (auto& g : groups) {
     g.trials.resize(trials);
     fs::create_directories(fs::path(a.out) / "recordings" / g.name);
@@ -169,7 +182,7 @@ int run_eval(const EvalArgs& a) {
   input.classical = std::move(groups[0].trials);
   input.correction = std::move(groups[1].trials);
   input.assisted = input.correction;  // the assisted runs are the system as deployed
-  input.unassisted = std::move(groups[2].trials);
+  if (groups.size() > 2) input.unassisted = std::move(groups[2].trials);
   hil_mocks::EvaluationResult result = hil_mocks::evaluate(input, a.options);
   for (std::size_t k = 0; k < groups.size(); ++k) {
     result.safety.push_back({groups[k].name, std::move(safety[k])});
@@ -225,6 +238,9 @@ void add_eval_command(CLI::App& app, std::function<int()>& run) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_flag("--no-plots", args->no_plots, "write report.json and report.md only");
+  cmd->add_flag("--no-unassisted", args->no_unassisted,
+                "skip the unassisted group (recognition figures only, a third less time; no "
+                "task-performance comparison)");
   cmd->callback([&run, args] { run = [args] { return run_eval(*args); }; });
 }
 

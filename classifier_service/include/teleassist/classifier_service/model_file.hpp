@@ -6,6 +6,8 @@
 // writing prints 17 significant digits, so a written file reads back to the same numbers.
 
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <span>
@@ -37,10 +39,20 @@ struct AgreementThresholdModel {
   std::optional<std::array<double, 3>> carrying_interactive_acceleration_m_per_s2;
 };
 
+// The seeds of the lock-step trials a model was trained on (the recordings' `# seed N` and
+// `# population_seed S` header lines), so that an evaluation can refuse to test on them.
+struct TrainingSeeds {
+  std::vector<std::array<std::uint64_t, 2>> trial_ranges;  // inclusive [first, last], sorted
+  std::vector<std::uint64_t> population_seeds;             // sorted, unique
+  // Compacts `seeds` (any order, duplicates allowed) into sorted inclusive ranges.
+  static std::vector<std::array<std::uint64_t, 2>> ranges_of(std::vector<std::uint64_t> seeds);
+};
+
 struct ModelSet {
   std::optional<FeatureModel> features;
   std::optional<AgreementThresholdModel> agreement_thresholds;
   std::vector<TaskClassifierModel> classifiers;
+  std::optional<TrainingSeeds> training_seeds;  // absent in hand-written / older files
   // Comment lines written at the top of the file (without '#'), e.g. provenance.
   std::vector<std::string> header_comments;
 
@@ -55,6 +67,14 @@ ModelSet read_model_file(const std::filesystem::path& file);
 ModelSet parse_model_file(std::string_view text, const std::string& file_name);
 
 std::string format_model_file(const ModelSet& models);
+
+// Empty when trials `first_seed` … `first_seed + trials − 1` (and, when given, operators drawn
+// with `population_seed`) are disjoint from what `models` was trained on; otherwise what
+// overlaps, e.g. "trial seeds 5000..5024 overlap training seeds 5000..5099". Models without
+// training_seeds never overlap.
+[[nodiscard]] std::string training_seed_overlap(const ModelSet& models, std::uint64_t first_seed,
+                                                std::size_t trials,
+                                                std::optional<std::uint64_t> population_seed);
 // Writes atomically (temporary file + rename): a failed write never leaves a half file.
 // Throws std::runtime_error naming the file when it cannot be written.
 void write_model_file(const ModelSet& models, const std::filesystem::path& file);

@@ -45,6 +45,9 @@ struct TrainingTrial {
   std::vector<double> signals;               // row-major, rows × D
   std::vector<ipc::RecordedVec3> interactive_force_n;
   std::vector<ipc::RecordedVec3> interactive_acceleration_m_per_s2;
+  // From the recording's `# seed N` / `# population_seed S` header lines (lock-step trials).
+  std::optional<std::uint64_t> seed;
+  std::optional<std::uint64_t> population_seed;
 
   [[nodiscard]] std::size_t rows() const noexcept { return ground_truth.size(); }
   [[nodiscard]] std::span<const double> sample(std::size_t row) const noexcept {

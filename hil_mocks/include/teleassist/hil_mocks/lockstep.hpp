@@ -122,6 +122,8 @@ struct TrialResult {
   // The operator the plant ran (a named profile or a drawn one); empty name without a plant.
   config::OperatorProfile operator_profile;
   TrialSafety safety;  // max |f_e|, max |ẋ_s|, safe stops and causes, the operator header
+  // run_trials with a population: the seed its operator was drawn with (the recording says so).
+  std::optional<std::uint64_t> population_seed;
 };
 
 // The recording header line of a trial's operator (without "# "):

@@ -51,13 +51,18 @@ struct PlantOutputs {  // one 1 ms tick
   bool finished = false;                         // last phase done (+ end_rest_s)
 };
 
-// One phase of a scenario (built at construction from the seeded timing).
+// One phase of a scenario (built at construction from the seeded timing). The operator switches
+// to the phase's task, like AGR §3's joystick, when the previous task's motion ends: the
+// ground truth changes at start_s, the operator holds still for hold_s (the settle of the
+// previous goal, before moving on) and then moves for motion_s.
 struct PlantPhase {
   ipc::TaskId task = ipc::TaskId::idle;  // ground truth
   const char* name = "";                 // e.g. "pull_out"
-  double start_s = 0.0;                  // since the start of step() time
-  double motion_s = 0.0;                 // min-jerk duration
-  double end_s = 0.0;                    // start of the next phase
+  double start_s = 0.0;                  // since the start of step() time: the intention switch
+  double hold_s = 0.0;                   // still, before the motion (simulation.*.settle_s)
+  double motion_s = 0.0;                 // min-jerk duration (all of a phase's moves)
+  double end_s = 0.0;                    // = start_s + hold_s + motion_s: the next phase's start
+  int corrections = 0;                   // positioning: small moves towards the goal (else 0)
 };
 
 class Plant {
