@@ -175,7 +175,7 @@ TEST_F(EvalCli, BadInputExitsTwoNamingTheProblem) {
 }
 
 TEST_F(EvalCli, NoUnassistedRunsOnlyTheTwoRecognitionGroups) {
-  const Result r = run(line("--trials 1 --no-unassisted"));
+  const Result r = run(line("--no-unassisted"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir_ / "out/recordings/classical/trial_000.csv"));
   EXPECT_TRUE(fs::exists(dir_ / "out/recordings/correction/trial_000.csv"));
