@@ -144,15 +144,16 @@ TEST_F(HilProcess, SigintEndsTheRunCleanly) {
 
 class HilScenarioProcess : public test::HilProcessFixture {
  protected:
-  // The 1-DOF scenario shortened to one phase, so that --until-finished ends the run soon.
+  // The 1-DOF scenario shortened to one phase, so that --until-finished ends the run soon —
+  // about 2 s, so that the once-a-second --verbose status line is printed while it runs.
   void SetUp() override {
     prepare("hilsc", "hil.yaml",
             {{"phases: 8", "phases: 1"},
              {"start_delay_s: 1.0", "start_delay_s: 0.3"},
              {"end_rest_s: 1.0", "end_rest_s: 0.2"},
              {"settle_s: 0.8", "settle_s: 0.2"},
-             {"transportation_s: [1.5, 2.5]", "transportation_s: [0.5, 0.6]"},
-             {"positioning_s: [1.2, 2.0]", "positioning_s: [0.5, 0.6]"},
+             {"transportation_s: [1.5, 2.5]", "transportation_s: [1.5, 1.6]"},
+             {"positioning_s: [2.5, 4.0]", "positioning_s: [1.5, 1.6]"},
              // A domain of its own, so that other DDS tests on this host do not cross-talk.
              {"domain_id: 0", "domain_id: " + std::to_string(100 + ::getpid() % 100)}});
   }
