@@ -10,12 +10,13 @@
 #
 #   config/models/make_models.sh [TELEASSIST_BINARY] [TRIALS_PER_PROFILE] [POPULATION_TRIALS]
 #
-# Defaults: build/default/tools/teleassist/teleassist, 5 trials per profile and 12 population
-# operators per assistance (hard drive: 4 assistances x 27 trials; 1-DOF: 2 x 27 trials), the
-# shipped files' arguments. They give the hard drive 197 CT, 196 CA but only 43 CP sequences
-# (docs/training.md: CP executions with fewer than 2 symbols are skipped and forced wrong
-# assistances safe-stop some population trials before the CP phase); >= 100 CP sequences needs
-# about 2.5x the trials. JOBS (default 2) recordings run in parallel; run it under `nice`.
+# Defaults: build/default/tools/teleassist/teleassist, 8 trials per profile and 20 population
+# operators per assistance (hard drive: 4 assistances x 44 trials; 1-DOF: 2 x 44 trials), the
+# shipped files' arguments. They give the hard drive 334 CT and 334 CA but only 86 CP sequences
+# (72 CP executions with fewer than 2 symbols skipped: CP's |x_m| and |ẋ_m| lie below the
+# first K-means thresholds; hand-chosen thresholds gave 157 CP sequences but recognised worse,
+# docs/decisions.md), and the 1-DOF object 221 transportation, 213 positioning sequences pooled.
+# JOBS (default 2) recordings run in parallel; run it under `nice`.
 # Deterministic: the same binary and arguments give the same files.
 #
 # Seeds (docs/training.md "Seeds"): training trial seeds are >= 1 000 000 (hard drive
@@ -26,8 +27,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 tool=${1:-build/default/tools/teleassist/teleassist}
-per_profile=${2:-5}
-population=${3:-12}
+per_profile=${2:-8}
+population=${3:-20}
 jobs=${JOBS:-2}
 work=${WORK:-build/models}
 rm -rf "$work"
