@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -27,6 +28,7 @@
 
 #include "hil_process_fixture.hpp"
 #include "teleassist/drivers/shm_can_port.hpp"
+#include "teleassist/ipc/recording.hpp"
 
 namespace teleassist::hil_mocks {
 namespace {
@@ -41,13 +43,23 @@ class RtProcess : public test::HilProcessFixture {
  protected:
   void SetUp() override {
     stream_ = "/ta-rt-" + std::to_string(::getpid()) + "-events";
+    prepare_rt(1000);
+  }
+  // The test's config, with `max_overruns` as safety.max_consecutive_overruns.
+  void prepare_rt(int max_overruns) {
     prepare("rt", "rt.yaml",
             {// No operator station in this test: the deadman must not be required to enable the
              // drives.
              {"require_deadman: true", "require_deadman: false"},
+             // teleassist-hil runs no plant here (a force profile only), so no ground friction
+             // holds the 1-DOF file's undamped 3 kg admittance: the JR3's residual zero offset
+             // (a few counts, ≈ 0.06 N, after ZERO_OFFS) would drift it into the workspace
+             // stop within about 7 s. Rendered damping stands in for the plant's friction.
+             {"damping_ns_per_m: 0.0", "damping_ns_per_m: 300.0"},
              {"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
              {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
-             {"max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"},
+             {"max_consecutive_overruns: 10",
+              "max_consecutive_overruns: " + std::to_string(max_overruns)},
              {"name: /teleassist-events", "name: " + stream_}});
   }
   void TearDown() override {
@@ -67,9 +79,18 @@ TEST_F(RtProcess, RunsAgainstTheHilProcessEnablesTheDrivesAndWritesStatistics) {
   // sensor or drive, a bus-off, a non-finite value).
   spawn_hil({"--duration", "12", "--push-amplitude", "0"});
   const fs::path stats = dir_ / "stats.json";
+  const fs::path recording = dir_ / "rt.csv";
   const Result r = run_rt("--config " + config_.string() + " --rt-policy warn --duration 3 " +
-                          "--stats-json " + stats.string());
+                          "--stats-json " + stats.string() + " --record " + recording.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Nothing moved: the master stays within 5 mm of home. Before the fixture rendered damping
+  // (SetUp), the JR3's residual zero offset (≈ 0.06 N after ZERO_OFFS) accelerated the
+  // undamped 3 kg mass by 9 cm in these 3 s, and in 7 s to the workspace stop.
+  double max_offset_m = 0.0;
+  for (const auto& row : ipc::read_recording(recording)) {
+    max_offset_m = std::max(max_offset_m, std::abs(row.master_position_m[0]));
+  }
+  EXPECT_LT(max_offset_m, 0.005);
   ASSERT_TRUE(fs::exists(stats)) << r.err;
   const std::string json = slurp(stats);
 
@@ -306,12 +327,16 @@ TEST_F(RtProcess, AStalledRtLoopStopsTheWatchdogPets) {
   systemd.collect(std::chrono::seconds(30));
   EXPECT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
   // A pet already sent when the thread stopped may arrive just after: 150 ms of margin, the
-  // stall lasts 1.5 s (with a timer-only pet: ~13 pets in that window).
+  // stall lasts 1.5 s (with a timer-only pet: ~13 pets in that window). At most one pet may
+  // still fall inside: the one for the cycles run just before the stop, due up to 110 ms after
+  // it (half the interval plus a 10 ms poll), which a loaded machine (this VM stalls for 100 ms
+  // when busy, see cyclictest) delivers past the margin; in one run of 23 process tests at -j3
+  // it did.
   const auto during = systemd.pets(stalled_at + std::chrono::milliseconds(150), resumed_at);
   const auto after = systemd.pets(resumed_at, Clock::time_point::max());
   std::printf("watchdog pets: during the 1.5 s stall of the RT loop %td, after it %td\n", during,
               after);
-  EXPECT_EQ(during, 0);
+  EXPECT_LE(during, 1);
   EXPECT_GE(after, 1);
   EXPECT_EQ(systemd.messages.back().text, "STOPPING=1");
 }
@@ -384,12 +409,7 @@ TEST_F(RtProcess, EnforceRefusesAKernelWithoutPreemptRtNamingTheFix) {
 // missed periods the overrun stop must latch (before, the stall counted as one overrun and the
 // run ended with safe_stop_cause none).
 TEST_F(RtProcess, AStallOfTheRtProcessLatchesTheOverrunStop) {
-  prepare("rt", "rt.yaml",
-          {{"require_deadman: true", "require_deadman: false"},
-           {"stale_sensor_cycles: 10", "stale_sensor_cycles: 500"},
-           {"stale_drive_cycles: 10", "stale_drive_cycles: 500"},
-           {"max_consecutive_overruns: 10", "max_consecutive_overruns: 100"},
-           {"name: /teleassist-events", "name: " + stream_}});
+  prepare_rt(100);
   spawn_hil({"--duration", "20", "--push-amplitude", "0"});
   const fs::path stats = dir_ / "stats.json";
   const pid_t rt = spawn("rt", {TELEASSIST_RT, "--config", config_.string(), "--rt-policy", "warn",
@@ -402,11 +422,10 @@ TEST_F(RtProcess, AStallOfTheRtProcessLatchesTheOverrunStop) {
   ASSERT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
   const std::string json = slurp(stats);
   EXPECT_EQ(json_value(json, "cycle_started"), "true") << json;
-  // The stall latched a stop and reached the overrun limit. The first cause is usually
-  // `overruns`; in one cold CI run (2 cores, tests at -j2) it was `workspace`, recorded in the
-  // same cycles after the stall (open finding, see the session note), so the first cause is not
-  // pinned here. Before the fix both checks failed: `none` and 0 limit events.
-  EXPECT_NE(json_value(json, "safe_stop_cause"), "\"none\"") << json;
+  // The stall latched the overrun stop (before the fix: `none` and 0 limit events). The
+  // `workspace` first cause seen here in some runs was the undamped mass drifting on the JR3's
+  // residual offset (see SetUp), not the stall.
+  EXPECT_EQ(json_value(json, "safe_stop_cause"), "\"overruns\"") << json;
   EXPECT_GE(test::json_count(json, "overrun_limit_events"), 1U) << json;
 }
 
