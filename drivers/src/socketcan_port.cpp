@@ -19,6 +19,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "teleassist/drivers/can_clock.hpp"
@@ -74,8 +75,9 @@ std::int64_t clock_ns(clockid_t id) noexcept {
 
 [[noreturn]] void fail(const std::string& uri, std::string_view call, int e,
                        std::string_view hint = {}) {
-  throw std::runtime_error(
-      fmt::format("{}: {} failed: {} (errno {}){}", uri, call, std::strerror(e), e, hint));
+  throw std::runtime_error(fmt::format("{}: {} failed: {} (errno {}){}", uri, call,
+                                       std::error_code(e, std::generic_category()).message(), e,
+                                       hint));
 }
 
 // Refuses a link that cannot carry the bus (can_link.hpp): down, not CAN, another bit rate.
@@ -105,7 +107,7 @@ bool SocketCanPort::available(std::string* reason) {
       const int e = errno;
       *reason =
           fmt::format("AF_CAN not available in this kernel (socket(PF_CAN) failed: {} (errno {}))",
-                      std::strerror(e), e);
+                      std::error_code(e, std::generic_category()).message(), e);
     }
     return false;
   }

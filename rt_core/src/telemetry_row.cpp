@@ -2,6 +2,8 @@
 
 #include "teleassist/rt_core/telemetry_row.hpp"
 
+#include <algorithm>
+
 namespace teleassist::rt_core {
 
 ipc::RecordingRow to_recording_row(const TelemetryRecord& t, std::int64_t start_ns) noexcept {
@@ -34,12 +36,14 @@ ipc::RecordingRow to_recording_row(const TelemetryRecord& t, std::int64_t start_
   r.network_energy_j = t.network_energy_j;
   const std::size_t d = t.signal_count < 0 ? 0 : static_cast<std::size_t>(t.signal_count);
   r.signal_count = static_cast<std::uint8_t>(d > ipc::kMaxSignals ? ipc::kMaxSignals : d);
-  for (std::size_t s = 0; s < ipc::kMaxSignals && s < kMaxCycleSignals; ++s) {
+  // The recorded signals: as many as both the record and the cycle carry.
+  constexpr std::size_t kRecordedSignals = std::min(ipc::kMaxSignals, kMaxCycleSignals);
+  for (std::size_t s = 0; s < kRecordedSignals; ++s) {
     r.signals[s] = s < r.signal_count ? t.signals[s] : 0.0;
   }
   const std::uint32_t n = t.symbol_count < ipc::kMaxSignals ? t.symbol_count : ipc::kMaxSignals;
   r.symbol_count = static_cast<std::uint8_t>(n);
-  for (std::size_t e = 0; e < ipc::kMaxSignals && e < kMaxCycleSignals; ++e) {
+  for (std::size_t e = 0; e < kRecordedSignals; ++e) {
     r.symbols[e] = e < n ? t.symbols[e] : 0;
   }
   r.safe_stop = t.safety_state != SafetyState::running;

@@ -350,6 +350,7 @@ TEST(OperatorModel, PersistencePushesHarderWhileTheErrorStaysAndIsBounded) {
   OperatorModel op(p, kPeriod, 9);
   op.reset(Vector3d::Zero(), Vector3d::Zero());
   std::vector<double> fx;
+  fx.reserve(5000);
   for (int i = 0; i < 5000; ++i) {
     fx.push_back(op.step(Vector3d(0, 0, 0.01), Vector3d::Zero(), Vector3d::Zero(), Vector3d::Zero(),
                          Vector3d::Zero())
@@ -403,6 +404,7 @@ TEST(OperatorModel, TheSeedMakesTheNoiseReproducible) {
     OperatorModel op(config::OperatorProfile{}, kPeriod, seed);
     op.reset(Vector3d::Zero(), Vector3d::Zero());
     std::vector<double> out;
+    out.reserve(200);
     for (int i = 0; i < 200; ++i) {
       out.push_back(op.step(Vector3d::Zero(), Vector3d::Zero(), Vector3d::Zero(), Vector3d::Zero(),
                             Vector3d::Zero())

@@ -23,6 +23,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -316,14 +317,17 @@ TEST_F(RtProcess, AStalledRtLoopStopsTheWatchdogPets) {
   const std::optional<pid_t> loop = test::thread_named(rt, "rt-loop");
   ASSERT_TRUE(loop) << "no thread named rt-loop in teleassist-rt";
   // Stop that thread only (PTRACE_INTERRUPT stops one tracee; a signal would stop them all).
-  ASSERT_EQ(::ptrace(PTRACE_SEIZE, *loop, nullptr, nullptr), 0) << std::strerror(errno);
-  ASSERT_EQ(::ptrace(PTRACE_INTERRUPT, *loop, nullptr, nullptr), 0) << std::strerror(errno);
+  ASSERT_EQ(::ptrace(PTRACE_SEIZE, *loop, nullptr, nullptr), 0)
+      << std::error_code(errno, std::generic_category()).message();
+  ASSERT_EQ(::ptrace(PTRACE_INTERRUPT, *loop, nullptr, nullptr), 0)
+      << std::error_code(errno, std::generic_category()).message();
   int status = 0;
   ASSERT_EQ(::waitpid(*loop, &status, __WALL), *loop);
   const auto stalled_at = Clock::now();
   systemd.collect(std::chrono::milliseconds(1500));
   const auto resumed_at = Clock::now();
-  ASSERT_EQ(::ptrace(PTRACE_DETACH, *loop, nullptr, nullptr), 0) << std::strerror(errno);
+  ASSERT_EQ(::ptrace(PTRACE_DETACH, *loop, nullptr, nullptr), 0)
+      << std::error_code(errno, std::generic_category()).message();
   systemd.collect(std::chrono::seconds(30));
   EXPECT_EQ(wait_for(rt), 0) << slurp(dir_ / "rt.err");
   // A pet already sent when the thread stopped may arrive just after: 150 ms of margin, the

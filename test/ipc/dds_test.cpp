@@ -170,8 +170,13 @@ struct ConsoleConfiguredController {
 
 TEST(IpcDds, AWriterFilterPassesOnlyTheAcceptedWriter) {
   ConsoleConfiguredController c;
-  auto [console_host, hil_host, delivered, rejected, foreign_delivered, subscription] = std::tie(
-      c.console_host, c.hil_host, c.delivered, c.rejected, c.foreign_delivered, c.subscription);
+  // References, not a structured binding: the lambdas below capture them.
+  Participant& console_host = c.console_host;
+  Participant& hil_host = c.hil_host;
+  std::atomic<std::uint64_t>& delivered = c.delivered;
+  std::atomic<std::uint64_t>& rejected = c.rejected;
+  std::atomic<std::uint64_t>& foreign_delivered = c.foreign_delivered;
+  Subscription<OperatorInput>& subscription = c.subscription;
   Writer<OperatorInput> console(console_host, kConsoleWriterIdentity);
   Writer<OperatorInput> hil(hil_host, kHilWriterIdentity, kConsoleWriterIdentity);
   Writer<OperatorInput> anonymous(hil_host, "", kConsoleWriterIdentity);
@@ -210,8 +215,11 @@ TEST(IpcDds, AWriterFilterPassesOnlyTheAcceptedWriter) {
 // delivered to the reader, let alone to the sink (docs/safety.md "Operator input lease").
 TEST(IpcDds, TheSimulatorsOperatorInputNeverReachesAConsoleConfiguredReader) {
   ConsoleConfiguredController c;
-  auto [console_host, hil_host, delivered, rejected, subscription] =
-      std::tie(c.console_host, c.hil_host, c.delivered, c.rejected, c.subscription);
+  Participant& console_host = c.console_host;
+  Participant& hil_host = c.hil_host;
+  std::atomic<std::uint64_t>& delivered = c.delivered;
+  std::atomic<std::uint64_t>& rejected = c.rejected;
+  Subscription<OperatorInput>& subscription = c.subscription;
   Writer<OperatorInput> hil(hil_host, kHilWriterIdentity);
   Writer<OperatorInput> console(console_host, kConsoleWriterIdentity);
   ASSERT_TRUE(console.wait_for_readers(1, 20s));

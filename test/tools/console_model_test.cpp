@@ -20,7 +20,7 @@ using ::testing::HasSubstr;
 using ::testing::Not;
 namespace rt = teleassist::rt_core;
 
-const ConsoleClock::time_point t0 = ConsoleClock::time_point{} + 1000s;
+constexpr ConsoleClock::time_point t0 = ConsoleClock::time_point{} + 1000s;
 
 DeadmanWindows windows() {
   return {.first_repeat_window = 700ms, .repeat_window = 200ms};

@@ -35,7 +35,7 @@ std::string can_link(const std::string& flags, const std::string& state, int bit
          ",\"sample_point\":\"0.875\",\"tq\":12,\"prop_seg\":34,\"phase_seg1\":35,"
          "\"phase_seg2\":10,\"sjw\":1}}}}]";
 }
-const std::string kUp = "\"NOARP\",\"UP\",\"LOWER_UP\"";
+constexpr const char* kUp = "\"NOARP\",\"UP\",\"LOWER_UP\"";
 
 config::CanParameters one_bus(const std::string& uri) {
   config::CanParameters can;
