@@ -18,6 +18,7 @@
 #include <ctime>
 #include <new>
 #include <string_view>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -32,7 +33,7 @@ constexpr std::uint64_t align_up(std::uint64_t n) noexcept {
 }
 
 std::string errno_text(int error) {
-  return std::string(std::strerror(error));
+  return std::error_code(error, std::generic_category()).message();
 }
 
 std::string describe(const std::string& name) {

@@ -52,7 +52,8 @@ class IpcError : public std::runtime_error {
 inline constexpr std::uint64_t kSegmentMagic = 0x3152545345564154ULL;  // "TAEVSTR1" little-endian
 inline constexpr std::uint32_t kSegmentAbiVersion = 2;                 // 2: the event wake-up line
 
-struct SegmentHeader {
+// The padding clang-tidy reports is the cache-line separation of the three groups below.
+struct SegmentHeader {                  // NOLINT(clang-analyzer-optin.performance.Padding)
   std::atomic<std::uint64_t> magic{0};  // kSegmentMagic, stored (release) after everything else
   std::uint32_t abi_version = 0;
   std::uint32_t header_bytes = 0;
