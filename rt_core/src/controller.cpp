@@ -2,6 +2,7 @@
 
 #include "teleassist/rt_core/controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -19,6 +20,10 @@ namespace drv = teleassist::drivers;
 namespace {
 
 constexpr std::size_t kRouterCapacity = 32;
+// Signals and thresholds that both the IPC messages and the cycle carry.
+constexpr std::size_t kSharedSignals = std::min(kMaxCycleSignals, ipc::kMaxSignals);
+constexpr std::size_t kSharedThresholds =
+    std::min(kMaxCycleThresholds, ipc::kMaxThresholdsPerSignal);
 
 std::size_t device_index(cfg::DeviceRole role) noexcept {
   return role == cfg::DeviceRole::master ? kMasterDevice : kSlaveDevice;
@@ -357,11 +362,11 @@ void Controller::read_thresholds() noexcept {
   in_.thresholds.signals = u.signal_count;
   in_.thresholds.thresholds = u.thresholds_per_signal;
   in_.thresholds.has_hysteresis = u.has_hysteresis != 0;
-  for (std::size_t s = 0; s < kMaxCycleSignals && s < ipc::kMaxSignals; ++s) {
+  for (std::size_t s = 0; s < kSharedSignals; ++s) {
     in_.thresholds.hysteresis[s] = u.hysteresis[s];
   }
-  for (std::size_t s = 0; s < kMaxCycleSignals && s < ipc::kMaxSignals; ++s) {
-    for (std::size_t g = 0; g < kMaxCycleThresholds && g < ipc::kMaxThresholdsPerSignal; ++g) {
+  for (std::size_t s = 0; s < kSharedSignals; ++s) {
+    for (std::size_t g = 0; g < kSharedThresholds; ++g) {
       in_.thresholds.values[s][g] = u.thresholds[s][g];
     }
   }
@@ -419,7 +424,7 @@ void Controller::publish(std::int64_t now) noexcept {
       r.symbol = out_.events[e].symbol;
       r.active_assistance = assist;
       r.signal_count = static_cast<std::uint8_t>(out_.signal_count);
-      for (std::size_t s = 0; s < ipc::kMaxSignals && s < kMaxCycleSignals; ++s) {
+      for (std::size_t s = 0; s < kSharedSignals; ++s) {
         r.signal_values[s] = out_.signal_sample[s];
       }
       if (events_->push_event(r)) {
@@ -433,7 +438,7 @@ void Controller::publish(std::int64_t now) noexcept {
       ipc::SignalSampleRecord r;
       r.sequence = sample_sequence_++;
       r.timestamp_ns = now;
-      for (std::size_t s = 0; s < ipc::kMaxSignals && s < kMaxCycleSignals; ++s) {
+      for (std::size_t s = 0; s < kSharedSignals; ++s) {
         r.signal_values[s] = out_.signal_sample[s];
       }
       r.signal_count = static_cast<std::uint8_t>(out_.signal_count);
