@@ -99,11 +99,12 @@ profile dds-classifier "$veth_cl"
 # object so the push keeps the axis moving, 1 s label timeout, wide start-up windows. The
 # overrun limit is the shipped one on a PREEMPT_RT kernel: the RT loop must keep its period.
 # Without PREEMPT_RT a SCHED_FIFO thread stalls 10 ms now and then even on an idle machine, and
-# every missed period of a stall counts (docs/safety.md), so there the limit is 100 periods,
-# as in scripts/demo.sh; the check that it is never reached stays.
+# a virtual machine whose host throttles it stalls for 100 ms (cyclictest max 100 ms on the CI
+# VM at load 3). Every missed period of a stall counts (docs/safety.md), so there the limit is
+# 1000 periods (1 s); the check that it is never reached stays, and the overruns are reported.
 label_timeout_s=1.0
 overrun_limit=10
-[[ $(cat /sys/kernel/realtime 2>/dev/null || echo 0) == 1 ]] || overrun_limit=100
+[[ $(cat /sys/kernel/realtime 2>/dev/null || echo 0) == 1 ]] || overrun_limit=1000
 config_for() {
   sed -e "s|shm:teleassist-can0|shm:ta-netns-$tag-0|" -e "s|shm:teleassist-can1|shm:ta-netns-$tag-1|" \
     -e 's|transport: shm|transport: dds|' \
