@@ -369,6 +369,16 @@ const SafetyOutputs& ControlCycle::hold(const CycleInputs& in) noexcept {
   return supervisor_.update(s);
 }
 
+bool ControlCycle::measurements_fresh(const CycleInputs& in) const noexcept {
+  for (std::size_t d = 0; d < kCycleDevices; ++d) {
+    if (!in.devices[d].wrench_fresh) return false;
+    for (int j = 0; j < devices_[d].chain.dof(); ++j) {
+      if (devices_[d].cycles_since_tpdo[static_cast<std::size_t>(j)] != 0) return false;
+    }
+  }
+  return true;
+}
+
 void ControlCycle::fill_safety_inputs(const CycleInputs& in) noexcept {
   SafetyInputs& s = safety_in_;
   s.cycle = cycle_;
@@ -486,15 +496,23 @@ void ControlCycle::step(const CycleInputs& in, CycleOutputs& out) noexcept {
   // 5. Bilateral admittance (only while running; a stop freezes it until recovery re-aligns).
   std::array<Eigen::Vector3d, kCycleDevices> previous{devices_[kMasterDevice].desired_position,
                                                       devices_[kSlaveDevice].desired_position};
+  // Stale measurements hold the setpoints (docs/safety.md "Stale measurements hold the
+  // admittance"): integrating on without a fresh TPDO from every drive would run the target ahead
+  // of a drive that stopped answering, which then catches up above the velocity limit; without a
+  // fresh JR3 force it would integrate the last force, possibly out of the workspace. The
+  // admittance's own state waits; the staleness limits of the supervisor stop the robot.
   const bool running =
       initialised_ && !resynchronise && supervisor_.state() == SafetyState::running;
-  if (running && admittance_.step(human_force_, environment_force_, terms)) {
+  const bool hold = running && !measurements_fresh(in);
+  if (hold) {
+    for (Device& dev : devices_) dev.desired_velocity.setZero();
+  } else if (running && admittance_.step(human_force_, environment_force_, terms)) {
     devices_[kMasterDevice].desired_position = admittance_.master().position();
     devices_[kMasterDevice].desired_velocity = admittance_.master().velocity();
     devices_[kSlaveDevice].desired_position = admittance_.slave_command_position();
     devices_[kSlaveDevice].desired_velocity = admittance_.slave_command_velocity();
   }
-  if (running) {
+  if (running && !hold) {
     for (Device& dev : devices_) (void)dev.rotation.step(torque_);
   }
 

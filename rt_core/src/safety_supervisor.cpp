@@ -145,8 +145,21 @@ SafetySupervisor::Evaluation SafetySupervisor::evaluate(const SafetyInputs& in) 
         dev.commanded_velocity_m_per_s.norm() > params_.max_velocity_m_per_s) {
       c.add(SafetyCause::velocity, d);
     }
+    // The workspace must contain where a stop latched now would end: the ramp from the commanded
+    // velocity v at a_stop covers at most |v|² / (2·a_stop) along v (a uniformly decelerated
+    // stop). So the stop latches while the device can still come to rest inside, and a stopped
+    // device is inside, where recovery is possible (issue 14's soak: a device stopped outside
+    // could never be recovered).
     const auto& workspace = d == 0 ? params_.master_workspace : params_.slave_workspace;
-    if (!inside(workspace, dev.position_m)) c.add(SafetyCause::workspace, d);
+    const double a_stop = params_.stop_deceleration_m_per_s2;
+    const Eigen::Vector3d rest_m =
+        a_stop > 0.0 ? Eigen::Vector3d(dev.position_m + dev.commanded_velocity_m_per_s *
+                                                            dev.commanded_velocity_m_per_s.norm() /
+                                                            (2.0 * a_stop))
+                     : dev.position_m;
+    if (!inside(workspace, dev.position_m) || !inside(workspace, rest_m)) {
+      c.add(SafetyCause::workspace, d);
+    }
   }
   for (std::size_t i = 0; i < in.checked_values.size(); ++i) {
     if (!std::isfinite(in.checked_values[i])) {

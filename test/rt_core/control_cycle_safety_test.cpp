@@ -206,6 +206,40 @@ TEST(ControlCycleSafetyDirect, EveryConfiguredBusIsSupervised) {
   EXPECT_EQ(cycle.supervisor().stop_record().first_cause_index, 13U);
 }
 
+// Issue 14's soak: teleassist-hil (the simulated drives) was descheduled for 45 ms while
+// teleassist-rt, with the soak's relaxed stale_drive_cycles, kept integrating the admittance;
+// the target ran 10 mm ahead of the frozen drive, which then caught up at 0.85 m/s and tripped
+// `velocity`. Likewise a silent JR3 let the admittance integrate the last force out of the
+// workspace. On stale feedback the admittance holds: the targets do not move until every drive
+// and sensor reports again (or the staleness limit stops the robot).
+TEST(ControlCycleSafetyDirect, TheTargetsHoldWhileAMeasurementIsStale) {
+  auto c = test_support::load_config("sliding_object_1dof.yaml");
+  c.safety.stale_drive_cycles = 500;
+  c.safety.stale_sensor_cycles = 500;
+  ControlCycle cycle(c);
+  TrivialPlant plant(c);
+  plant.human_force = {8.0, 0.0, 0.0};
+  plant.run(cycle, 300);
+  ASSERT_EQ(plant.out.safety_state, SafetyState::running);
+  const auto target = [&] { return plant.out.devices[kMasterDevice].joint_targets[0]; };
+  ASSERT_GT(std::abs(vec(plant.out.devices[kMasterDevice].desired_velocity_m_per_s).x()), 0.01);
+  for (const bool drive : {true, false}) {
+    const double held = target();
+    for (int k = 0; k < 45; ++k) {
+      (drive ? plant.drives_silent : plant.jr3_silent)[kMasterDevice] = true;
+      (void)plant.cycle(cycle);
+      ASSERT_EQ(plant.out.safety_state, SafetyState::running) << k;
+      EXPECT_EQ(target(), held) << (drive ? "drive" : "JR3") << " silent, cycle " << k;
+      EXPECT_EQ(vec(plant.out.devices[kMasterDevice].desired_velocity_m_per_s).norm(), 0.0);
+    }
+    plant.drives_silent[kMasterDevice] = false;
+    plant.jr3_silent[kMasterDevice] = false;
+    plant.run(cycle, 20);
+    EXPECT_EQ(plant.out.safety_state, SafetyState::running);
+    EXPECT_NE(target(), held) << "moving again once fresh";
+  }
+}
+
 TEST(ControlCycleSafetyDirect, OneDofEstopStopsAndRecovers) {
   const auto c = test_support::load_config("sliding_object_1dof.yaml");
   ControlCycle cycle(c);

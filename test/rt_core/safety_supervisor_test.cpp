@@ -348,6 +348,7 @@ TEST(SafetySupervisor, SphereWorkspace) {
   p.master_workspace.radius_m = 0.1;
   SafetySupervisor s(p, kPeriod);
   SafetyInputs in = nominal();
+  in.devices[0].commanded_velocity_m_per_s.setZero();        // at rest: the position alone decides
   in.devices[0].position_m = {0.2 + 0.07, 0.0, 0.4 + 0.07};  // 0.099 m from the centre
   run(s, in, 10);
   EXPECT_EQ(s.state(), SafetyState::running);
@@ -355,6 +356,51 @@ TEST(SafetySupervisor, SphereWorkspace) {
   s.update(in);
   EXPECT_EQ(s.stop_record().first_cause, SafetyCause::workspace);
   EXPECT_EQ(s.stop_record().first_cause_index, 0U);
+}
+
+// The workspace stop latches while the device can still come to rest inside (issue 14: a device
+// that had left the workspace could not be recovered): the position the ramp ends at, p + v·|v| /
+// (2·a_stop) along the commanded velocity, is what must be inside.
+TEST(SafetySupervisor, AWorkspaceStopLatchesWhileTheRampCanStillEndInside) {
+  SafetySupervisor s(parameters(), kPeriod);  // box ±0.5 m, 5 m/s²: 0.5 m/s needs 25 mm
+  SafetyInputs in = nominal();
+  in.devices[0].position_m = {0.40, 0.0, 0.0};
+  double furthest_m = 0.0;
+  for (int k = 0; k < 1000; ++k) {
+    const SafetyOutputs& out = s.update(in);
+    // The drives follow the command exactly: the admittance's 0.5 m/s, then the ramp.
+    const Eigen::Vector3d v = out.state == SafetyState::running
+                                  ? Eigen::Vector3d(0.5, 0.0, 0.0)
+                                  : Eigen::Vector3d(out.stop_velocity_m_per_s[0]);
+    in.devices[0].commanded_velocity_m_per_s = v;
+    in.devices[0].velocity_m_per_s = v;
+    in.devices[0].position_m += kPeriod * v;
+    furthest_m = std::max(furthest_m, in.devices[0].position_m.x());
+    ++in.cycle;
+  }
+  EXPECT_EQ(s.state(), SafetyState::stopped);
+  EXPECT_EQ(s.stop_record().first_cause, SafetyCause::workspace);
+  EXPECT_LE(furthest_m, 0.5);
+  // At rest inside the workspace nothing blocks the recovery.
+  EXPECT_EQ(s.outputs().causes_present, 0U);
+  s.request_recovery();
+  s.update(in);
+  EXPECT_EQ(s.last_recovery().result, RecoveryResult::accepted);
+  EXPECT_EQ(s.state(), SafetyState::running);
+
+  // Moving away from the near wall, or slowly enough to stop before it, is no stop.
+  SafetySupervisor away(parameters(), kPeriod);
+  in = nominal();
+  in.devices[0].position_m = {0.49, 0.0, 0.0};
+  in.devices[0].commanded_velocity_m_per_s = {-0.5, 0.0, 0.0};
+  run(away, in, 10);
+  EXPECT_EQ(away.state(), SafetyState::running);
+  in.devices[0].commanded_velocity_m_per_s = {0.2, 0.0, 0.0};  // 4 mm to rest
+  run(away, in, 10);
+  EXPECT_EQ(away.state(), SafetyState::running);
+  in.devices[0].commanded_velocity_m_per_s = {0.5, 0.0, 0.0};  // 25 mm to rest
+  away.update(in);
+  EXPECT_EQ(away.stop_record().first_cause, SafetyCause::workspace);
 }
 
 TEST(SafetySupervisor, RecoveryRequestsOutsideStoppedAreAnswered) {
