@@ -19,20 +19,12 @@ secs=3600
 out=build/soak
 build=build/default
 usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+# shellcheck source=scripts/lib/run_options.sh
+source scripts/lib/run_options.sh
 while (($#)); do
   case $1 in
-    --seconds)
-      [[ ${2:-} =~ ^[0-9]+$ && $2 -ge 60 ]] || { echo "soak: --seconds: expected a whole number ≥ 60, got '${2:-}'" >&2; exit 2; }
-      secs=$2; shift 2 ;;
-    --out)
-      [[ -n ${2:-} ]] || { echo "soak: --out: expected a directory" >&2; exit 2; }
-      out=$2; shift 2 ;;
-    --build)
-      [[ -n ${2:-} ]] || { echo "soak: --build: expected a build directory" >&2; exit 2; }
-      build=$2; shift 2 ;;
     --self-test) exec /usr/bin/python3 scripts/soak.py --self-test ;;
-    -h|--help) usage; exit 0 ;;
-    *) echo "soak: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+    *) run_option soak 60 "$@"; shift "$run_shift" ;;
   esac
 done
 command -v cyclictest >/dev/null || { echo "soak: cyclictest missing (scripts/setup.sh installs rt-tests)" >&2; exit 2; }

@@ -21,19 +21,11 @@ secs=10
 out=build/timing_report
 build=build/default
 usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
+# shellcheck source=scripts/lib/run_options.sh
+source scripts/lib/run_options.sh
 while (($#)); do
   case $1 in
-    --seconds)
-      [[ ${2:-} =~ ^[0-9]+$ && $2 -ge 2 ]] || { echo "timing_report: --seconds: expected a whole number ≥ 2, got '${2:-}'" >&2; exit 2; }
-      secs=$2; shift 2 ;;
-    --out)
-      [[ -n ${2:-} ]] || { echo "timing_report: --out: expected a directory" >&2; exit 2; }
-      out=$2; shift 2 ;;
-    --build)
-      [[ -n ${2:-} ]] || { echo "timing_report: --build: expected a build directory" >&2; exit 2; }
-      build=$2; shift 2 ;;
-    -h|--help) usage; exit 0 ;;
-    *) echo "timing_report: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+    *) run_option timing_report 2 "$@"; shift "$run_shift" ;;
   esac
 done
 command -v cyclictest >/dev/null || { echo "timing_report: cyclictest missing (scripts/setup.sh installs rt-tests)" >&2; exit 2; }

@@ -114,6 +114,9 @@ set_tests_properties(netns.remote_classifier PROPERTIES LABELS netns SKIP_RETURN
 add_test(NAME tools.console_tmux COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/console_tmux_test.sh
          ${CMAKE_CURRENT_BINARY_DIR}/programs.env)
 set_tests_properties(tools.console_tmux PROPERTIES LABELS tools SKIP_RETURN_CODE 77 TIMEOUT 240)
+# The options soak.sh and timing_report.sh share (scripts/lib/run_options.sh): bad ones exit 2.
+add_test(NAME tools.script_options COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/script_options_test.sh)
+set_tests_properties(tools.script_options PROPERTIES LABELS tools)
 # The endurance run (scripts/soak.sh, docs/timing.md "Endurance"): its checks flag bad data
 # (soak.checks), and 60 s of the three processes with every kind of fault injected once
 # (soak.60s; the hour is `scripts/soak.sh`). Three processes at 1 kHz and cyclictest: alone.

@@ -102,6 +102,20 @@ void sleep_until(std::int64_t t_ns) {
   }
 }
 
+// The senders' loop (every transport): records 0 … n − 1, the first `paced` of them one every
+// gap_ns (sleep_until), the rest back to back (throughput); send(i) retries until it is taken.
+template <class Send>
+void send_paced(std::uint64_t n, std::uint64_t paced, std::int64_t gap_ns, Send send) {
+  std::int64_t next = monotonic_now_ns();
+  for (std::uint64_t i = 0; i < n; ++i) {
+    if (i < paced) {
+      next += gap_ns;
+      sleep_until(next);
+    }
+    send(i);
+  }
+}
+
 int wait_child(pid_t pid) {
   int status = 0;
   waitpid(pid, &status, 0);
@@ -162,15 +176,10 @@ RingResult bench_ring(const Settings& s) {
       auto w = EventStreamWriter::create(o);
       char byte = 0;
       if (read(go[0], &byte, 1) != 1) _exit(2);
-      std::int64_t next = monotonic_now_ns();
-      for (std::uint64_t i = 0; i < n; ++i) {
-        if (!throughput) {
-          next += s.gap_ns;
-          sleep_until(next);
-        }
+      send_paced(n, throughput ? 0 : n, s.gap_ns, [&](std::uint64_t i) {
         while (!w.push_event(record(i))) {
         }
-      }
+      });
       _exit(0);
     }
     auto reader = EventStreamReader::wait_for(o, std::chrono::seconds(10));
@@ -255,15 +264,12 @@ WakeResult bench_wake(const Settings& s, WaitMode mode) {
     if (read(go[0], &byte, 1) != 1) _exit(2);
     std::vector<std::int64_t> push_ns;
     push_ns.reserve(n);
-    std::int64_t next = monotonic_now_ns();
-    for (std::uint64_t i = 0; i < n; ++i) {
-      next += s.gap_ns;
-      sleep_until(next);
+    send_paced(n, n, s.gap_ns, [&](std::uint64_t i) {
       const std::int64_t before = monotonic_now_ns();
       while (!w.push_event(record(i))) {
       }
       push_ns.push_back(monotonic_now_ns() - before);
-    }
+    });
     WakeResult mine;
     double sum = 0;
     for (const auto v : push_ns) sum += static_cast<double>(v);
@@ -334,19 +340,14 @@ RingResult bench_minimal_ring(const Settings& s) {
     const std::uint64_t n = throughput ? s.throughput_records : s.records;
     const pid_t child = fork();
     if (child == 0) {
-      std::int64_t next = monotonic_now_ns();
       std::uint64_t read_cache = 0;
-      for (std::uint64_t i = 0; i < n; ++i) {
-        if (!throughput) {
-          next += s.gap_ns;
-          sleep_until(next);
-        }
+      send_paced(n, throughput ? 0 : n, s.gap_ns, [&](std::uint64_t i) {
         while (i - read_cache >= ring->slots.size()) {
           read_cache = ring->read.load(std::memory_order_acquire);
         }
         ring->slots[i % ring->slots.size()] = record(i);
         ring->write.store(i + 1, std::memory_order_release);
-      }
+      });
       _exit(0);
     }
     std::vector<std::int64_t> latencies;
@@ -427,12 +428,7 @@ RingResult bench_iceoryx(const Settings& s) {
     iox_pub_t pub = iox_pub_init(&storage, "teleassist", "bench", "events", &options);
     while (!iox_pub_has_subscribers(pub)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    std::int64_t next = monotonic_now_ns();
-    for (std::uint64_t i = 0; i < n_total; ++i) {
-      if (i < n_latency) {
-        next += s.gap_ns;
-        sleep_until(next);
-      }
+    send_paced(n_total, n_latency, s.gap_ns, [&](std::uint64_t i) {
       void* chunk = nullptr;
       while (iox_pub_loan_chunk(pub, &chunk, sizeof(FeatureEventRecord)) !=
              AllocationResult_SUCCESS) {
@@ -440,7 +436,7 @@ RingResult bench_iceoryx(const Settings& s) {
       const FeatureEventRecord r = record(i);
       std::memcpy(chunk, &r, sizeof r);
       iox_pub_publish_chunk(pub, chunk);
-    }
+    });
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     iox_pub_deinit(pub);
     iox_runtime_shutdown();
