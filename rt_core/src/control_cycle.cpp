@@ -369,16 +369,6 @@ const SafetyOutputs& ControlCycle::hold(const CycleInputs& in) noexcept {
   return supervisor_.update(s);
 }
 
-bool ControlCycle::measurements_fresh(const CycleInputs& in) const noexcept {
-  for (std::size_t d = 0; d < kCycleDevices; ++d) {
-    if (!in.devices[d].wrench_fresh) return false;
-    for (int j = 0; j < devices_[d].chain.dof(); ++j) {
-      if (devices_[d].cycles_since_tpdo[static_cast<std::size_t>(j)] != 0) return false;
-    }
-  }
-  return true;
-}
-
 void ControlCycle::fill_safety_inputs(const CycleInputs& in) noexcept {
   SafetyInputs& s = safety_in_;
   s.cycle = cycle_;
@@ -503,7 +493,17 @@ void ControlCycle::step(const CycleInputs& in, CycleOutputs& out) noexcept {
   // admittance's own state waits; the staleness limits of the supervisor stop the robot.
   const bool running =
       initialised_ && !resynchronise && supervisor_.state() == SafetyState::running;
-  const bool hold = running && !measurements_fresh(in);
+  // Every drive's TPDO and every JR3 force pair arrived for this cycle.
+  const auto measurements_fresh = [&] {
+    for (std::size_t d = 0; d < kCycleDevices; ++d) {
+      if (!in.devices[d].wrench_fresh) return false;
+      for (int j = 0; j < devices_[d].chain.dof(); ++j) {
+        if (devices_[d].cycles_since_tpdo[static_cast<std::size_t>(j)] != 0) return false;
+      }
+    }
+    return true;
+  };
+  const bool hold = running && !measurements_fresh();
   if (hold) {
     for (Device& dev : devices_) dev.desired_velocity.setZero();
   } else if (running && admittance_.step(human_force_, environment_force_, terms)) {

@@ -116,6 +116,14 @@ void send_paced(std::uint64_t n, std::uint64_t paced, std::int64_t gap_ns, Send 
   }
 }
 
+// The receiver's side of a ring run: attach to the segment the sender (a child) creates, then
+// let the sender begin (one byte on its `go` pipe).
+auto attach_and_start(const EventStreamOptions& o, int go_fd) {
+  auto reader = EventStreamReader::wait_for(o, std::chrono::seconds(10));
+  if (!reader || write(go_fd, "x", 1) != 1) std::exit(1);
+  return reader;
+}
+
 int wait_child(pid_t pid) {
   int status = 0;
   waitpid(pid, &status, 0);
@@ -182,11 +190,9 @@ RingResult bench_ring(const Settings& s) {
       });
       _exit(0);
     }
-    auto reader = EventStreamReader::wait_for(o, std::chrono::seconds(10));
-    if (!reader) std::exit(1);
+    auto reader = attach_and_start(o, go[1]);
     std::vector<std::int64_t> latencies;
     latencies.reserve(n);
-    if (write(go[1], "x", 1) != 1) std::exit(1);
     receive_all([&](FeatureEventRecord& r) { return reader->pop_event(r); }, n, throughput, result,
                 latencies);
     wait_child(child);
@@ -281,11 +287,9 @@ WakeResult bench_wake(const Settings& s, WaitMode mode) {
     if (write(back[1], &mine, sizeof mine) != static_cast<ssize_t>(sizeof mine)) _exit(3);
     _exit(0);
   }
-  auto reader = EventStreamReader::wait_for(o, std::chrono::seconds(10));
-  if (!reader) std::exit(1);
+  auto reader = attach_and_start(o, go[1]);
   std::vector<std::int64_t> latencies;
   latencies.reserve(n);
-  if (write(go[1], "x", 1) != 1) std::exit(1);
   FeatureEventRecord r;
   std::uint64_t got = 0;
   while (got < n) {

@@ -129,8 +129,6 @@ class ControlCycle {
   void apply_thresholds(const ThresholdUpdateInput& update, CycleOutputs& out) noexcept;
   [[nodiscard]] TaskRanking ranking(const CycleInputs& in) noexcept;
   void fill_safety_inputs(const CycleInputs& in) noexcept;
-  // Every drive's TPDO and every JR3 force pair arrived for this cycle.
-  [[nodiscard]] bool measurements_fresh(const CycleInputs& in) const noexcept;
   void solve_ik(CycleOutputs& out) noexcept;
   void write_outputs(const CycleInputs& in, CycleOutputs& out) noexcept;
   void align(const CycleInputs& in) noexcept;
