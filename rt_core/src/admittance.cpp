@@ -151,12 +151,22 @@ Eigen::Vector3d RotationalAdmittance::orientation_error() const noexcept {
 void PassivityObserver::step(const Eigen::Vector3d& human_force_n,
                              const Eigen::Vector3d& master_velocity_m_per_s,
                              const Eigen::Vector3d& environment_force_n,
-                             const Eigen::Vector3d& slave_velocity_m_per_s) noexcept {
+                             const Eigen::Vector3d& slave_velocity_m_per_s,
+                             const Eigen::Vector3d& port_scale) noexcept {
   const double into_master = human_force_n.dot(master_velocity_m_per_s);
   const double out_of_slave = environment_force_n.dot(slave_velocity_m_per_s);
+  double scaled_out_of_slave = 0.0;
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    const double s = port_scale[i];
+    const double power = environment_force_n[i] * slave_velocity_m_per_s[i];
+    scaled_out_of_slave += std::isfinite(s) && s > 0.0 ? power / s : power;
+  }
   // A non-finite sample (a sensor fault the supervisor stops on) must not poison the sums.
   if (std::isfinite(into_master)) master_port_energy_j_ += period_s_ * into_master;
   if (std::isfinite(out_of_slave)) slave_port_energy_j_ += period_s_ * out_of_slave;
+  if (std::isfinite(scaled_out_of_slave)) {
+    scaled_slave_port_energy_j_ += period_s_ * scaled_out_of_slave;
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -118,6 +118,7 @@ void AssistanceLaws::constrained(const config::ConstrainedAssistanceParameters& 
                                  const AssistanceInputs& in, AssistanceTerms& out) const noexcept {
   // THMS §V-C1/2: f_h + f_a = scale·f_h (CT z: 0.1 → f_az = −0.9 f_hz; CP xy: 2 → f_axy = f_hxy).
   out.force_n = (vec(p.human_force_scale) - Eigen::Vector3d::Ones()).cwiseProduct(in.human_force_n);
+  out.human_force_scale = vec(p.human_force_scale);
   out.master_added_damping_ns_per_m = vec(p.damping_ns_per_m);
   out.slave_added_damping_ns_per_m = vec(p.damping_ns_per_m);
 }
@@ -156,6 +157,7 @@ void AssistanceLaws::static_friction(const AssistanceInputs& in,
   for (Eigen::Index i = 0; i < 3; ++i) {
     const bool stuck = std::abs(in.master_velocity_m_per_s[i]) <= p.velocity_threshold_m_per_s;
     out.force_n[i] = stuck ? p.gain * in.human_force_n[i] : 0.0;
+    out.human_force_scale[i] = stuck ? 1.0 + p.gain : 1.0;
   }
 }
 

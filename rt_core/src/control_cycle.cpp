@@ -9,10 +9,11 @@
 namespace teleassist::rt_core {
 namespace {
 
-// Command shaping (docs/control.md "Command shaping"): the recommended commanded speed is 60 % of
-// the supervisor's velocity limit, its growth at most 3 m/s² (3 mm/s per 1 ms cycle; a min-jerk
-// reach of the task peaks near 0.5 m/s²).
-constexpr double kRecommendedSpeedShare = 0.6;
+// Command shaping (docs/control.md "Command shaping"): the recommended commanded speed is 30 % of
+// the supervisor's velocity limit (an impact at it into a 500 Ns/m contact stays below the force
+// limit: docs/control.md "Impact speed"; cf. ISO 10218-1 §5.6 reduced speed ≤ 250 mm/s), its
+// growth at most 3 m/s² (3 mm/s per 1 ms cycle; a min-jerk reach of the task peaks near 0.5 m/s²).
+constexpr double kRecommendedSpeedShare = 0.3;
 constexpr double kRecommendedSpeedRate_m_per_s2 = 3.0;
 // Contact: above 40 % of safety.max_environment_force_n the speed commanded into the contact
 // falls, at 70 % it is zero (80 N and 140 N with the shipped 200 N; an operator's steady push is
@@ -500,7 +501,8 @@ void ControlCycle::step(const CycleInputs& in, CycleOutputs& out) noexcept {
 
   // Passivity observer (Hannaford & Ryu 2002) on what was measured this cycle.
   passivity_.step(human_force_, devices_[kMasterDevice].velocity, environment_force_,
-                  devices_[kSlaveDevice].velocity);
+                  devices_[kSlaveDevice].velocity,
+                  terms.human_force_scale.cwiseProduct(terms.slave_velocity_scale));
 
   // 6. Safety supervisor over everything measured and commanded.
   fill_safety_inputs(in);

@@ -386,6 +386,42 @@ TEST(PassivityObserver, SumsThePowerIntoTheMasterAndOutOfTheSlave) {
   EXPECT_EQ(o.network_energy_j(), 0.0);
 }
 
+// The scale-aware observer (docs/control.md "Passivity observer"): an ideal velocity-scaled
+// teleoperator (slave 1.5 × the master, the forces equal) is lossless in the scaled network and
+// active by the scaling in the unscaled one; a force-scaled one (CT) is active unscaled and
+// dissipative scaled; where the scale is 1 both are the same.
+TEST(PassivityObserver, TheScaledNetworkMapsTheSlavePortBackThroughTheVelocityScale) {
+  PassivityObserver o(kH);
+  const Eigen::Vector3d f(0.0, 0.0, 15.0);  // lifting the drive
+  const Eigen::Vector3d v_m(0.0, 0.0, 0.2);
+  const Eigen::Vector3d scale(1.0, 1.0, 1.5);
+  for (int k = 0; k < 1000; ++k) o.step(f, v_m, f, scale.cwiseProduct(v_m), scale);
+  EXPECT_NEAR(o.master_port_energy_j(), 3.0, 1e-9);
+  EXPECT_NEAR(o.network_energy_j(), 3.0 - 4.5, 1e-9);  // active by the scaling
+  EXPECT_NEAR(o.scaled_network_energy_j(), 0.0, 1e-9);
+  o.reset();
+  for (int k = 0; k < 1000; ++k) o.step(f, v_m, 0.5 * f, v_m, Eigen::Vector3d::Ones());
+  EXPECT_NEAR(o.network_energy_j(), 1.5, 1e-9);
+  EXPECT_DOUBLE_EQ(o.scaled_network_energy_j(), o.network_energy_j());
+  // CT's force scaling κ_f = 0.1 in z: the operator holds 80 N up, the admittance feels 8 N
+  // against the carried drive's 14.7 N and sinks at 6.7 cm/s (D = 100 Ns/m). The operator absorbs
+  // 5.4 W while the weight gives 0.98 W: unscaled the network is active, scaled it dissipates
+  // (4.4 W = D ẋ²/κ_f).
+  o.reset();
+  const Eigen::Vector3d hold(0.0, 0.0, 80.0);
+  const Eigen::Vector3d weight(0.0, 0.0, 14.7);
+  const Eigen::Vector3d sinking(0.0, 0.0, (0.1 * 80.0 - 14.7) / 100.0);
+  for (int k = 0; k < 1000; ++k) {
+    o.step(hold, sinking, weight, sinking, Eigen::Vector3d(1.0, 1.0, 0.1));
+  }
+  EXPECT_NEAR(o.network_energy_j(), 80.0 * -0.067 + 14.7 * 0.067, 1e-9);
+  EXPECT_NEAR(o.scaled_network_energy_j(), 100.0 * 0.067 * 0.067 / 0.1, 1e-9);
+  // A scale that is not finite and > 0 counts as 1.
+  o.reset();
+  o.step(f, v_m, f, v_m, Eigen::Vector3d(1.0, 1.0, 0.0));
+  EXPECT_DOUBLE_EQ(o.scaled_network_energy_j(), o.network_energy_j());
+}
+
 TEST(PassivityObserver, TheAdmittanceDrivenByAnOperatorSpringIsPassive) {
   // The master admittance (12 kg, 70 Ns/m) in free space under a spring-like operator pulling it
   // back and forth: the damper dissipates, E stays ≥ 0 at every sample.

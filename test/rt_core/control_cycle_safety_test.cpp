@@ -162,9 +162,9 @@ TEST(ControlCycleSafetyDirect, ShapingKeepsAHardPushRunningButDoesNotMaskARunawa
         fastest = std::max(fastest, vec(plant.out.devices[d].desired_velocity_m_per_s).norm());
       }
     }
-    // The recommended limit: 60 % of safety.max_velocity_m_per_s.
-    EXPECT_LE(fastest, 0.6 * shaped.safety.max_velocity_m_per_s + 1e-9);
-    EXPECT_GT(fastest, 0.5 * shaped.safety.max_velocity_m_per_s);
+    // The recommended limit: 30 % of safety.max_velocity_m_per_s (docs/control.md "Impact speed").
+    EXPECT_LE(fastest, 0.3 * shaped.safety.max_velocity_m_per_s + 1e-9);
+    EXPECT_GT(fastest, 0.25 * shaped.safety.max_velocity_m_per_s);
   }
 
   // A runaway slave drive (its TPDO reports 5 rad/s on joint 1): the measured velocity trips the

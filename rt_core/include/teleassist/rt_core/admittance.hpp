@@ -127,26 +127,45 @@ struct CommandShaping {
 //                                                                the environment)
 // f_e is the force the slave exerts on the environment, so f_e·ẋ_s > 0 is power flowing out of
 // the slave port. The teleoperator is passive while E(n) ≥ 0; the master port alone can go
-// negative when the environment itself gives energy (a carried weight being lowered). RT-safe.
+// negative when the environment itself gives energy (a carried weight being lowered).
+//
+// Scaled network (scaled teleoperation): an ideal teleoperator whose admittance feels κ_f ∘ f_h
+// (CT/CP's force scaling) and whose slave moves κ_v ∘ its velocity (CA's ×1.5) delivers
+// κ_f κ_v times the power it takes per axis, so E(n) rises or falls by design (CT lowering a
+// weight the operator holds up: the operator absorbs ten times the power the weight gives). For
+// M ẍ + D ẋ = κ_f f_h − f_e, ẋ_s = κ_v ẋ: d(½Mẋ²/κ_f)/dt = f_h ẋ − f_e ẋ_s/(κ_f κ_v) − Dẋ²/κ_f,
+// so the scaled observer maps the slave port back through the scales in force that cycle,
+//   E_s(n) = E_m(n) − ΔT Σ_{k≤n} Σ_i f_e,i(k) ẋ_s,i(k) / (κ_f,i(k) κ_v,i(k)),
+// and judges the controller, not the scaling: E_s ≥ −(energy stored in the admittances, ½Mẋ²/κ_f,
+// released at a switch) for a passive controller at any scale, = E(n) where κ_f κ_v = 1. A scale
+// product that is not finite and > 0 counts as 1. RT-safe.
 class PassivityObserver {
  public:
   explicit PassivityObserver(double period_s) noexcept : period_s_(period_s) {}
   void reset() noexcept {
     master_port_energy_j_ = 0.0;
     slave_port_energy_j_ = 0.0;
+    scaled_slave_port_energy_j_ = 0.0;
   }
+  // `port_scale`: κ_f ∘ κ_v in force this cycle (AssistanceTerms::human_force_scale ∘
+  // slave_velocity_scale, blended).
   void step(const Eigen::Vector3d& human_force_n, const Eigen::Vector3d& master_velocity_m_per_s,
             const Eigen::Vector3d& environment_force_n,
-            const Eigen::Vector3d& slave_velocity_m_per_s) noexcept;
+            const Eigen::Vector3d& slave_velocity_m_per_s,
+            const Eigen::Vector3d& port_scale = Eigen::Vector3d::Ones()) noexcept;
   [[nodiscard]] double master_port_energy_j() const noexcept { return master_port_energy_j_; }
   [[nodiscard]] double network_energy_j() const noexcept {
     return master_port_energy_j_ - slave_port_energy_j_;
+  }
+  [[nodiscard]] double scaled_network_energy_j() const noexcept {
+    return master_port_energy_j_ - scaled_slave_port_energy_j_;
   }
 
  private:
   double period_s_;
   double master_port_energy_j_ = 0.0;
-  double slave_port_energy_j_ = 0.0;  // ΔT Σ f_e·ẋ_s, energy out of the slave port
+  double slave_port_energy_j_ = 0.0;         // ΔT Σ f_e·ẋ_s, energy out of the slave port
+  double scaled_slave_port_energy_j_ = 0.0;  // ΔT Σ_i f_e,i ẋ_s,i / (κ_f,i κ_v,i)
 };
 
 // Master and slave admittances of the bilateral force-force architecture (AGR §3.1):

@@ -17,6 +17,11 @@ struct AssistanceTerms {
   Eigen::Vector3d slave_added_damping_ns_per_m = Eigen::Vector3d::Zero();
   // Commanded slave velocity = scale ∘ admittance velocity, i.e. ẋ_sa = (scale − 1) ∘ ẋ_s.
   Eigen::Vector3d slave_velocity_scale = Eigen::Vector3d::Ones();
+  // The share of f_h the admittance feels, κ_f: f_h + f_a = κ_f ∘ f_h for the laws whose f_a
+  // scales the human force (CT/CP: human_force_scale; static friction: 1 + k while stuck), 1
+  // where f_a is a field or absent. Not applied by the admittance (f_a already is): the scaled
+  // passivity observer reads it (docs/control.md "Passivity observer").
+  Eigen::Vector3d human_force_scale = Eigen::Vector3d::Ones();
 
   // Σ w_i terms_i (RT-safe).
   void set_zero() noexcept {
@@ -26,6 +31,7 @@ struct AssistanceTerms {
     slave_added_mass_kg.setZero();
     slave_added_damping_ns_per_m.setZero();
     slave_velocity_scale.setZero();
+    human_force_scale.setZero();
   }
   void add_scaled(const AssistanceTerms& t, double w) noexcept {
     force_n += w * t.force_n;
@@ -34,6 +40,7 @@ struct AssistanceTerms {
     slave_added_mass_kg += w * t.slave_added_mass_kg;
     slave_added_damping_ns_per_m += w * t.slave_added_damping_ns_per_m;
     slave_velocity_scale += w * t.slave_velocity_scale;
+    human_force_scale += w * t.human_force_scale;
   }
 };
 

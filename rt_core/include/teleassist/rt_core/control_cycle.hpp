@@ -65,6 +65,10 @@ class ControlCycle {
 
   // Any thread, lock-free: forwarded to SafetySupervisor::request_recovery().
   void request_recovery() noexcept { supervisor_.request_recovery(); }
+  // control.assistance.forced from the next cycle on: a forced task's law while an object is
+  // held, blended in like any switch (the coupled-stability tests switch laws under load with
+  // it). RT-safe; call from the thread that runs step().
+  void force_assistance(config::ForcedAssistance forced) noexcept { forced_assistance_ = forced; }
 
   [[nodiscard]] bool initialised() const noexcept { return initialised_; }
   [[nodiscard]] double period_s() const noexcept { return period_s_; }

@@ -143,6 +143,12 @@ class Controller {
   [[nodiscard]] const ipc::LabelGate& label_gate() const noexcept { return gate_; }
   [[nodiscard]] const CycleOutputs& last_outputs() const noexcept { return out_; }
   [[nodiscard]] const CycleInputs& last_inputs() const noexcept { return in_; }
+  // The passivity observer of the cycle (read by the stepping thread, e.g. a lock-step test).
+  [[nodiscard]] const PassivityObserver& passivity() const noexcept { return cycle_.passivity(); }
+  // ControlCycle::force_assistance; call from the stepping thread.
+  void force_assistance(config::ForcedAssistance forced) noexcept {
+    cycle_.force_assistance(forced);
+  }
 
   [[nodiscard]] bool started() const noexcept { return started_.load(std::memory_order_relaxed); }
   // Non-RT, any thread: the nodes the start-up hold still waits for (a drive that does not
