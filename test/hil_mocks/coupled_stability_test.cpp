@@ -5,8 +5,8 @@
 // forced for the whole trial, and under every pair of laws switched back and forth at the
 // moments that load the switch most (pulling against the rails, lifting the drive, carrying,
 // inserting, aligning). Each trial must finish without a safe stop, keep the contact force
-// below the contact shaping's firm force plus one sample of the wall's damper, and keep the
-// scale-aware passivity observer's energy above a stated bound.
+// below 90 % of the supervisor's limit and keep the scale-aware passivity observer's energy
+// above a stated bound.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -146,13 +146,14 @@ CornerRun run_corner(Corner corner, ForcedAssistance first, ForcedAssistance sec
   return run;
 }
 
-// Bounds. Contact: the contact shaping stops the approach at 70 % of max_environment_force_n
-// (140 N); one 1 ms sample of the 500 Ns/m wall damper at the shaped approach speed can add to
-// it before the cycle sees it, so the bound is the supervisor's own limit minus 10 %: a trial
-// that needs the supervisor is a failure. Passivity: the scaled network may give back at most
-// the energy the controller stores — CA's potential field (½ k R² = 0.36 J at the rim plus its
-// capture band) and the kinetic energy of the admittances' virtual masses at the speed limit
-// (½ · 12 kg · (0.6 m/s)² = 2.2 J per device) — so −5 J is the stated bound.
+// Bounds. Contact: the contact shaping stops the approach from 40 % of max_environment_force_n
+// on, but an impact's first milliseconds (the wall's damper times the impact speed, while the
+// slave's servo follows the stopped command) come before the cycle can act; the bound is the
+// supervisor's own limit minus 10 %: a trial that needs the supervisor is a failure.
+// Passivity: the scaled network can give back what the controller stores — CA's potential field
+// (½ k R² = 0.36 J at the rim plus its capture band) and the virtual masses' kinetic energy
+// (½ · 12 kg · (0.3 m/s)² = 0.54 J per device, ×10 when a switch lifts CT's κ_f from 0.1) —
+// so −5 J is the stated bound (docs/control.md "Passivity observer").
 constexpr double kMaxContactForceShare = 0.9;
 constexpr double kMinScaledNetworkEnergyJ = -5.0;
 
