@@ -61,10 +61,10 @@ ipc::RtStatus build_status(const Controller& controller, CycleStatistics& statis
   m.console_instance = k.console_instance.load(relaxed);
   m.bus_count = static_cast<std::uint8_t>(std::min(controller.bus_count(), ipc::kStatusBuses));
   for (std::size_t b = 0; b < m.bus_count; ++b) {
-    const std::uint32_t word = k.bus_errors[b].load(relaxed);
-    m.bus_state[b] = static_cast<std::uint8_t>(word >> 16U);
-    m.bus_tx_errors[b] = static_cast<std::uint8_t>(word >> 8U);
-    m.bus_rx_errors[b] = static_cast<std::uint8_t>(word);
+    const BusErrors e = bus_errors_of(k.bus_errors[b].load(relaxed));
+    m.bus_state[b] = e.state;
+    m.bus_tx_errors[b] = e.tx_errors;
+    m.bus_rx_errors[b] = e.rx_errors;
   }
   return m;
 }

@@ -57,12 +57,22 @@ class EventSink {
   EventSink& operator=(EventSink&&) = default;
 };
 
-// A bus's error state and counters in one word (ControllerCounters::bus_errors).
+// A bus's error state and counters (TEC, REC) in one word (ControllerCounters::bus_errors), so
+// the stepping thread publishes them together with one relaxed store.
+struct BusErrors {
+  std::uint8_t state = 0;  // drivers::CanBusState
+  std::uint8_t tx_errors = 0;
+  std::uint8_t rx_errors = 0;
+};
 [[nodiscard]] constexpr std::uint32_t bus_error_word(drivers::CanBusState state,
                                                      std::uint8_t tx_errors,
                                                      std::uint8_t rx_errors) noexcept {
   return static_cast<std::uint32_t>(state) << 16U | static_cast<std::uint32_t>(tx_errors) << 8U |
          rx_errors;
+}
+[[nodiscard]] constexpr BusErrors bus_errors_of(std::uint32_t word) noexcept {
+  return {static_cast<std::uint8_t>(word >> 16U), static_cast<std::uint8_t>(word >> 8U),
+          static_cast<std::uint8_t>(word)};
 }
 
 struct ControllerCounters {
