@@ -27,7 +27,7 @@ while (($#)); do
     *) run_option soak 60 "$@"; shift "$run_shift" ;;
   esac
 done
-command -v cyclictest >/dev/null || { echo "soak: cyclictest missing (scripts/setup.sh installs rt-tests)" >&2; exit 2; }
+require_cyclictest soak
 
 # shellcheck source=scripts/lib/build_programs.sh
 source scripts/lib/build_programs.sh

@@ -24,11 +24,10 @@ usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
 # shellcheck source=scripts/lib/run_options.sh
 source scripts/lib/run_options.sh
 while (($#)); do
-  case $1 in
-    *) run_option timing_report 2 "$@"; shift "$run_shift" ;;
-  esac
+  run_option timing_report 2 "$@"
+  shift "$run_shift"
 done
-command -v cyclictest >/dev/null || { echo "timing_report: cyclictest missing (scripts/setup.sh installs rt-tests)" >&2; exit 2; }
+require_cyclictest timing_report
 /usr/bin/python3 -c 'import matplotlib' 2>/dev/null || { echo "timing_report: python3-matplotlib missing (scripts/setup.sh installs it)" >&2; exit 2; }
 
 # shellcheck source=scripts/lib/build_programs.sh

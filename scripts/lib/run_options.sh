@@ -6,6 +6,7 @@
 #                                      caller's `usage`) — setting secs, out or build and
 #                                      run_shift (the arguments it took); anything else exits 2
 #                                      naming NAME and the argument
+#   require_cyclictest NAME            exits 2 naming NAME when cyclictest is not installed
 run_option() {
   local name=$1 min=$2
   shift 2
@@ -25,4 +26,9 @@ run_option() {
   esac
   # shellcheck disable=SC2034  # read by the caller
   run_shift=2
+}
+
+require_cyclictest() {
+  command -v cyclictest >/dev/null ||
+    { echo "$1: cyclictest missing (scripts/setup.sh installs rt-tests)" >&2; exit 2; }
 }
