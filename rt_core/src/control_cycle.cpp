@@ -9,10 +9,11 @@
 namespace teleassist::rt_core {
 namespace {
 
-// Command shaping (docs/control.md "Command shaping"): the recommended commanded speed is 60 % of
-// the supervisor's velocity limit, its growth at most 3 m/s² (3 mm/s per 1 ms cycle; a min-jerk
-// reach of the task peaks near 0.5 m/s²).
-constexpr double kRecommendedSpeedShare = 0.6;
+// Command shaping (docs/control.md "Command shaping"): the recommended commanded speed is 30 % of
+// the supervisor's velocity limit (an impact at it into a 500 Ns/m contact stays below the force
+// limit: docs/control.md "Impact speed"; cf. ISO 10218-1 §5.6 reduced speed ≤ 250 mm/s), its
+// growth at most 3 m/s² (3 mm/s per 1 ms cycle; a min-jerk reach of the task peaks near 0.5 m/s²).
+constexpr double kRecommendedSpeedShare = 0.3;
 constexpr double kRecommendedSpeedRate_m_per_s2 = 3.0;
 // Contact: above 40 % of safety.max_environment_force_n the speed commanded into the contact
 // falls, at 70 % it is zero (80 N and 140 N with the shipped 200 N; an operator's steady push is
@@ -504,21 +505,40 @@ void ControlCycle::step(const CycleInputs& in, CycleOutputs& out) noexcept {
   // 5. Bilateral admittance (only while running; a stop freezes it until recovery re-aligns).
   std::array<Eigen::Vector3d, kCycleDevices> previous{devices_[kMasterDevice].desired_position,
                                                       devices_[kSlaveDevice].desired_position};
+  // Stale measurements hold the setpoints (docs/safety.md "Stale measurements hold the
+  // admittance"): integrating on without a fresh TPDO from every drive would run the target ahead
+  // of a drive that stopped answering, which then catches up above the velocity limit; without a
+  // fresh JR3 force it would integrate the last force, possibly out of the workspace. The
+  // admittance's own state waits; the staleness limits of the supervisor stop the robot.
   const bool running =
       initialised_ && !resynchronise && supervisor_.state() == SafetyState::running;
-  if (running && admittance_.step(human_force_, environment_force_, terms)) {
+  // Every drive's TPDO and every JR3 force pair arrived for this cycle.
+  const auto measurements_fresh = [&] {
+    for (std::size_t d = 0; d < kCycleDevices; ++d) {
+      if (!in.devices[d].wrench_fresh) return false;
+      for (int j = 0; j < devices_[d].chain.dof(); ++j) {
+        if (devices_[d].cycles_since_tpdo[static_cast<std::size_t>(j)] != 0) return false;
+      }
+    }
+    return true;
+  };
+  const bool hold = running && !measurements_fresh();
+  if (hold) {
+    for (Device& dev : devices_) dev.desired_velocity.setZero();
+  } else if (running && admittance_.step(human_force_, environment_force_, terms)) {
     devices_[kMasterDevice].desired_position = admittance_.master().position();
     devices_[kMasterDevice].desired_velocity = admittance_.master().velocity();
     devices_[kSlaveDevice].desired_position = admittance_.slave_command_position();
     devices_[kSlaveDevice].desired_velocity = admittance_.slave_command_velocity();
   }
-  if (running) {
+  if (running && !hold) {
     for (Device& dev : devices_) (void)dev.rotation.step(torque_);
   }
 
   // Passivity observer (Hannaford & Ryu 2002) on what was measured this cycle.
   passivity_.step(human_force_, devices_[kMasterDevice].velocity, environment_force_,
-                  devices_[kSlaveDevice].velocity);
+                  devices_[kSlaveDevice].velocity,
+                  terms.human_force_scale.cwiseProduct(terms.slave_velocity_scale));
 
   // 6. Safety supervisor over everything measured and commanded.
   fill_safety_inputs(in);

@@ -57,12 +57,22 @@ class EventSink {
   EventSink& operator=(EventSink&&) = default;
 };
 
-// A bus's error state and counters in one word (ControllerCounters::bus_errors).
+// A bus's error state and counters (TEC, REC) in one word (ControllerCounters::bus_errors), so
+// the stepping thread publishes them together with one relaxed store.
+struct BusErrors {
+  std::uint8_t state = 0;  // drivers::CanBusState
+  std::uint8_t tx_errors = 0;
+  std::uint8_t rx_errors = 0;
+};
 [[nodiscard]] constexpr std::uint32_t bus_error_word(drivers::CanBusState state,
                                                      std::uint8_t tx_errors,
                                                      std::uint8_t rx_errors) noexcept {
   return static_cast<std::uint32_t>(state) << 16U | static_cast<std::uint32_t>(tx_errors) << 8U |
          rx_errors;
+}
+[[nodiscard]] constexpr BusErrors bus_errors_of(std::uint32_t word) noexcept {
+  return {static_cast<std::uint8_t>(word >> 16U), static_cast<std::uint8_t>(word >> 8U),
+          static_cast<std::uint8_t>(word)};
 }
 
 struct ControllerCounters {
@@ -143,6 +153,12 @@ class Controller {
   [[nodiscard]] const ipc::LabelGate& label_gate() const noexcept { return gate_; }
   [[nodiscard]] const CycleOutputs& last_outputs() const noexcept { return out_; }
   [[nodiscard]] const CycleInputs& last_inputs() const noexcept { return in_; }
+  // The passivity observer of the cycle (read by the stepping thread, e.g. a lock-step test).
+  [[nodiscard]] const PassivityObserver& passivity() const noexcept { return cycle_.passivity(); }
+  // ControlCycle::force_assistance; call from the stepping thread.
+  void force_assistance(config::ForcedAssistance forced) noexcept {
+    cycle_.force_assistance(forced);
+  }
 
   [[nodiscard]] bool started() const noexcept { return started_.load(std::memory_order_relaxed); }
   // Non-RT, any thread: the nodes the start-up hold still waits for (a drive that does not
