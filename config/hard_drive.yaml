@@ -456,7 +456,7 @@ simulation:                       # HIL plant and operator model, DESIGN §8; do
       length_m: 0.12              # drive travel on the rails
       clearance_m: 0.001          # lateral/vertical play each side
       entry_tolerance_m: 0.005    # lead-in chamfer at the mouth
-      face_half_extent_m: 0.1     # rack face around the mouth
+      face_half_extent_m: 0.1     # rack face around the mouth (sideways, above; below: to the base)
       # Stable against the 12 kg / 70 Ns/m admittance with the loop's 1–2 ms delay: 10 kN/m with
       # 100 Ns/m (ζ ≈ 0.1) rattled between rail and cover and grew into an environment-force
       # stop in 4 of 6 unassisted lock-step trials; 5 kN/m with 500 Ns/m (ζ ≈ 1.3) ran all.

@@ -530,9 +530,12 @@ Vector3d Plant::Impl::hard_drive_environment(bool gripper_closed) noexcept {
   const double vertical_rate = v.dot(up);
 
   if (in_slot && along > slot.length_m) in_slot = false;  // slid out of the mouth
+  // The rack face: ±face_half_extent_m round the mouth sideways and above it, and below it all
+  // the way down — the rack's front continues under the mouth to its base (the bays below), so
+  // the drive reaches the rails only through the hole (AGR §3: it is "inserted back into the
+  // rack" and positioned "so that the holes of the drive and the rack coincide").
   if (!in_slot && along <= slot.length_m && along > slot.length_m - 0.05 &&
-      std::abs(lateral) <= slot.face_half_extent_m &&
-      std::abs(vertical) <= slot.face_half_extent_m) {
+      std::abs(lateral) <= slot.face_half_extent_m && vertical <= slot.face_half_extent_m) {
     if (std::abs(lateral) <= slot.entry_tolerance_m &&
         std::abs(vertical) <= slot.entry_tolerance_m) {
       in_slot = true;  // the chamfer guides it in

@@ -295,6 +295,27 @@ TEST(PlantHardDrive, AMisalignedDriveHitsTheRackFaceAnAlignedOneEnters) {
   EXPECT_LT(std::abs(r.out.environment_force_n[2]), 1e-6);
 }
 
+// The rack's front continues below the mouth (the drive bays under it, down to the rack's
+// base): a drive that sank below the mouth meets the face too, it cannot pass under it into the
+// rack. Before, the face was a square of ±face_half_extent_m round the mouth and a drive 15 cm
+// below slid under it (the stiff + late corner under CP while carrying); rising into the square
+// from below 24 mm behind its plane then met a 214 N penalty step (docs/decisions.md).
+TEST(PlantHardDrive, ADriveBelowTheMouthMeetsTheRackFaceAndCannotPassUnderIt) {
+  HardDriveRig r;
+  const auto& slot = r.c.simulation.hard_drive.slot;
+  r.at(0.5, r.inserted);
+  const Vector3d outside = r.inserted + r.axis * (slot.length_m + 0.03);
+  double t = r.move(0.5, r.inserted, outside, 0.05);
+  ASSERT_FALSE(r.out.in_slot);
+  const Vector3d below = outside - Vector3d::UnitZ() * (slot.face_half_extent_m + 0.05);
+  t = r.move(t, outside, below, 0.05);
+  t = r.move(t, below, below - r.axis * 0.032, 0.02);  // 2 mm into the face
+  for (int i = 0; i < 20; ++i) r.at(t += kPeriod, below - r.axis * 0.032);
+  EXPECT_FALSE(r.out.in_slot);
+  EXPECT_NEAR(vec(r.out.environment_force_n).dot(r.axis), slot.wall_stiffness_n_per_m * 0.002,
+              1e-6);
+}
+
 TEST(PlantHardDrive, TheExchangeSurfaceCarriesADriveThatIsPutDown) {
   HardDriveRig r;
   const auto& hd = r.c.simulation.hard_drive;
