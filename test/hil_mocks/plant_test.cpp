@@ -272,23 +272,37 @@ TEST(PlantHardDrive, SlidingAlongTheRailsIsCoulombPlusViscousAndStickierAtTheCon
   }
 }
 
-TEST(PlantHardDrive, AMisalignedDriveHitsTheRackFaceAnAlignedOneEnters) {
-  HardDriveRig r;
-  const auto& slot = r.c.simulation.hard_drive.slot;
+// Pulls the inserted drive out to 3 cm in front of the mouth; returns that point.
+Vector3d pull_clear_of_the_mouth(HardDriveRig& r, double& t) {
   r.at(0.5, r.inserted);
-  const Vector3d outside = r.inserted + r.axis * (slot.length_m + 0.03);
-  double t = r.move(0.5, r.inserted, outside, 0.05);
-  ASSERT_FALSE(r.out.in_slot);
-  // 1 cm off the centre line sideways (entry tolerance 5 mm): pushing in meets the face.
-  const Vector3d off = outside + r.lateral * 0.01;
-  t = r.move(t, outside, off, 0.05);
-  t = r.move(t, off, off - r.axis * 0.032, 0.02);  // 2 mm into the face
-  for (int i = 0; i < 20; ++i) r.at(t += kPeriod, off - r.axis * 0.032);
+  const Vector3d outside = r.inserted + r.axis * (r.c.simulation.hard_drive.slot.length_m + 0.03);
+  t = r.move(0.5, r.inserted, outside, 0.05);
+  EXPECT_FALSE(r.out.in_slot);
+  return outside;
+}
+
+// From `from` to `at`, then 2 mm into the face's plane and held there: the face pushes back with
+// its spring, and the drive is not in the slot. Returns the pressed point.
+Vector3d expect_the_face_at(HardDriveRig& r, double& t, const Vector3d& from, const Vector3d& at) {
+  const auto& slot = r.c.simulation.hard_drive.slot;
+  t = r.move(t, from, at, 0.05);
+  const Vector3d pressed = at - r.axis * 0.032;  // 2 mm into the face
+  t = r.move(t, at, pressed, 0.02);
+  for (int i = 0; i < 20; ++i) r.at(t += kPeriod, pressed);
   EXPECT_FALSE(r.out.in_slot);
   EXPECT_NEAR(vec(r.out.environment_force_n).dot(r.axis), slot.wall_stiffness_n_per_m * 0.002,
               1e-6);
+  return pressed;
+}
+
+TEST(PlantHardDrive, AMisalignedDriveHitsTheRackFaceAnAlignedOneEnters) {
+  HardDriveRig r;
+  double t = 0.0;
+  const Vector3d outside = pull_clear_of_the_mouth(r, t);
+  // 1 cm off the centre line sideways (entry tolerance 5 mm): pushing in meets the face.
+  const Vector3d pressed = expect_the_face_at(r, t, outside, outside + r.lateral * 0.01);
   // Back out, align, push in: it enters, and the rails take the weight again.
-  t = r.move(t, off - r.axis * 0.032, outside, 0.05);
+  t = r.move(t, pressed, outside, 0.05);
   t = r.move(t, outside, outside - r.axis * 0.06, 0.05);
   for (int i = 0; i < 20; ++i) r.at(t += kPeriod, outside - r.axis * 0.06);
   EXPECT_TRUE(r.out.in_slot);
@@ -302,18 +316,10 @@ TEST(PlantHardDrive, AMisalignedDriveHitsTheRackFaceAnAlignedOneEnters) {
 // from below 24 mm behind its plane then met a 214 N penalty step (docs/decisions.md).
 TEST(PlantHardDrive, ADriveBelowTheMouthMeetsTheRackFaceAndCannotPassUnderIt) {
   HardDriveRig r;
-  const auto& slot = r.c.simulation.hard_drive.slot;
-  r.at(0.5, r.inserted);
-  const Vector3d outside = r.inserted + r.axis * (slot.length_m + 0.03);
-  double t = r.move(0.5, r.inserted, outside, 0.05);
-  ASSERT_FALSE(r.out.in_slot);
-  const Vector3d below = outside - Vector3d::UnitZ() * (slot.face_half_extent_m + 0.05);
-  t = r.move(t, outside, below, 0.05);
-  t = r.move(t, below, below - r.axis * 0.032, 0.02);  // 2 mm into the face
-  for (int i = 0; i < 20; ++i) r.at(t += kPeriod, below - r.axis * 0.032);
-  EXPECT_FALSE(r.out.in_slot);
-  EXPECT_NEAR(vec(r.out.environment_force_n).dot(r.axis), slot.wall_stiffness_n_per_m * 0.002,
-              1e-6);
+  double t = 0.0;
+  const Vector3d outside = pull_clear_of_the_mouth(r, t);
+  const double below_m = r.c.simulation.hard_drive.slot.face_half_extent_m + 0.05;
+  expect_the_face_at(r, t, outside, outside - Vector3d::UnitZ() * below_m);
 }
 
 TEST(PlantHardDrive, TheExchangeSurfaceCarriesADriveThatIsPutDown) {
