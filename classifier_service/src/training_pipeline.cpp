@@ -386,6 +386,20 @@ std::optional<double> agreement_balanced_accuracy(std::span<const double> correc
                 static_cast<double>(above) / static_cast<double>(wrong.size()));
 }
 
+std::optional<double> best_agreement_balanced_accuracy(std::span<const double> correct,
+                                                       std::span<const double> wrong) {
+  if (correct.empty() || wrong.empty()) return std::nullopt;
+  // DC fires at |x| ≥ DT: every distinct peak is a candidate edge, +∞ is "never fires".
+  double best =
+      *agreement_balanced_accuracy(correct, wrong, std::numeric_limits<double>::infinity());
+  for (const auto* peaks : {&correct, &wrong}) {
+    for (const double dt : *peaks) {
+      best = std::max(best, *agreement_balanced_accuracy(correct, wrong, dt));
+    }
+  }
+  return best;
+}
+
 PeakSummary summarise_peaks(std::span<const double> peaks) {
   PeakSummary s;
   s.segments = peaks.size();
@@ -404,20 +418,24 @@ std::string describe(const AgreementCriterionReport& c) {
     return p.segments == 0 ? std::string("none")
                            : fmt::format("{:.3g}/{:.3g}/{:.3g}", p.min, p.median, p.max);
   };
+  const auto share = [](const std::optional<double>& v) {
+    return v ? percent(*v) : std::string("n/a");
+  };
   const std::string accuracy =
-      c.balanced_accuracy ? fmt::format("balanced accuracy {}", percent(*c.balanced_accuracy))
-                          : std::string("balanced accuracy n/a");
+      fmt::format("balanced accuracy {}, best of any DT {}", share(c.balanced_accuracy),
+                  share(c.best_balanced_accuracy));
   const std::string tail = fmt::format("({}; peaks min/median/max correct {}, wrong {})", accuracy,
                                        peaks(c.correct_peaks), peaks(c.wrong_peaks));
   switch (c.basis) {
     case AgreementBasis::separated:
       return fmt::format("agreement {}: {:.6g} separates {} correct from {} wrong segments {}",
                          c.name, c.chosen, c.correct_segments, c.wrong_segments, tail);
-    case AgreementBasis::above_correct:
+    case AgreementBasis::switched_off:
       return fmt::format(
-          "agreement {}: {:.6g} = {:g} x the largest of {} correct peaks: the {} wrong-assistance "
-          "peaks are not larger, nothing fires on wrong assistance only (inverted) {}",
-          c.name, c.chosen, kAboveCorrectPeakFactor, c.correct_segments, c.wrong_segments, tail);
+          "agreement {}: switched off, {:.6g} = {:g} x the largest of {} correct peaks: the {} "
+          "wrong-assistance peaks are not larger (inverted), no DT detects wrong assistance "
+          "better than chance, so DC would only correct right labels {}",
+          c.name, c.chosen, kSwitchedOffFactor, c.correct_segments, c.wrong_segments, tail);
     case AgreementBasis::configured:
       break;
   }
@@ -490,13 +508,14 @@ AgreementResult agreement_thresholds(std::span<const TrainingTrial> trials,
       r.basis = AgreementBasis::separated;
       r.chosen = r.learnt->threshold;
     } else if (!correct[c].empty() && !wrong[c].empty() && r.correct_peaks.max > 0.0) {
-      r.basis = AgreementBasis::above_correct;
-      r.chosen = kAboveCorrectPeakFactor * r.correct_peaks.max;
+      r.basis = AgreementBasis::switched_off;
+      r.chosen = kSwitchedOffFactor * r.correct_peaks.max;
     } else {
       r.basis = AgreementBasis::configured;
       r.chosen = configured;
     }
     r.balanced_accuracy = agreement_balanced_accuracy(correct[c], wrong[c], r.chosen);
+    r.best_balanced_accuracy = best_agreement_balanced_accuracy(correct[c], wrong[c]);
     result.criteria.push_back(r);
     return r.chosen;
   };

@@ -288,10 +288,13 @@ TEST(TrainingPipeline, AgreementThresholdsSeparateCorrectFromWrongAssistance) {
 
 // AGR §2.5 in a plant where the criterion is inverted: CA's interactive acceleration is high
 // under the correct (carrying) assistance and low when carrying's law runs during CT or CP. No
-// DT fires on the wrong executions only, so DT goes above every correct peak (DC quiet under the
-// correct assistance), and the balanced accuracy of that choice (0.5: it detects nothing) is
-// reported; separable data still gets the separating DT with its balanced accuracy.
-TEST(TrainingPipeline, InvertedAgreementPeaksPutTheThresholdAboveEveryCorrectPeak) {
+// DT detects wrong assistance better than chance (the best balanced accuracy over every
+// candidate DT is 50 %), so the criterion is switched off: DT = kSwitchedOffFactor × the largest
+// correct peak, which DC never reaches in correct use. The former rule (1.2 × the largest correct
+// peak of forced-assistance training) still fired in 192 of 208 correction episodes of the
+// closed loop, all in correct carrying (docs/decisions.md). Separable data still gets the
+// separating DT with its balanced accuracy.
+TEST(TrainingPipeline, AnInvertedAgreementCriterionIsSwitchedOff) {
   SyntheticParameters inverted;
   inverted.correct_acceleration = 2.0;
   inverted.wrong_acceleration = 0.25;
@@ -306,16 +309,20 @@ TEST(TrainingPipeline, InvertedAgreementPeaksPutTheThresholdAboveEveryCorrectPea
     const auto& c = r.criteria[2 + k];
     SCOPED_TRACE(c.name);
     EXPECT_FALSE(c.learnt);
-    EXPECT_EQ(c.basis, AgreementBasis::above_correct);
+    EXPECT_EQ(c.basis, AgreementBasis::switched_off);
     EXPECT_EQ(c.correct_segments, 2U + 4U);  // automatic carrying + forced during carrying
     EXPECT_EQ(c.wrong_segments, 8U);         // forced carrying during CT and CP
     // Correct peaks 2 + 0.1·|N(0,1)| (below ~2.5), wrong ones below ~0.75.
     EXPECT_GT(c.correct_peaks.min, 2.0);
     EXPECT_LT(c.wrong_peaks.max, 0.75);
-    EXPECT_DOUBLE_EQ(ca[k], kAboveCorrectPeakFactor * c.correct_peaks.max);
+    EXPECT_DOUBLE_EQ(ca[k], kSwitchedOffFactor * c.correct_peaks.max);
+    EXPECT_GT(ca[k], 100.0 * c.correct_peaks.max);
     ASSERT_TRUE(c.balanced_accuracy);
     EXPECT_DOUBLE_EQ(*c.balanced_accuracy, 0.5);
-    EXPECT_THAT(describe(c), HasSubstr("(inverted) (balanced accuracy 50.0 %; peaks"));
+    ASSERT_TRUE(c.best_balanced_accuracy);
+    EXPECT_DOUBLE_EQ(*c.best_balanced_accuracy, 0.5);
+    EXPECT_THAT(describe(c), HasSubstr("switched off"));
+    EXPECT_THAT(describe(c), HasSubstr("best of any DT 50.0 %"));
   }
   const auto separable = agreement_thresholds(mixed_trials(), test_config(), 16);
   for (std::size_t k = 0; k < 3; ++k) {
@@ -324,6 +331,8 @@ TEST(TrainingPipeline, InvertedAgreementPeaksPutTheThresholdAboveEveryCorrectPea
     ASSERT_TRUE(c.balanced_accuracy);
     EXPECT_DOUBLE_EQ(*c.balanced_accuracy, c.learnt->balanced_accuracy);
     EXPECT_GT(c.wrong_peaks.min, c.correct_peaks.max);
+    ASSERT_TRUE(c.best_balanced_accuracy);
+    EXPECT_DOUBLE_EQ(*c.best_balanced_accuracy, 1.0);
   }
 }
 
@@ -413,7 +422,9 @@ TEST(TrainingPipeline, ModelFileCommentsSayHowAgreementThresholdsWereObtained) {
     return false;
   };
   EXPECT_TRUE(has("agreement transportation: "));
-  EXPECT_TRUE(has("separates 8 correct from 8 wrong segments (balanced accuracy 100.0 %; peaks"));
+  EXPECT_TRUE(
+      has("separates 8 correct from 8 wrong segments (balanced accuracy 100.0 %, best of "
+          "any DT 100.0 %; peaks"));
   EXPECT_TRUE(has("agreement positioning: kept the configured 19.8"));
   for (const char* ca :
        {"agreement carrying.x: ", "agreement carrying.y: ", "agreement carrying.z: "}) {

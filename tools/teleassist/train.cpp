@@ -68,9 +68,9 @@ int run_train(const TrainArgs& a) {
     std::cout << "skipped " << why << '\n';
   }
   for (const auto& c : report.agreement.criteria) {
-    const char* basis = c.basis == classifier::AgreementBasis::separated       ? "learnt"
-                        : c.basis == classifier::AgreementBasis::above_correct ? "above correct"
-                                                                               : "configured";
+    const char* basis = c.basis == classifier::AgreementBasis::separated      ? "learnt"
+                        : c.basis == classifier::AgreementBasis::switched_off ? "switched off"
+                                                                              : "configured";
     std::cout << fmt::format(
         "agreement {}: {:.6g} ({}, balanced accuracy {})\n", c.name, c.chosen, basis,
         c.balanced_accuracy ? fmt::format("{:.1f} %", 100.0 * *c.balanced_accuracy) : "n/a");

@@ -3,11 +3,11 @@
 # mode pooled, seed 1, 9 sequences (0 too short skipped)
 # hysteresis: 1.5 x variance of the deviation from the mean in 48 steady-state windows (|v_m| < 0.01 m/s for >= 0.2 s)
 # thresholds: K-means per task, mean over tasks
-# agreement transportation: 17 separates 2 correct from 2 wrong segments (balanced accuracy 100.0 %; peaks min/median/max correct 6.12/6.62/7.12, wrong 26.9/27.4/27.9)
+# agreement transportation: 17 separates 2 correct from 2 wrong segments (balanced accuracy 100.0 %, best of any DT 100.0 %; peaks min/median/max correct 6.12/6.62/7.12, wrong 26.9/27.4/27.9)
 # agreement positioning: kept the configured 19.8 (1 correct, 0 wrong-assistance segments: nothing to separate)
-# agreement carrying.x: 1.39844 separates 2 correct from 2 wrong segments (balanced accuracy 100.0 %; peaks min/median/max correct 0.422/0.492/0.562, wrong 2.23/2.24/2.25)
-# agreement carrying.y: 1.32812 separates 2 correct from 2 wrong segments (balanced accuracy 100.0 %; peaks min/median/max correct 0.438/0.445/0.453, wrong 2.2/2.22/2.23)
-# agreement carrying.z: 1.41406 separates 2 correct from 2 wrong segments (balanced accuracy 100.0 %; peaks min/median/max correct 0.438/0.492/0.547, wrong 2.28/2.29/2.3)
+# agreement carrying.x: 1.39844 separates 2 correct from 2 wrong segments (balanced accuracy 100.0 %, best of any DT 100.0 %; peaks min/median/max correct 0.422/0.492/0.562, wrong 2.23/2.24/2.25)
+# agreement carrying.y: 1.32812 separates 2 correct from 2 wrong segments (balanced accuracy 100.0 %, best of any DT 100.0 %; peaks min/median/max correct 0.438/0.445/0.453, wrong 2.2/2.22/2.23)
+# agreement carrying.z: 1.41406 separates 2 correct from 2 wrong segments (balanced accuracy 100.0 %, best of any DT 100.0 %; peaks min/median/max correct 0.438/0.492/0.547, wrong 2.28/2.29/2.3)
 format: teleassist-models/1
 features:
   signals: [human_force_norm, environment_force_norm]

@@ -181,9 +181,18 @@ std::optional<SeparatingThreshold> separating_threshold(std::span<const double> 
 std::optional<double> agreement_balanced_accuracy(std::span<const double> correct,
                                                   std::span<const double> wrong, double dt);
 
-// An inverted criterion's DT: this factor above the largest correct-assistance peak (20 % margin
-// for operators and trials the training did not see).
-inline constexpr double kAboveCorrectPeakFactor = 1.2;
+// An inverted criterion is switched off: DT = this factor × the largest correct-assistance peak,
+// three orders of magnitude above anything the criterion measures in correct use (the filtered
+// interactive acceleration of a velocity bounded by the 0.3 m/s recommended speed stays below
+// 2αV/h ≈ 29 m/s², docs/training.md). A margin of 1.2 over the peaks of forced-assistance training
+// still fired in correct carrying once the classifier switched the laws (docs/decisions.md).
+inline constexpr double kSwitchedOffFactor = 1000.0;
+
+// The largest balanced accuracy any DT reaches on these peaks (every peak and +∞ tried as DT):
+// 0.5 means no threshold detects wrong assistance better than chance. nullopt when either set
+// is empty.
+std::optional<double> best_agreement_balanced_accuracy(std::span<const double> correct,
+                                                       std::span<const double> wrong);
 
 // Smallest, median and largest per-segment peak of one situation (correct or wrong assistance).
 struct PeakSummary {
@@ -196,9 +205,9 @@ struct PeakSummary {
 
 // How a criterion's DT was obtained.
 enum class AgreementBasis : std::uint8_t {
-  separated,      // separating_threshold: wrong-assistance peaks above the correct ones
-  above_correct,  // inverted: no DT fires on wrong only; DT above every correct peak
-  configured,     // no correct or no wrong segment: the configured agreement.* value
+  separated,     // separating_threshold: wrong-assistance peaks above the correct ones
+  switched_off,  // inverted: no DT fires on wrong only; DT kSwitchedOffFactor × correct peaks
+  configured,    // no correct or no wrong segment: the configured agreement.* value
 };
 
 struct AgreementCriterionReport {
@@ -211,6 +220,8 @@ struct AgreementCriterionReport {
   AgreementBasis basis = AgreementBasis::configured;
   // Of `chosen` on the training segments; nullopt when either set is empty.
   std::optional<double> balanced_accuracy;
+  // best_agreement_balanced_accuracy of the peaks: what any DT could reach.
+  std::optional<double> best_balanced_accuracy;
   PeakSummary correct_peaks;
   PeakSummary wrong_peaks;
 };
@@ -231,10 +242,10 @@ struct AgreementResult {
 // criterion); it is correct when L is the law the configuration assigns to its task
 // (control.assistance.task_assistance), wrong otherwise. CA gets one threshold per axis.
 // DT: separating_threshold when there is one; when both situations have segments but none
-// separates them (the wrong peaks are not larger: the criterion is inverted in this data),
-// kAboveCorrectPeakFactor × the largest correct peak, so DC does not fire under the correct
-// assistance (AGR §2.5: a high threshold for a task recognised well; docs/decisions.md);
-// otherwise the configured value.
+// separates them (the wrong peaks are not larger: the criterion is inverted in this data), the
+// criterion is switched off (kSwitchedOffFactor × the largest correct peak), so DC never fires
+// under the correct assistance (AGR §2.5: a high threshold for a task recognised well;
+// docs/decisions.md); otherwise the configured value.
 AgreementResult agreement_thresholds(std::span<const TrainingTrial> trials,
                                      const config::Configuration& configuration,
                                      std::size_t transition_exclusion_rows);
