@@ -22,7 +22,8 @@ It checks (each a line of the report; any failure exits 1):
   allocations       teleassist-rt's allocations after start 0
   overruns          teleassist-rt's late cycles at most twice cyclictest's late share of the
                     same run (samples at least one period late) times teleassist-rt's cycles,
-                    plus three standard deviations of that count, plus one
+                    plus three standard deviations of that count, plus one; cyclictest runs on
+                    the CPU that teleassist-rt's RT thread is pinned to (the last one allowed)
   fault.N           every drive/jr3/bus-off fault: its cause (drive_fault/drive_emcy,
                     stale_sensor, bus_off) shows within 3 s with the robot stopped, and an
                     accepted recovery follows before any later stop; every classifier kill:
@@ -244,7 +245,7 @@ def self_test():
 # ---- running it --------------------------------------------------------------------------------
 
 
-def write_config(root, out, tag, domain):
+def write_config(root, out, tag, domain, rt_cpu):
     with open(os.path.join(root, "config/sliding_object_1dof.yaml"), encoding="utf-8") as f:
         text = f.read()
     edits = [
@@ -264,10 +265,20 @@ def write_config(root, out, tag, domain):
         # The deadman travels over DDS, whose threads are ordinary ones: on a loaded machine a
         # delivery stalls beyond 0.1 s and reads as a released deadman.
         ("operator_input_lease_s: 0.1", "operator_input_lease_s: 1.0"),
+        # The RT thread on the CPU that cyclictest measures (see rt_cpu in main).
+        ("  cpu_affinity: []\n  lock_memory", f"  cpu_affinity: [{rt_cpu}]\n  lock_memory"),
     ]
     # Both drives: a stall of teleassist-hil or teleassist-rt shorter than 1 s is no heartbeat
     # loss (the bus-off, 1 s long, is caught by the controller's bus-state check).
     text = text.replace("heartbeat_timeout_s: 0.25", "heartbeat_timeout_s: 1.0")
+    # And the start-up's SDO and JR3 command exchanges: a 100 ms stall of teleassist-hil (this
+    # VM's scheduling slice when it is busy) timed out the first PDO-mapping SDO, and the drive
+    # stayed unconfigured for the whole run. The netns and kernel tests relax them the same way.
+    for old, new in (("sdo_timeout_s: 0.1", "sdo_timeout_s: 1.0"),
+                     ("ack_timeout_s: 0.1", "ack_timeout_s: 1.0")):
+        if old not in text:
+            fail(f"config/sliding_object_1dof.yaml: expected '{old}' to edit")
+        text = text.replace(old, new)
     for old, new in edits:
         if old not in text:
             fail(f"config/sliding_object_1dof.yaml: expected '{old}' to edit")
@@ -347,7 +358,13 @@ def main():
     os.makedirs(out, exist_ok=True)
     tag = f"ta-soak-{os.getpid()}"
     domain = 1 + os.getpid() % 200
-    config, config_text = write_config(root, out, tag, domain)
+    # teleassist-rt's RT thread and cyclictest share one CPU, so that the machine's late share
+    # is measured where the RT thread runs. Unpinned, each went where the scheduler put it, and
+    # a VM's vCPUs are stalled by the host one at a time: a CI run at idle had teleassist-rt
+    # late 2.8 times as often as cyclictest on the other vCPU (160 late cycles, allowed 147),
+    # while their wake-up tails on one machine are alike (1.2 times at 1 ms, a run at load 8).
+    rt_cpu = max(os.sched_getaffinity(0))
+    config, config_text = write_config(root, out, tag, domain, rt_cpu)
     bus = first_shm_bus(config_text)
     models = os.path.join(root, "config/models/sliding_object_1dof.yaml")
     hil_bin = os.path.join(build, "hil_mocks/teleassist-hil")
@@ -367,7 +384,8 @@ def main():
         return open(os.path.join(out, name), "w", encoding="utf-8")
 
     procs = []
-    cyclic = ["cyclictest", "-q", "-t", "1", "-i", "1000", "-D", f"{seconds}s", "-h", "20000"]
+    cyclic = ["cyclictest", "-q", "-t", "1", "-a", str(rt_cpu), "-i", "1000", "-D", f"{seconds}s",
+              "-h", "20000"]
     if privileged:
         cyclic += ["-m", "-p", "80"]
     ct = subprocess.Popen(cyclic, stdout=log("cyclictest.txt"), stderr=subprocess.STDOUT)
@@ -545,7 +563,7 @@ def main():
         "other_stops": [{"t_s": t, "first_cause": c} for t, c in odd],
         "recoveries_accepted": sum(r == "accepted" for _, r in recoveries),
         "classifier_instances": len(classifiers),
-        "cyclictest": {"samples": ct_samples, "late_share": share, "max_us": ct_max},
+        "cyclictest": {"samples": ct_samples, "late_share": share, "max_us": ct_max, "cpu": rt_cpu},
         "rt": {k: rt_json.get(k) for k in (
             "cycles", "overruns", "skipped_periods", "max_consecutive_overruns",
             "allocations_after_start", "events_sent", "events_dropped", "labels_accepted",
