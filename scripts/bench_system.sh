@@ -21,7 +21,9 @@ for p in hil_mocks/teleassist-hil rt_core/teleassist-rt classifier_service/telea
   test/bench/bench_ipc; do
   [[ -x $build/$p ]] || { echo "bench_system: $build/$p not built (cmake --build --preset default)" >&2; exit 2; }
 done
-command -v cyclictest >/dev/null || { echo "bench_system: cyclictest missing (apt-get install rt-tests)" >&2; exit 2; }
+# shellcheck source=scripts/lib/run_options.sh
+source scripts/lib/run_options.sh
+require_cyclictest bench_system
 
 # shellcheck source=scripts/lib/system_run.sh
 source scripts/lib/system_run.sh

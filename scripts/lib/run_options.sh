@@ -1,5 +1,6 @@
 # shellcheck shell=bash
-# Sourced by scripts/soak.sh and scripts/timing_report.sh: their common options.
+# Sourced by scripts/soak.sh and scripts/timing_report.sh (their common options) and by
+# scripts/bench_system.sh (require_cyclictest).
 #
 #   run_option NAME MIN_SECONDS "$@"   handles the option at $1 — --seconds S (a whole number
 #                                      ≥ MIN_SECONDS), --out DIR, --build DIR, -h/--help (calls the
