@@ -432,10 +432,11 @@ std::string describe(const AgreementCriterionReport& c) {
                          c.name, c.chosen, c.correct_segments, c.wrong_segments, tail);
     case AgreementBasis::switched_off:
       return fmt::format(
-          "agreement {}: switched off, {:.6g} = {:g} x the largest of {} correct peaks: the {} "
-          "wrong-assistance peaks are not larger (inverted), no DT detects wrong assistance "
-          "better than chance, so DC would only correct right labels {}",
-          c.name, c.chosen, kSwitchedOffFactor, c.correct_segments, c.wrong_segments, tail);
+          "agreement {}: switched off, {:.6g} = {:g} x the largest of {} correct peaks: {} of {} "
+          "wrong-assistance peaks lie above every correct one (fewer than {:g} %: nothing to "
+          "separate clearly), so DC would mostly correct right labels {}",
+          c.name, c.chosen, kSwitchedOffFactor, c.correct_segments, c.wrong_above_correct,
+          c.wrong_segments, 100.0 * kMinDetectedWrongShare, tail);
     case AgreementBasis::configured:
       break;
   }
@@ -443,6 +444,41 @@ std::string describe(const AgreementCriterionReport& c) {
       "agreement {}: kept the configured {:.6g} ({} correct, {} wrong-assistance segments: "
       "nothing to separate)",
       c.name, c.configured, c.correct_segments, c.wrong_segments);
+}
+
+AgreementCriterionReport choose_agreement_threshold(std::string name,
+                                                    std::span<const double> correct,
+                                                    std::span<const double> wrong,
+                                                    double configured) {
+  AgreementCriterionReport r;
+  r.name = std::move(name);
+  r.correct_segments = correct.size();
+  r.wrong_segments = wrong.size();
+  r.configured = configured;
+  r.correct_peaks = summarise_peaks(correct);
+  r.wrong_peaks = summarise_peaks(wrong);
+  if (!correct.empty()) {
+    r.wrong_above_correct = static_cast<std::size_t>(std::count_if(
+        wrong.begin(), wrong.end(), [&](double w) { return w > r.correct_peaks.max; }));
+  }
+  r.learnt = separating_threshold(correct, wrong);
+  const bool clearly_above =
+      !wrong.empty() && static_cast<double>(r.wrong_above_correct) >=
+                            kMinDetectedWrongShare * static_cast<double>(wrong.size());
+  if (r.learnt && clearly_above) {
+    r.basis = AgreementBasis::separated;
+    r.chosen = r.learnt->threshold;
+  } else if (!correct.empty() && !wrong.empty() && r.correct_peaks.max > 0.0) {
+    r.learnt.reset();
+    r.basis = AgreementBasis::switched_off;
+    r.chosen = kSwitchedOffFactor * r.correct_peaks.max;
+  } else {
+    r.basis = AgreementBasis::configured;
+    r.chosen = configured;
+  }
+  r.balanced_accuracy = agreement_balanced_accuracy(correct, wrong, r.chosen);
+  r.best_balanced_accuracy = best_agreement_balanced_accuracy(correct, wrong);
+  return r;
 }
 
 AgreementResult agreement_thresholds(std::span<const TrainingTrial> trials,
@@ -496,28 +532,9 @@ AgreementResult agreement_thresholds(std::span<const TrainingTrial> trials,
   }
   AgreementResult result;
   const auto choose = [&](std::size_t c, std::string name, double configured) {
-    AgreementCriterionReport r;
-    r.name = std::move(name);
-    r.correct_segments = correct[c].size();
-    r.wrong_segments = wrong[c].size();
-    r.configured = configured;
-    r.correct_peaks = summarise_peaks(correct[c]);
-    r.wrong_peaks = summarise_peaks(wrong[c]);
-    r.learnt = separating_threshold(correct[c], wrong[c]);
-    if (r.learnt) {
-      r.basis = AgreementBasis::separated;
-      r.chosen = r.learnt->threshold;
-    } else if (!correct[c].empty() && !wrong[c].empty() && r.correct_peaks.max > 0.0) {
-      r.basis = AgreementBasis::switched_off;
-      r.chosen = kSwitchedOffFactor * r.correct_peaks.max;
-    } else {
-      r.basis = AgreementBasis::configured;
-      r.chosen = configured;
-    }
-    r.balanced_accuracy = agreement_balanced_accuracy(correct[c], wrong[c], r.chosen);
-    r.best_balanced_accuracy = best_agreement_balanced_accuracy(correct[c], wrong[c]);
-    result.criteria.push_back(r);
-    return r.chosen;
+    result.criteria.push_back(
+        choose_agreement_threshold(std::move(name), correct[c], wrong[c], configured));
+    return result.criteria.back().chosen;
   };
   result.thresholds.transportation_interactive_force_n =
       choose(0, "transportation", agreement.transportation.interactive_force_n);

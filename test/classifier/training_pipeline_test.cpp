@@ -336,6 +336,31 @@ TEST(TrainingPipeline, AnInvertedAgreementCriterionIsSwitchedOff) {
   }
 }
 
+// A DT that separates only a few wrong-assistance peaks from the correct ones does not separate
+// "clearly" (AGR §2.5: the wrong values lie "considerably above"). The retrained hard-drive model
+// had CA x at 2.06 m/s² flagging 5 of 132 wrong executions (balanced accuracy 51.9 %) and CA y at
+// 1.31 m/s² flagging 1 (50.4 %), both below peaks correct carrying reaches in the closed loop.
+// Below kMinDetectedWrongShare of the wrong peaks the criterion is switched off; at or above it
+// the separating DT stays.
+TEST(TrainingPipeline, AnAgreementThresholdThatFlagsFewWrongExecutionsIsSwitchedOff) {
+  const std::vector<double> correct{0.2, 0.5, 0.9, 1.3};
+  const std::vector<double> few_above{0.01, 0.02, 0.05, 0.1, 0.3, 1.4};  // 1 of 6 above 1.3
+  const auto off = choose_agreement_threshold("carrying.y", correct, few_above, 1.2);
+  EXPECT_EQ(off.basis, AgreementBasis::switched_off);
+  EXPECT_DOUBLE_EQ(off.chosen, kSwitchedOffFactor * 1.3);
+  EXPECT_EQ(off.wrong_above_correct, 1U);
+  EXPECT_THAT(describe(off), HasSubstr("switched off"));
+  EXPECT_THAT(describe(off), HasSubstr("1 of 6 wrong-assistance peaks lie above every correct"));
+  const std::vector<double> half_above{0.01, 0.02, 0.05, 2.0, 3.0, 4.0};  // 3 of 6
+  const auto kept = choose_agreement_threshold("carrying.y", correct, half_above, 1.2);
+  EXPECT_EQ(kept.basis, AgreementBasis::separated);
+  EXPECT_DOUBLE_EQ(kept.chosen, 0.5 * (1.3 + 2.0));
+  EXPECT_EQ(kept.wrong_above_correct, 3U);
+  const auto none = choose_agreement_threshold("carrying.y", correct, {}, 1.2);
+  EXPECT_EQ(none.basis, AgreementBasis::configured);
+  EXPECT_DOUBLE_EQ(none.chosen, 1.2);
+}
+
 TEST(TrainingPipeline, AgreementBalancedAccuracyCountsBothSituations) {
   const std::vector<double> correct{1.0, 2.0, 3.0, 4.0};
   const std::vector<double> wrong{2.5, 10.0};

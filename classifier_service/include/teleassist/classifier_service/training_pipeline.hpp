@@ -217,6 +217,7 @@ struct AgreementCriterionReport {
   double configured = 0.0;
   double chosen = 0.0;
   std::optional<SeparatingThreshold> learnt;  // nullopt: `chosen` is not a separating DT
+  std::size_t wrong_above_correct = 0;  // wrong-assistance peaks above the largest correct one
   AgreementBasis basis = AgreementBasis::configured;
   // Of `chosen` on the training segments; nullopt when either set is empty.
   std::optional<double> balanced_accuracy;
@@ -225,6 +226,19 @@ struct AgreementCriterionReport {
   PeakSummary correct_peaks;
   PeakSummary wrong_peaks;
 };
+
+// A separating DT is kept only when it flags at least this share of the wrong-assistance
+// executions ("lying considerably above", AGR §2.5); below it the criterion is switched off.
+inline constexpr double kMinDetectedWrongShare = 0.5;
+
+// One criterion's DT from its per-segment peaks under the correct and the wrong assistance:
+// separating_threshold when it flags at least kMinDetectedWrongShare of the wrong peaks; switched
+// off (kSwitchedOffFactor × the largest correct peak) when both sets have peaks but fewer wrong
+// ones lie above every correct one; else `configured`. Fills every member of the report.
+[[nodiscard]] AgreementCriterionReport choose_agreement_threshold(std::string name,
+                                                                  std::span<const double> correct,
+                                                                  std::span<const double> wrong,
+                                                                  double configured);
 
 // The model file comment / progress line of one criterion, e.g.
 // "agreement transportation: 23.3 separates 12 correct from 16 wrong segments (balanced accuracy
@@ -241,11 +255,10 @@ struct AgreementResult {
 // counts for L's criterion (static friction: the positioning criterion, as in the RT
 // criterion); it is correct when L is the law the configuration assigns to its task
 // (control.assistance.task_assistance), wrong otherwise. CA gets one threshold per axis.
-// DT: separating_threshold when there is one; when both situations have segments but none
-// separates them (the wrong peaks are not larger: the criterion is inverted in this data), the
-// criterion is switched off (kSwitchedOffFactor × the largest correct peak), so DC never fires
-// under the correct assistance (AGR §2.5: a high threshold for a task recognised well;
-// docs/decisions.md); otherwise the configured value.
+// DT: choose_agreement_threshold — separating when the wrong peaks lie clearly above the
+// correct ones; switched off when they do not (fewer than kMinDetectedWrongShare above, as with
+// an inverted criterion), so DC never fires under the correct assistance (AGR §2.5: a high
+// threshold for a task recognised well; docs/decisions.md); otherwise the configured value.
 AgreementResult agreement_thresholds(std::span<const TrainingTrial> trials,
                                      const config::Configuration& configuration,
                                      std::size_t transition_exclusion_rows);
