@@ -12,8 +12,8 @@
 #
 # Defaults: build/default/tools/teleassist/teleassist, 8 trials per profile and 20 population
 # operators per assistance (hard drive: 4 assistances x 44 trials; 1-DOF: 2 x 44 trials), the
-# shipped files' arguments. They give the hard drive 334 CT and 334 CA but only 86 CP sequences
-# (72 CP executions with fewer than 2 symbols skipped: CP's |x_m| and |ẋ_m| lie below the
+# shipped files' arguments. They give the hard drive 335 CT and 335 CA but only 81 CP sequences
+# (78 CP executions with fewer than 2 symbols skipped: CP's |x_m| and |ẋ_m| lie below the
 # first K-means thresholds; hand-chosen thresholds gave 157 CP sequences but recognised worse,
 # docs/decisions.md), and the 1-DOF object 221 transportation, 213 positioning sequences pooled.
 # JOBS (default 2) recordings run in parallel; run it under `nice`.
