@@ -365,14 +365,26 @@ std::optional<SeparatingThreshold> separating_threshold(std::span<const double> 
   }
   // AGR eq. 2: DC fires at |f_i| ≥ DT; every correct peak stays below, wrong ones above reach it.
   const double top = *std::max_element(correct.begin(), correct.end());
-  double next = std::numeric_limits<double>::infinity();
+  std::vector<double> above;  // the largest correct peak, then every wrong peak above it
+  above.push_back(top);
   for (const double w : wrong) {
-    if (w > top) next = std::min(next, w);
+    if (w > top) above.push_back(w);
   }
-  if (!std::isfinite(next)) {
+  if (above.size() < 2) {
     return std::nullopt;
   }
-  const double threshold = 0.5 * (top + next);
+  // "Considerably above": DT in the widest gap (by ratio, the peaks span decades) between
+  // consecutive values, so wrong peaks that only just clear the correct ones do not pull DT to
+  // the top of the correct assistance's range.
+  std::sort(above.begin(), above.end());
+  std::size_t gap = 0;
+  const auto ratio = [&](std::size_t i) {
+    return above[i] > 0.0 ? above[i + 1] / above[i] : std::numeric_limits<double>::infinity();
+  };
+  for (std::size_t i = 1; i + 1 < above.size(); ++i) {
+    if (ratio(i) > ratio(gap)) gap = i;
+  }
+  const double threshold = 0.5 * (above[gap] + above[gap + 1]);
   return SeparatingThreshold{threshold, *agreement_balanced_accuracy(correct, wrong, threshold)};
 }
 

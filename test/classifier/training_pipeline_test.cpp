@@ -342,6 +342,21 @@ TEST(TrainingPipeline, AnInvertedAgreementCriterionIsSwitchedOff) {
 // 1.31 m/s² flagging 1 (50.4 %), both below peaks correct carrying reaches in the closed loop.
 // Below kMinDetectedWrongShare of the wrong peaks the criterion is switched off; at or above it
 // the separating DT stays.
+// "Considerably above" (AGR §2.5): wrong peaks just above the largest correct one do not set DT.
+// The retrained hard-drive model's CP criterion had correct peaks up to 3.54 N and CP's law during
+// CT scattered from 0.9 to ~4 N, so the midpoint rule put DT at 3.55 N, at the top of correct
+// positioning, and the firm operator's correct CP fired it (firm CP 77.8 → 35.2 %, 16 wrong
+// correction episodes). DT goes into the widest gap (by ratio) above the largest correct peak:
+// between the near cluster and CP's law during carrying (41–54 N).
+TEST(TrainingPipeline, TheSeparatingThresholdLiesInTheWidestGapAboveTheCorrectPeaks) {
+  const std::vector<double> correct{1.2, 2.0, 3.54};
+  const std::vector<double> wrong{0.9, 1.5, 3.56, 3.9, 41.0, 45.0, 54.0, 69.0};
+  const auto t = separating_threshold(correct, wrong);
+  ASSERT_TRUE(t);
+  EXPECT_DOUBLE_EQ(t->threshold, 0.5 * (3.9 + 41.0));
+  EXPECT_NEAR(t->balanced_accuracy, 0.5 * (1.0 + 4.0 / 8.0), 1e-12);
+}
+
 TEST(TrainingPipeline, AnAgreementThresholdThatFlagsFewWrongExecutionsIsSwitchedOff) {
   const std::vector<double> correct{0.2, 0.5, 0.9, 1.3};
   const std::vector<double> few_above{0.01, 0.02, 0.05, 0.1, 0.3, 1.4};  // 1 of 6 above 1.3

@@ -168,11 +168,11 @@ struct SeparatingThreshold {
 };
 // AGR §2.5's procedure: first the peaks under the correct assistance, then the wrong-assistance
 // peaks "lying considerably above these values"; DT separates the two clearly. So DT is the
-// midpoint between the largest correct peak and the smallest wrong peak above it: DC never fires
-// under the correct assistance of the training data and fires in every wrong execution above
-// the correct ones (wrong executions whose peaks lie among the correct ones are not detectable by
-// this criterion). nullopt when either set is empty or no wrong peak lies above every correct
-// one (the criterion is inverted in this data).
+// midpoint of the widest gap (largest ratio) between consecutive values of {the largest correct
+// peak} ∪ {the wrong peaks above it}: DC never fires under the correct assistance of the training
+// data and fires in every wrong execution above the gap (wrong executions whose peaks lie among
+// or just above the correct ones are not detectable by this criterion). nullopt when either set is
+// empty or no wrong peak lies above every correct one (the criterion is inverted in this data).
 std::optional<SeparatingThreshold> separating_threshold(std::span<const double> correct,
                                                         std::span<const double> wrong);
 
