@@ -4,7 +4,7 @@
 # hysteresis: 1.5 x variance of the deviation from the mean in 1728 steady-state windows (|v_m| < 0.01 m/s for >= 0.2 s)
 # thresholds: K-means per task, mean over tasks
 # agreement transportation: 24.8399 separates 77 correct from 110 wrong segments (balanced accuracy 85.0 %, best of any DT 85.0 %; peaks min/median/max correct 0.989/1.93/13.4, wrong 1.25/49.4/69.7)
-# agreement positioning: 3.54864 separates 38 correct from 164 wrong segments (balanced accuracy 81.1 %, best of any DT 81.3 %; peaks min/median/max correct 1.19/2/3.54, wrong 0.857/22.7/69.3)
+# agreement positioning: 22.6862 separates 38 correct from 164 wrong segments (balanced accuracy 75.0 %, best of any DT 81.3 %; peaks min/median/max correct 1.19/2/3.54, wrong 0.857/22.7/69.3)
 # agreement carrying.x: switched off, 2036.92 = 1000 x the largest of 88 correct peaks: 5 of 132 wrong-assistance peaks lie above every correct one (fewer than 50 %: nothing to separate clearly), so DC would mostly correct right labels (balanced accuracy 50.0 %, best of any DT 51.9 %; peaks min/median/max correct 0.126/0.675/2.04, wrong 0.0127/0.435/3.05)
 # agreement carrying.y: switched off, 1299.29 = 1000 x the largest of 88 correct peaks: 1 of 132 wrong-assistance peaks lie above every correct one (fewer than 50 %: nothing to separate clearly), so DC would mostly correct right labels (balanced accuracy 50.0 %, best of any DT 50.4 %; peaks min/median/max correct 0.133/0.468/1.3, wrong 0.0102/0.0535/1.33)
 # agreement carrying.z: switched off, 1423.87 = 1000 x the largest of 88 correct peaks: 0 of 132 wrong-assistance peaks lie above every correct one (fewer than 50 %: nothing to separate clearly), so DC would mostly correct right labels (balanced accuracy 50.0 %, best of any DT 50.0 %; peaks min/median/max correct 0.173/0.737/1.42, wrong 0.00508/0.0477/1.22)
@@ -20,7 +20,7 @@ features:
   hysteresis: [3.6535406759656617, 1.3815372450620533, 5.0096502695683057e-07, 4.2283906238045725e-06]
 agreement_thresholds:
   transportation: {interactive_force_n: 24.839898143282191}
-  positioning: {interactive_force_n: 3.5486365259141461}
+  positioning: {interactive_force_n: 22.686245461079345}
   carrying: {interactive_acceleration_m_per_s2: [2036.9241259204273, 1299.292708261027, 1423.8683968458968]}
 training_seeds:
   trials: [[1000000, 1000007], [1001000, 1001007], [1002000, 1002007], [1003000, 1003019], [1010000, 1010007], [1011000, 1011007], [1012000, 1012007], [1013000, 1013019], [1020000, 1020007], [1021000, 1021007], [1022000, 1022007], [1023000, 1023019], [1030000, 1030007], [1031000, 1031007], [1032000, 1032007], [1033000, 1033019]]
