@@ -238,6 +238,7 @@ def main():
     compute = from_rt_bins("teleassist-rt compute", rt.get("compute_us"))
     e2l = from_rt_bins("event → label arrival", rt.get("event_to_label_us"))
     e2l_applied = from_rt_bins("event → label applied", rt.get("event_to_label_applied_us"))
+    transit = from_rt_bins("label DDS write → arrival", rt.get("label_write_to_arrival_us"))
     dds = Distribution.from_values_ns("plain DDS round trip", os.path.join(samples, "dds_rtt.txt"))
     ring = Distribution.from_values_ns("teleassist shm ring", os.path.join(samples, "shm_ring.txt"))
     minimal = Distribution.from_values_ns("minimal SPSC ring",
@@ -287,6 +288,7 @@ def main():
         "rt_allocations_after_start": rt.get("allocations_after_start"),
         "event_to_label_arrival_us": e2l_s,
         "event_to_label_applied_us": e2l_applied.summary(),
+        "label_write_to_arrival_us": transit.summary(),
         "labels_accepted": rt.get("labels_accepted"),
         "classifier_us": classifier,
         "dds_round_trip_us": dds_s,
@@ -314,6 +316,8 @@ def main():
     row("plain DDS round trip (reference)", dds_s)
     row("event → label arrival", e2l_s)
     row("event → label applied in the cycle", report["event_to_label_applied_us"])
+    row("label DDS write (classifier) → arrival (teleassist-rt)",
+        report["label_write_to_arrival_us"])
     for key, name in (("event_age_at_pop_us", "classifier: event sample time → popped"),
                       ("score_us", "classifier: popped → label computed"),
                       ("publish_us", "classifier: label DDS write"),

@@ -108,6 +108,9 @@ ServiceLoopResult run_service_loop(ClassifierService& service, EventSource& sour
       follow_epoch();
       if (auto label = service.on_event(event, popped_ns)) {
         const std::int64_t scored_ns = ipc::monotonic_now_ns();
+        // Informational (messages.hpp): the write's time, so that the RT side can time the DDS
+        // part of event → label (label_write_to_arrival_us, docs/timing.md).
+        label->publish_timestamp_ns = scored_ns;
         output.publish(*label);
         const std::int64_t published_ns = ipc::monotonic_now_ns();
         ++result.labels_published;

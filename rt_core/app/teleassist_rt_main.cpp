@@ -419,15 +419,21 @@ int run(const Args& a) {
   auto& inbox = controller.inbox();
   // DDS threads write the mailboxes; the RT thread reads them (wait-free / seqlock, no locks).
   // Event-to-label latency on arrival: from the event's sample time to the label answering it
-  // reaching this process (event ring → classifier → DDS), on the DDS thread. The cycle applies
-  // it at its next period (event_to_label_applied_us, measured by the Controller).
+  // reaching this process (event ring → classifier → DDS), on the DDS thread; labels that answer
+  // a feature event only (ipc::event_to_label_ns). The cycle applies it at its next period
+  // (event_to_label_applied_us, measured by the Controller). The DDS part of it: from the
+  // classifier's write (publish_timestamp_ns, stamped just before dds_write) to the arrival.
   rt::LiveHistogram label_arrival;
+  rt::LiveHistogram label_transit;
   ipc::dds::Subscription<ipc::TaskLabel> labels(
-      participant, [&inbox, &label_arrival](const ipc::TaskLabel& l) {
+      participant, [&inbox, &label_arrival, &label_transit](const ipc::TaskLabel& l) {
         inbox.label.write(l);
-        const std::int64_t age = drv::monotonic_now_ns() - l.source_event_timestamp_ns;
-        if (l.source_event_timestamp_ns > 0 && age >= 0) {
-          label_arrival.add(static_cast<std::uint64_t>(age));
+        const std::int64_t now = drv::monotonic_now_ns();
+        if (const auto age_ns = ipc::event_to_label_ns(l, now)) {
+          label_arrival.add(static_cast<std::uint64_t>(*age_ns));
+          if (l.publish_timestamp_ns > 0 && l.publish_timestamp_ns <= now) {
+            label_transit.add(static_cast<std::uint64_t>(now - l.publish_timestamp_ns));
+          }
         }
       });
   ipc::dds::Subscription<ipc::ThresholdUpdate> thresholds(
@@ -479,6 +485,8 @@ int run(const Args& a) {
     const std::uint64_t stream_faults = stream ? stream->segment_faults() : 0;
     rt::HistogramSnapshot e2l;
     label_arrival.copy_to(e2l);
+    rt::HistogramSnapshot transit;
+    label_transit.copy_to(transit);
     rt::HistogramSnapshot e2l_applied;
     controller.event_to_label().copy_to(e2l_applied);
     std::string json = rt::statistics_json(snap);
@@ -488,7 +496,8 @@ int run(const Args& a) {
         "{},\n"
         "  \"labels_rejected\": {},\n"
         "  \"events_sent\": {},\n  \"events_dropped\": {},\n  \"samples_dropped\": {},\n"
-        "  \"event_to_label_us\": {},\n  \"event_to_label_applied_us\": {},\n  \"faults\": {},\n  "
+        "  \"event_to_label_us\": {},\n  \"event_to_label_applied_us\": {},\n"
+        "  \"label_write_to_arrival_us\": {},\n  \"faults\": {},\n  "
         "\"safe_stop_cycles\": {},\n"
         "  \"safe_stop_cause\": \"{}\",\n  \"stop_causes_seen\": \"{}\",\n"
         "  \"recovery_result\": \"{}\",\n  \"recovery_blocking_causes\": \"{}\",\n"
@@ -502,7 +511,7 @@ int run(const Args& a) {
         "  \"operator_input_rejected\": {},\n  \"event_stream_faults\": {}\n",
         ::getpid(), final ? "true" : "false", labels.received(), k.labels_accepted.load(),
         k.labels_rejected.load(), k.events_sent.load(), k.events_dropped.load(),
-        k.samples_dropped.load(), latency_json(e2l), latency_json(e2l_applied), k.faults.load(),
+        k.samples_dropped.load(), latency_json(e2l), latency_json(e2l_applied), latency_json(transit), k.faults.load(),
         k.stopped_cycles.load(), rt::to_string(static_cast<rt::SafetyCause>(k.first_cause.load())),
         rt::describe_causes(k.stop_causes_seen.load()),
         rt::to_string(static_cast<rt::RecoveryResult>(k.recovery_result.load())),

@@ -331,9 +331,8 @@ void Controller::read_label(std::int64_t now) noexcept {
       counters_.labels_accepted.fetch_add(1, std::memory_order_relaxed);
       last_rejected_ = false;
       // Event to label only: a republished label answers a sample, not a symbol.
-      if (label.source_kind == static_cast<std::uint8_t>(ipc::LabelSource::feature_event) &&
-          label.source_event_timestamp_ns > 0 && label.source_event_timestamp_ns <= now) {
-        event_to_label_.add(static_cast<std::uint64_t>(now - label.source_event_timestamp_ns));
+      if (const auto age_ns = ipc::event_to_label_ns(label, now)) {
+        event_to_label_.add(static_cast<std::uint64_t>(*age_ns));
       }
     } else {
       counters_.labels_rejected.fetch_add(1, std::memory_order_relaxed);

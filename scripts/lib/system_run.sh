@@ -1,7 +1,10 @@
 # shellcheck shell=bash
 # Sourced by scripts/bench_system.sh and scripts/timing_report.sh: the three processes on shm
 # (the 1-DOF configuration with the scripted operator push, like
-# test/hil_mocks/system_process_test.cpp), with shm names and a DDS domain of this run only.
+# test/hil_mocks/system_process_test.cpp), with shm names and a DDS domain of this run only and
+# the fault windows of test/support/system_config_edits.hpp: on a loaded machine without
+# PREEMPT_RT one 100 ms stall would otherwise latch an `overruns` stop for the rest of the run,
+# and a stopped controller emits no events to time.
 #
 #   write_system_config TAG DOMAIN OUT   -> OUT/system.yaml
 #   run_system BUILD OUT SECONDS [teleassist-rt options...]
@@ -13,6 +16,8 @@ write_system_config() {
     -e "s#profile: dds/#profile: $root/config/dds/#; s#models: models/#models: $root/config/models/#" \
     -e "s#name: /teleassist-events#name: /$tag-events#; s#domain_id: 0#domain_id: $domain#" \
     -e "s#require_deadman: true#require_deadman: false#" \
+    -e "s#stale_sensor_cycles: 10#stale_sensor_cycles: 500#; s#stale_drive_cycles: 10#stale_drive_cycles: 500#" \
+    -e "s#max_consecutive_overruns: 10#max_consecutive_overruns: 1000#" \
     -e "s#damping_ns_per_m: 0.0#damping_ns_per_m: 70.0#; s#timeout_s: 0.5#timeout_s: 1.0#" \
     config/sliding_object_1dof.yaml >"$out/system.yaml"
 }

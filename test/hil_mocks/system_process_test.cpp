@@ -139,6 +139,9 @@ TEST_F(SystemProcess, LabelsFlowAndTheEventToLabelLatencyIsReported) {
   ASSERT_NE(e2l, std::string::npos) << json;
   const std::string block = json.substr(e2l, json.find('}', e2l) - e2l + 1);
   EXPECT_GT(json_count(block, "count"), 5U) << block;
+  // Only labels that answer a feature event: a label republished against a signal sample
+  // (LabelSource::signal_sample) times the sample, which does not wake the classifier.
+  EXPECT_LE(json_count(block, "count"), json_count(json, "events_sent")) << json;
   for (const char* key : {"p50", "p99", "max"}) {
     const auto v = json_value(block, key);
     ASSERT_TRUE(v && *v != "null") << block;

@@ -26,6 +26,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string_view>
 
 #include "teleassist/ipc/messages.hpp"
@@ -53,6 +54,20 @@ inline constexpr std::size_t kLabelVerdictCount = 11;
 [[nodiscard]] LabelVerdict check_label(const TaskLabel& label, std::int64_t now_ns,
                                        std::int64_t timeout_ns,
                                        std::int64_t future_tolerance_ns) noexcept;
+
+// The event → label latency a label measures when it arrives at `now_ns`: its source event's
+// sample time to now (both CLOCK_MONOTONIC of this host). Only for a label that answers a feature
+// event: one republished against a signal sample (LabelSource::signal_sample) times that sample,
+// which does not wake the classifier (docs/timing.md), and is no event → label figure. nullopt
+// too for a timestamp that is none (≤ 0) or later than now. RT-safe.
+[[nodiscard]] constexpr std::optional<std::int64_t> event_to_label_ns(const TaskLabel& label,
+                                                                      std::int64_t now_ns) noexcept {
+  if (label.source_kind != static_cast<std::uint8_t>(LabelSource::feature_event) ||
+      label.source_event_timestamp_ns <= 0 || label.source_event_timestamp_ns > now_ns) {
+    return std::nullopt;
+  }
+  return now_ns - label.source_event_timestamp_ns;
+}
 
 // The stateful gate; every member is RT-safe (noexcept, no allocation).
 class LabelGate {
