@@ -594,8 +594,8 @@ std::uint32_t Reader<Msg>::matched_writers() const {
 }
 
 template <class Msg>
-Subscription<Msg>::Subscription(const Participant& participant, Sink sink)
-    : reader_(participant), sink_(std::move(sink)) {
+Subscription<Msg>::Subscription(const Participant& participant, Sink sink, Delivery delivery)
+    : reader_(participant), sink_(std::move(sink)), delivery_(delivery) {
   start(participant);
 }
 
@@ -609,6 +609,18 @@ Subscription<Msg>::Subscription(const Participant& participant, Sink sink, Write
 
 template <class Msg>
 void Subscription<Msg>::start(const Participant& participant) {
+  if (delivery_ == Delivery::receive_thread) {
+    dds_listener_t* listener = dds_create_listener(this);
+    dds_lset_data_available(listener, &Subscription::on_data_available);
+    const dds_return_t rc = dds_set_listener(reader_.handle(), listener);
+    dds_delete_listener(listener);
+    if (rc != DDS_RETCODE_OK) {
+      throw DdsError("DDS: setting the data-available listener of " +
+                     std::string(Binding<Msg>::topic) + " failed: " + dds_text(rc));
+    }
+    drain();  // whatever arrived before the listener was in place
+    return;
+  }
   waitset_ = check(dds_create_waitset(participant.handle()), "creating a waitset");
   guard_ = check(dds_create_guardcondition(participant.handle()), "creating a guard condition");
   condition_ =
@@ -632,6 +644,10 @@ bool Subscription<Msg>::accepted(dds_instance_handle_t writer) {
 
 template <class Msg>
 Subscription<Msg>::~Subscription() {
+  if (delivery_ == Delivery::receive_thread) {
+    (void)dds_set_listener(reader_.handle(), nullptr);  // waits for a callback in progress
+    return;
+  }
   dds_set_guardcondition(guard_, true);
   thread_.join();
   dds_delete(waitset_);
@@ -640,9 +656,41 @@ Subscription<Msg>::~Subscription() {
 }
 
 template <class Msg>
-void Subscription<Msg>::run() noexcept {
+void Subscription<Msg>::on_data_available(dds_entity_t /*reader*/, void* self) noexcept {
+  static_cast<Subscription*>(self)->drain();
+}
+
+template <class Msg>
+void Subscription<Msg>::drain() noexcept {
   std::array<Msg, 16> batch{};
   std::array<dds_instance_handle_t, 16> writers{};
+  for (;;) {
+    std::size_t got = 0;
+    // A failing take is counted and retried at the next wake-up; the subscription never ends
+    // early (a dead one would freeze the RT side's mailbox at its last value).
+    if (!faults_.run([&] { got = filter_ ? reader_.take(batch, writers) : reader_.take(batch); })) {
+      if (delivery_ == Delivery::own_thread) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));  // no busy retry loop
+      }
+      return;
+    }
+    for (std::size_t i = 0; i < got; ++i) {
+      (void)faults_.run([&] {
+        if (!filter_ || accepted(writers[i])) {
+          sink_(batch[i]);
+        } else {
+          rejected_.fetch_add(1, std::memory_order_relaxed);
+          if (filter_->rejected) filter_->rejected();
+        }
+      });
+    }
+    received_.fetch_add(got, std::memory_order_relaxed);
+    if (got < batch.size()) return;
+  }
+}
+
+template <class Msg>
+void Subscription<Msg>::run() noexcept {
   for (;;) {
     std::array<dds_attach_t, 2> triggered{};
     const dds_return_t n =
@@ -653,28 +701,7 @@ void Subscription<Msg>::run() noexcept {
       if (triggered[static_cast<std::size_t>(i)] == static_cast<dds_attach_t>(guard_)) stop = true;
     }
     if (stop) return;
-    for (;;) {
-      std::size_t got = 0;
-      // A failing take is counted and retried at the next wake-up; the thread never ends early
-      // (a dead subscription would freeze the RT side's mailbox at its last value).
-      if (!faults_.run(
-              [&] { got = filter_ ? reader_.take(batch, writers) : reader_.take(batch); })) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));  // no busy retry loop
-        break;
-      }
-      for (std::size_t i = 0; i < got; ++i) {
-        (void)faults_.run([&] {
-          if (!filter_ || accepted(writers[i])) {
-            sink_(batch[i]);
-          } else {
-            rejected_.fetch_add(1, std::memory_order_relaxed);
-            if (filter_->rejected) filter_->rejected();
-          }
-        });
-      }
-      received_.fetch_add(got, std::memory_order_relaxed);
-      if (got < batch.size()) break;
-    }
+    drain();
   }
 }
 

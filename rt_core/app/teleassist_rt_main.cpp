@@ -426,7 +426,8 @@ int run(const Args& a) {
   rt::LiveHistogram label_arrival;
   rt::LiveHistogram label_transit;
   ipc::dds::Subscription<ipc::TaskLabel> labels(
-      participant, [&inbox, &label_arrival, &label_transit](const ipc::TaskLabel& l) {
+      participant,
+      [&inbox, &label_arrival, &label_transit](const ipc::TaskLabel& l) {
         inbox.label.write(l);
         const std::int64_t now = drv::monotonic_now_ns();
         if (const auto age_ns = ipc::event_to_label_ns(l, now)) {
@@ -435,7 +436,10 @@ int run(const Args& a) {
             label_transit.add(static_cast<std::uint64_t>(now - l.publish_timestamp_ns));
           }
         }
-      });
+      },
+      // On Cyclone's receive thread: one thread wake-up less between the label's arrival and
+      // the mailbox (docs/timing.md "Where an event's time goes"); the sink never blocks.
+      ipc::dds::Delivery::receive_thread);
   ipc::dds::Subscription<ipc::ThresholdUpdate> thresholds(
       participant, [&inbox](const ipc::ThresholdUpdate& u) { inbox.thresholds.write(u); });
   // Only the configured console's samples (docs/safety.md "Operator input lease").
@@ -511,8 +515,9 @@ int run(const Args& a) {
         "  \"operator_input_rejected\": {},\n  \"event_stream_faults\": {}\n",
         ::getpid(), final ? "true" : "false", labels.received(), k.labels_accepted.load(),
         k.labels_rejected.load(), k.events_sent.load(), k.events_dropped.load(),
-        k.samples_dropped.load(), latency_json(e2l), latency_json(e2l_applied), latency_json(transit), k.faults.load(),
-        k.stopped_cycles.load(), rt::to_string(static_cast<rt::SafetyCause>(k.first_cause.load())),
+        k.samples_dropped.load(), latency_json(e2l), latency_json(e2l_applied),
+        latency_json(transit), k.faults.load(), k.stopped_cycles.load(),
+        rt::to_string(static_cast<rt::SafetyCause>(k.first_cause.load())),
         rt::describe_causes(k.stop_causes_seen.load()),
         rt::to_string(static_cast<rt::RecoveryResult>(k.recovery_result.load())),
         rt::describe_causes(k.recovery_blocking_causes.load()), controller.drive_count(),

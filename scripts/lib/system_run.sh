@@ -17,7 +17,7 @@ write_system_config() {
     -e "s#name: /teleassist-events#name: /$tag-events#; s#domain_id: 0#domain_id: $domain#" \
     -e "s#require_deadman: true#require_deadman: false#" \
     -e "s#stale_sensor_cycles: 10#stale_sensor_cycles: 500#; s#stale_drive_cycles: 10#stale_drive_cycles: 500#" \
-    -e "s#max_consecutive_overruns: 10#max_consecutive_overruns: 1000#" \
+    -e "s#max_consecutive_overruns: 10#max_consecutive_overruns: 1000#; s#heartbeat_timeout_s: 0.25#heartbeat_timeout_s: 1.0#g" \
     -e "s#damping_ns_per_m: 0.0#damping_ns_per_m: 70.0#; s#timeout_s: 0.5#timeout_s: 1.0#" \
     config/sliding_object_1dof.yaml >"$out/system.yaml"
 }

@@ -5,7 +5,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <pthread.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <limits>
@@ -267,6 +269,52 @@ TEST(IpcDds, AThrowingSubscriptionCallbackIsCountedAndTheThreadCarriesOn) {
   ASSERT_TRUE(eventually([&] { return delivered.load() == 2; }));
   EXPECT_EQ(subscription.received(), 2U);
   EXPECT_NE(subscription.faults().first_message().find("injected"), std::string::npos);
+}
+
+// Delivery::receive_thread (what teleassist-rt uses for labels, docs/timing.md): the sink runs
+// on Cyclone's own receive thread (named "recv…"/"dq.…" by Cyclone), not on a thread of the
+// Subscription; labels arrive in order, and a throwing sink is counted as on its own thread.
+// Two processes (within one, Cyclone delivers on the writer's thread).
+TEST(IpcDds, AReceiveThreadSubscriptionRunsTheSinkOnCyclonesThread) {
+  constexpr std::uint64_t kLabels = 30;
+  const std::uint32_t domain_id = test_domain();
+  const pid_t child = test::fork_child([&] {
+    Domain domain(domain_id, default_profile());
+    Participant participant(domain);
+    Writer<TaskLabel> writer(participant);
+    if (!writer.wait_for_readers(1, 30s)) return 2;
+    for (std::uint64_t i = 1; i <= kLabels; ++i) {
+      writer.write(label(i));
+      std::this_thread::sleep_for(2ms);
+    }
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (writer.matched_readers() > 0 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(5ms);
+    }
+    return 0;
+  });
+  {
+    Domain domain(domain_id, default_profile());
+    Participant participant(domain);
+    std::atomic<std::uint64_t> last{0};
+    std::atomic<bool> in_order{true};
+    std::array<char, 16> thread_name{};
+    Subscription<TaskLabel> subscription(
+        participant,
+        [&](const TaskLabel& l) {
+          ::pthread_getname_np(::pthread_self(), thread_name.data(), thread_name.size());
+          if (l.sequence <= last.load()) in_order.store(false);
+          last.store(l.sequence);
+          if (l.sequence % 10 == 3) throw std::runtime_error("sink failed (injected)");
+        },
+        Delivery::receive_thread);
+    ASSERT_TRUE(eventually([&] { return last.load() == kLabels; }, 60s));
+    EXPECT_TRUE(in_order.load());
+    EXPECT_GE(subscription.faults().count(), 1U);
+    const std::string name(thread_name.data());
+    EXPECT_TRUE(name.rfind("recv", 0) == 0 || name.rfind("dq.", 0) == 0) << name;
+  }
+  EXPECT_EQ(test::wait_child(child), 0);
 }
 
 TEST(IpcDds, ThresholdsStatusAndOperatorInputRoundTrip) {

@@ -195,13 +195,22 @@ struct WriterFilter {
   std::function<void()> rejected;
 };
 
+// Where a Subscription's sink runs. `own_thread`: a thread of the Subscription that waits on a
+// waitset. `receive_thread`: a DATA_AVAILABLE listener, i.e. on Cyclone's receive thread that
+// stored the sample, one thread wake-up (≈ 20–60 µs on a loaded VM, docs/timing.md) earlier;
+// the sink must then be short and never block (a mailbox write), as it holds up every other
+// sample that thread delivers.
+enum class Delivery : std::uint8_t { own_thread, receive_thread };
+
 template <class Msg>
 class Subscription {
  public:
   using Sink = std::function<void(const Msg&)>;
-  Subscription(const Participant& participant, Sink sink);
+  Subscription(const Participant& participant, Sink sink, Delivery delivery = Delivery::own_thread);
   Subscription(const Participant& participant, Sink sink, WriterFilter filter);
-  ~Subscription();  // wakes the thread (guard condition) and joins it
+  // Wakes the thread (guard condition) and joins it; or removes the listener, which waits for a
+  // callback in progress (dds_set_listener).
+  ~Subscription();
   Subscription(const Subscription&) = delete;
   Subscription& operator=(const Subscription&) = delete;
   Subscription(Subscription&&) = delete;
@@ -221,6 +230,9 @@ class Subscription {
  private:
   void start(const Participant& participant);
   void run() noexcept;
+  // Takes every sample there is and passes each to the sink (either Delivery).
+  void drain() noexcept;
+  static void on_data_available(dds_entity_t reader, void* self) noexcept;
   [[nodiscard]] bool accepted(dds_instance_handle_t writer);
   Reader<Msg> reader_;
   Sink sink_;
@@ -228,10 +240,11 @@ class Subscription {
   std::unordered_map<dds_instance_handle_t, bool> writer_accepted_;  // per matched writer
   std::atomic<std::uint64_t> rejected_{0};
   ThreadFaults faults_{"DDS subscription"};
-  dds_entity_t waitset_;
-  dds_entity_t guard_;
-  dds_entity_t condition_;
+  dds_entity_t waitset_ = 0;  // these three with Delivery::own_thread only
+  dds_entity_t guard_ = 0;
+  dds_entity_t condition_ = 0;
   std::atomic<std::uint64_t> received_{0};
+  Delivery delivery_ = Delivery::own_thread;
   std::thread thread_;
 };
 

@@ -60,8 +60,8 @@ inline constexpr std::size_t kLabelVerdictCount = 11;
 // event: one republished against a signal sample (LabelSource::signal_sample) times that sample,
 // which does not wake the classifier (docs/timing.md), and is no event → label figure. nullopt
 // too for a timestamp that is none (≤ 0) or later than now. RT-safe.
-[[nodiscard]] constexpr std::optional<std::int64_t> event_to_label_ns(const TaskLabel& label,
-                                                                      std::int64_t now_ns) noexcept {
+[[nodiscard]] constexpr std::optional<std::int64_t> event_to_label_ns(
+    const TaskLabel& label, std::int64_t now_ns) noexcept {
   if (label.source_kind != static_cast<std::uint8_t>(LabelSource::feature_event) ||
       label.source_event_timestamp_ns <= 0 || label.source_event_timestamp_ns > now_ns) {
     return std::nullopt;
