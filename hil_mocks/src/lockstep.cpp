@@ -154,6 +154,11 @@ struct LockstepTrial::Impl {
     max_ticks = static_cast<std::uint64_t>(
         std::ceil(o.max_duration_s * 1e9 / static_cast<double>(period_ns)));
     expected_s = plant ? std::min(plant->nominal_duration_s(), o.max_duration_s) : o.max_duration_s;
+    // One row per tick: room for the expected run (and 10 % more) up front, instead of the
+    // vector's doublings copying every row and faulting in new pages (docs/simulation.md "Speed").
+    result.rows.reserve(static_cast<std::size_t>(
+        std::min<double>(static_cast<double>(max_ticks),
+                         std::ceil(1.1 * expected_s * 1e9 / static_cast<double>(period_ns)))));
     // Without a plant the operator is scripted: deadman held, gripper closed (so the label, not
     // the grasp rule, decides the task), no ground truth.
     scripted_operator.deadman_pressed = 1;

@@ -1,10 +1,12 @@
 #include "teleassist/hil_mocks/simulated_drive.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
 
 namespace teleassist::hil_mocks {
 
@@ -58,6 +60,18 @@ void SimulatedDrive::add(std::uint16_t index, std::uint8_t sub, Type type, Acces
                          std::uint32_t value, bool mappable) {
   if (od_size_ == kMaxEntries) throw std::logic_error("SimulatedDrive: dictionary full");
   od_[od_size_++] = {index, sub, type, access, mappable, value, value};
+  // Appended at the end of its probe sequence: a lookup meets the first entry of an
+  // (index, sub) first, as the linear search did.
+  std::size_t slot = lookup_slot(index, sub);
+  while (od_lookup_[slot] != 0) slot = (slot + 1) & (kLookupSlots - 1);
+  od_lookup_[slot] = static_cast<std::uint8_t>(od_size_);
+}
+
+std::size_t SimulatedDrive::lookup_slot(std::uint16_t index, std::uint8_t sub) noexcept {
+  // Fibonacci hashing of the 24-bit key (Knuth, TAOCP vol. 3 §6.4): the top bits of key × 2³²/φ.
+  const std::uint32_t key = (static_cast<std::uint32_t>(index) << 8U) | sub;
+  constexpr int kSlotBits = std::countr_zero(kLookupSlots);
+  return static_cast<std::size_t>((key * 2654435769U) >> (32 - kSlotBits));
 }
 
 void SimulatedDrive::build_dictionary() {
@@ -114,15 +128,14 @@ void SimulatedDrive::build_dictionary() {
 }
 
 SimulatedDrive::Entry* SimulatedDrive::find(std::uint16_t index, std::uint8_t sub) noexcept {
-  for (std::size_t i = 0; i < od_size_; ++i) {
-    if (od_[i].index == index && od_[i].sub == sub) return &od_[i];
-  }
-  return nullptr;
+  return const_cast<Entry*>(std::as_const(*this).find(index, sub));
 }
 const SimulatedDrive::Entry* SimulatedDrive::find(std::uint16_t index,
                                                   std::uint8_t sub) const noexcept {
-  for (std::size_t i = 0; i < od_size_; ++i) {
-    if (od_[i].index == index && od_[i].sub == sub) return &od_[i];
+  for (std::size_t slot = lookup_slot(index, sub); od_lookup_[slot] != 0;
+       slot = (slot + 1) & (kLookupSlots - 1)) {
+    const Entry& e = od_[od_lookup_[slot] - 1U];
+    if (e.index == index && e.sub == sub) return &e;
   }
   return nullptr;
 }

@@ -55,9 +55,12 @@ std::vector<std::string> make_columns() {
 }
 
 void append_number(std::string& line, double v) {
+  // "%.17g": std::to_chars with a precision is printf's conversion in the C locale by definition
+  // ([charconv.to.chars]), the same bytes, without glibc's multi-precision printf (which took an
+  // eighth of a lock-step trial writing its recording).
   char buf[32];
-  const int n = std::snprintf(buf, sizeof buf, "%.17g", v);
-  line.append(buf, static_cast<std::size_t>(n));
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 17);
+  line.append(buf, r.ptr);
 }
 
 void append_unsigned(std::string& line, std::uint64_t v) {

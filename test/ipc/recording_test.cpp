@@ -6,8 +6,11 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "teleassist/config/error.hpp"
 
@@ -216,6 +219,38 @@ TEST(Recording, WriteRecordingWritesTheWholeFileOrNamesIt) {
     ADD_FAILURE() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("missing/trial.csv.part"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// Numbers are written as printf's "%.17g" (the recording format since its first version; the
+// committed training references depend on it byte for byte), now by std::to_chars.
+TEST(Recording, NumbersAreWrittenAsPrintfsSeventeenSignificantDigits) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("teleassist_recording_digits_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::vector<double> values = {
+      0.0,    -0.0,   0.1,    1.0 / 3.0, 1e-5,   123456789012345678.0,
+      1e21,   1e-300, 5e-324, -29.43,    0.001,  1.7976931348623157e308,
+      2.5e-7, 100.0,  1e16,   1e17,      0.3e-4, -1.234567890123e-10};
+  std::vector<RecordingRow> rows;
+  for (double v : values) {
+    RecordingRow r = sample_row();
+    r.time_s = v;
+    rows.push_back(r);
+  }
+  write_recording(dir / "digits.csv", rows);
+  std::ifstream in(dir / "digits.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));  // format line
+  while (std::getline(in, line) && line.rfind('#', 0) == 0) {
+  }
+  ASSERT_EQ(line.substr(0, line.find(',')), recording_columns().front());  // the header row
+  for (double v : values) {
+    ASSERT_TRUE(std::getline(in, line));
+    char expected[32];
+    std::snprintf(expected, sizeof expected, "%.17g", v);
+    EXPECT_EQ(line.substr(0, line.find(',')), expected) << v;
   }
   std::filesystem::remove_all(dir);
 }

@@ -148,6 +148,12 @@ class SimulatedDrive final : public drivers::CanNode {
     std::uint32_t reset_value = 0;
   };
   static constexpr std::size_t kMaxEntries = 128;
+  // The dictionary's lookup table: open addressing with linear probing over 4 × kMaxEntries
+  // slots (load ≤ 1/4), each 0 (empty) or the entry's position + 1. A lock-step trial reads the
+  // dictionary a few hundred times per tick (PDO mappings, statusword, positions); the linear
+  // search over all entries was a quarter of its time (docs/simulation.md "Speed").
+  static constexpr std::size_t kLookupSlots = 4 * kMaxEntries;
+  static_assert((kLookupSlots & (kLookupSlots - 1)) == 0 && kMaxEntries < 256);
   static constexpr std::size_t kTxQueue = 32;
   static constexpr std::size_t kMaxSdoData = 255;
 
@@ -158,6 +164,7 @@ class SimulatedDrive final : public drivers::CanNode {
   void build_dictionary();
   void add(std::uint16_t index, std::uint8_t sub, Type type, Access access, std::uint32_t value,
            bool mappable = false);
+  [[nodiscard]] static std::size_t lookup_slot(std::uint16_t index, std::uint8_t sub) noexcept;
   [[nodiscard]] Entry* find(std::uint16_t index, std::uint8_t sub) noexcept;
   [[nodiscard]] const Entry* find(std::uint16_t index, std::uint8_t sub) const noexcept;
   [[nodiscard]] bool index_exists(std::uint16_t index) const noexcept;
@@ -191,6 +198,7 @@ class SimulatedDrive final : public drivers::CanNode {
   SimulatedDriveParameters params_;
   std::array<Entry, kMaxEntries> od_{};
   std::size_t od_size_ = 0;
+  std::array<std::uint8_t, kLookupSlots> od_lookup_{};
 
   drivers::canopen::NmtState nmt_ = drivers::canopen::NmtState::boot_up;
   drivers::cia402::State state_ = drivers::cia402::State::not_ready_to_switch_on;
