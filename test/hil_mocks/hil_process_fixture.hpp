@@ -68,7 +68,9 @@ class HilProcessFixture : public ::testing::Test {
   void prepare(const std::string& kind, const std::string& file,
                const std::vector<std::pair<std::string, std::string>>& edits = {}) {
     const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::temp_directory_path() / ("teleassist_" + kind + "_" + name);
+    // The pid too: two build trees' suites on one machine must not share (and remove) it.
+    dir_ = fs::temp_directory_path() /
+           ("teleassist_" + kind + "_" + name + "_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     prefix_ = "ta-" + kind + "-" + std::to_string(::getpid()) + "-" + name.substr(0, 8);

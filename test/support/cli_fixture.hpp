@@ -4,6 +4,7 @@
 // stderr captured and stdin closed.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -28,8 +29,11 @@ class CliTest : public ::testing::Test {
 
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    // The pid too: two build trees' suites on one machine ran the same test at once, and one's
+    // remove_all took the other's recordings and stderr (an exit 1 with no message).
     dir_ = std::filesystem::temp_directory_path() /
-           ("teleassist_" + std::string(info->test_suite_name()) + "_" + info->name());
+           ("teleassist_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
+            std::to_string(::getpid()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
   }
