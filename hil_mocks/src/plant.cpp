@@ -491,9 +491,23 @@ Vector3d Plant::Impl::hard_drive_environment(bool gripper_closed) noexcept {
       in_slot = true;  // the chamfer guides it in
       slot_friction.reset({along});
     } else {
-      // Misaligned: the rack face pushes back along the pull direction.
-      force += slot_axis * wall_force(slot.length_m - along, -along_rate,
-                                      slot.wall_stiffness_n_per_m, slot.wall_damping_ns_per_m);
+      // Misaligned: the rack face pushes back along the pull direction. The face is a plate
+      // with edges: a drive deeper behind its plane than inside its edge came back across the
+      // edge (it had slipped past it) and is pushed out across the edge, not by the face's
+      // spring for the whole depth at once (docs/hil.md, hard-drive physics).
+      const double behind = slot.length_m - along;
+      const bool sideways = std::abs(lateral) >= std::abs(vertical);
+      const double inside_edge =
+          slot.face_half_extent_m - std::max(std::abs(lateral), std::abs(vertical));
+      if (behind <= inside_edge) {
+        force += slot_axis * wall_force(behind, -along_rate, slot.wall_stiffness_n_per_m,
+                                        slot.wall_damping_ns_per_m);
+      } else {
+        const Vector3d out =
+            sideways ? (lateral < 0.0 ? -slot_lateral : slot_lateral) : (vertical < 0.0 ? -up : up);
+        force += out * wall_force(inside_edge, -v.dot(out), slot.wall_stiffness_n_per_m,
+                                  slot.wall_damping_ns_per_m);
+      }
     }
   }
   if (in_slot) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace teleassist::rt_core {
 
@@ -182,6 +183,62 @@ double CommandShaping::max_approach_speed(double contact_force_n) const noexcept
 
 // ---------------------------------------------------------------------------------------------
 
+BreakAwayHold::BreakAwayHold(const CommandShaping& shaping, double period_s) noexcept
+    : shaping_(shaping),
+      period_s_(period_s),
+      smoothing_(shaping.release_time_constant_s > 0.0
+                     ? -std::expm1(-period_s / shaping.release_time_constant_s)
+                     : 1.0) {}
+
+void BreakAwayHold::reset() noexcept {
+  started_ = false;
+  holding_ = false;
+  releasing_ = false;
+  since_release_s_ = 0.0;
+  low_passed_force_n_.setZero();
+}
+
+double BreakAwayHold::step(const Eigen::Vector3d& environment_force_n) noexcept {
+  if (all_finite(environment_force_n)) {
+    if (!started_) {
+      low_passed_force_n_ = environment_force_n;
+      started_ = true;
+    }
+    // The released force: what the contact carried a moment ago and no longer does. Only an
+    // unloading counts (|f_e| falling); a rising force (an impact) is the contact shaping's.
+    const Eigen::Vector3d released = low_passed_force_n_ - environment_force_n;
+    const double released_n = released.norm();
+    const bool releasing = released_n >= shaping_.release_force_n &&
+                           environment_force_n.norm() < low_passed_force_n_.norm();
+    if (releasing) {
+      if (!releasing_) ++releases_;
+      direction_ = released / released_n;
+      holding_ = true;
+      since_release_s_ = 0.0;
+    } else if (holding_) {
+      since_release_s_ += period_s_;
+    }
+    releasing_ = releasing;
+    // y' = y + α (u − y), exact for u held over the period.
+    low_passed_force_n_ += smoothing_ * (environment_force_n - low_passed_force_n_);
+  } else if (holding_) {
+    since_release_s_ += period_s_;
+  }
+  if (!holding_) return shaping_.max_speed_m_per_s;
+  if (since_release_s_ < shaping_.release_hold_s) return shaping_.release_speed_m_per_s;
+  const double ramped = since_release_s_ - shaping_.release_hold_s;
+  if (!(ramped < shaping_.release_ramp_s)) {
+    holding_ = false;
+    return shaping_.max_speed_m_per_s;
+  }
+  const double w = 0.5 * (1.0 - std::cos(std::numbers::pi * ramped / shaping_.release_ramp_s));
+  if (!(w > 0.0)) return shaping_.release_speed_m_per_s;  // (an unbounded max_speed: no ∞ · 0)
+  return shaping_.release_speed_m_per_s +
+         w * (shaping_.max_speed_m_per_s - shaping_.release_speed_m_per_s);
+}
+
+// ---------------------------------------------------------------------------------------------
+
 BilateralAdmittance::BilateralAdmittance(const config::AdmittanceParameters& p, double period_s,
                                          const CommandShaping& shaping) noexcept
     : nominal_mass_(p.mass_kg[0], p.mass_kg[1], p.mass_kg[2]),
@@ -189,13 +246,15 @@ BilateralAdmittance::BilateralAdmittance(const config::AdmittanceParameters& p, 
       shaping_(shaping),
       master_(period_s),
       slave_(period_s),
-      nominal_(period_s) {}
+      nominal_(period_s),
+      break_away_(shaping, period_s) {}
 
 void BilateralAdmittance::reset(const Eigen::Vector3d& master_position_m,
                                 const Eigen::Vector3d& slave_position_m) noexcept {
   master_.reset(master_position_m);
   slave_.reset(slave_position_m);
   nominal_.reset(slave_position_m);
+  break_away_.reset();
   slave_offset_.setZero();
   slave_command_velocity_.setZero();
 }
@@ -234,27 +293,41 @@ bool BilateralAdmittance::step(const Eigen::Vector3d& human_force_n,
   const bool slave_shaped = slave_.limit_speed(
       slave_before, slave_velocity_before, terms.slave_velocity_scale,
       slave_command_velocity_.norm(), shaping_.max_speed_m_per_s, shaping_.max_speed_rate_m_per_s2);
-  if (master_shaped || slave_shaped) ++shaped_cycles_;
+  bool shaped = master_shaped || slave_shaped;
   // The nominal reference is what the same operator commands without assistance, shaped alike
   // (else the shaping itself would show up as assistance velocity in the CA criterion).
   (void)nominal_.limit_speed(nominal_position_before, nominal_velocity_before,
                              Eigen::Vector3d::Ones(), nominal_velocity_before.norm(),
                              shaping_.max_speed_m_per_s, shaping_.max_speed_rate_m_per_s2);
+  // The speed commanded along the unit direction n held at `allowed`, on master, slave (with its
+  // velocity scaling) and nominal alike, so the operator feels it on the master rather than the
+  // slave silently lagging. True when master or slave was held.
+  const auto hold_along = [&](const Eigen::Vector3d& n, double allowed) noexcept {
+    const bool master_held = master_.limit_approach(master_position_before, master_velocity_before,
+                                                    Eigen::Vector3d::Ones(), n, allowed);
+    const bool slave_held = slave_.limit_approach(slave_before, slave_velocity_before,
+                                                  terms.slave_velocity_scale, n, allowed);
+    (void)nominal_.limit_approach(nominal_position_before, nominal_velocity_before,
+                                  Eigen::Vector3d::Ones(), n, allowed);
+    return master_held || slave_held;
+  };
   // Contact shaping (docs/control.md): pressed harder than the soft contact force, the speed
-  // commanded into the contact falls to zero at the firm one — on master, slave and nominal
-  // alike, so the operator feels the contact stop the master rather than the slave alone.
+  // commanded into the contact falls to zero at the firm one.
   const double contact_force = environment_force_n.norm();
   if (contact_force > shaping_.contact_soft_force_n) {
-    const Eigen::Vector3d into = environment_force_n / contact_force;
-    const double allowed = shaping_.max_approach_speed(contact_force);
-    const bool master_held = master_.limit_approach(master_position_before, master_velocity_before,
-                                                    Eigen::Vector3d::Ones(), into, allowed);
-    const bool slave_held = slave_.limit_approach(slave_before, slave_velocity_before,
-                                                  terms.slave_velocity_scale, into, allowed);
-    (void)nominal_.limit_approach(nominal_position_before, nominal_velocity_before,
-                                  Eigen::Vector3d::Ones(), into, allowed);
-    if ((master_held || slave_held) && !(master_shaped || slave_shaped)) ++shaped_cycles_;
+    const bool held =
+        hold_along(environment_force_n / contact_force, shaping_.max_approach_speed(contact_force));
+    shaped = shaped || held;
   }
+  // Break-away shaping (docs/control.md "Break-away"): a contact force that vanished quickly
+  // released a push the operator still holds; along the released force the command stays slow
+  // for a reaction time, then is released smoothly.
+  const double release_allowed = break_away_.step(environment_force_n);
+  if (break_away_.holding()) {
+    const bool held = hold_along(break_away_.direction(), release_allowed);
+    shaped = shaped || held;
+  }
+  if (shaped) ++shaped_cycles_;
   // ∫ ẋ_sa dt over the period, exact for the scale held over the period.
   const Eigen::Vector3d scale_minus_one = terms.slave_velocity_scale - Eigen::Vector3d::Ones();
   slave_offset_ += scale_minus_one.cwiseProduct(slave_.position() - slave_before);

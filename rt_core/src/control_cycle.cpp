@@ -20,6 +20,18 @@ constexpr double kRecommendedSpeedRate_m_per_s2 = 3.0;
 // at most 80 N, a 500 Ns/m wall hit at 0.36 m/s gives 180 N).
 constexpr double kContactSoftForceShare = 0.4;
 constexpr double kContactFirmForceShare = 0.7;
+// Break-away (docs/control.md "Break-away"): a contact force that falls by 15 % of
+// max_environment_force_n (30 N: twice the carried drive's weight, far above the operator's
+// tremor and noise) faster than a 50 ms low-pass follows released a push the operator still
+// holds. Along the released force the command stays at 10 % of max_velocity_m_per_s (an impact
+// at 0.1 m/s with the strongest operator's 80 N behind it peaks near 80 + 540·0.1 ≈ 134 N, below
+// the firm contact force) for 0.2 s — longer than the long-latency reflex (50–100 ms) and a
+// kinesthetic reaction (≈ 0.1–0.15 s) of every population operator — then rises over 0.2 s.
+constexpr double kReleaseForceShare = 0.15;
+constexpr double kReleaseTimeConstant_s = 0.05;
+constexpr double kReleaseSpeedShare = 0.1;
+constexpr double kReleaseHold_s = 0.2;
+constexpr double kReleaseRamp_s = 0.2;
 
 CommandShaping recommended_shaping(const config::SafetyParameters& safety) noexcept {
   CommandShaping s;
@@ -27,6 +39,11 @@ CommandShaping recommended_shaping(const config::SafetyParameters& safety) noexc
   s.max_speed_rate_m_per_s2 = kRecommendedSpeedRate_m_per_s2;
   s.contact_soft_force_n = kContactSoftForceShare * safety.max_environment_force_n;
   s.contact_firm_force_n = kContactFirmForceShare * safety.max_environment_force_n;
+  s.release_force_n = kReleaseForceShare * safety.max_environment_force_n;
+  s.release_time_constant_s = kReleaseTimeConstant_s;
+  s.release_speed_m_per_s = kReleaseSpeedShare * safety.max_velocity_m_per_s;
+  s.release_hold_s = kReleaseHold_s;
+  s.release_ramp_s = kReleaseRamp_s;
   return s;
 }
 

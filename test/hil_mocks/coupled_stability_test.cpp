@@ -11,11 +11,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "teleassist/classifier_service/model_file.hpp"
 #include "teleassist/config/loader.hpp"
 #include "teleassist/config/simulation.hpp"
 #include "teleassist/hil_mocks/evaluation.hpp"
@@ -230,6 +232,55 @@ TEST_P(CornerSwitch, SwitchingUnderLoadFinishesWithoutASafeStopAndStaysPassive) 
   const CornerRun run = run_corner(GetParam().corner, GetParam().first, GetParam().second, 3);
   EXPECT_EQ(run.switches, kSwitchPoints.size());
   expect_stable(run, hard_drive());
+}
+
+// The break-away of the population runs (docs/control.md "Break-away", docs/evaluation.md): the
+// classical (no correction) trial of operator 9 of population seed 3000, trial seed 28, with
+// the shipped models. Under a wrong CA label the drive, below the slot after a failed insertion,
+// is pressed against an edge with about 50 N while the operator pushes; lowered, it slips past
+// the edge, and without a hold the held push drove it into the next face at 0.26 m/s: 238 N, a
+// safe stop. The trial must first show the break-away (else the plant, the models or the
+// population changed and this test needs another trial: `teleassist eval --population … ` and
+// a look for a contact force that falls by ≥ 30 N within 5 ms while the operator pushes), then
+// finish without a stop, the contact force below 90 % of the supervisor's limit.
+TEST(CoupledStability, APopulationBreakAwayNoLongerReachesTheSupervisor) {
+  const config::Configuration& c = hard_drive();
+  static const classifier::ModelSet models = classifier::read_model_file(
+      std::string(TELEASSIST_SOURCE_DIR) + "/config/models/hard_drive.yaml");
+  LockstepOptions o;
+  o.seed = 28;
+  o.correction = false;
+  o.models = &models;
+  o.drawn_operator = config::draw_operator(c.simulation.operator_model.population, 3000, 9);
+  const TrialResult r = run_lockstep_trial(c, o);
+  const auto norm = [](const ipc::RecordedVec3& v) {
+    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  };
+  constexpr std::size_t kDropCycles = 5;
+  std::size_t break_away = 0;
+  for (std::size_t k = kDropCycles; k < r.rows.size() && break_away == 0; ++k) {
+    const ipc::RecordedVec3& before = r.rows[k - kDropCycles].environment_force_n;
+    const ipc::RecordedVec3& now = r.rows[k].environment_force_n;
+    const ipc::RecordedVec3 released{before[0] - now[0], before[1] - now[1], before[2] - now[2]};
+    if (norm(released) >= 30.0 && norm(now) < norm(before) &&
+        norm(r.rows[k].human_force_n) >= 30.0) {
+      break_away = k;
+    }
+  }
+  ASSERT_GT(break_away, 0U) << "no break-away in this trial any more (see the comment above)";
+  const TrialSafety safety = trial_safety(r.rows, r.finished, r.operator_profile.name);
+  double after_n = 0.0;  // the largest contact force in the second after the break-away
+  for (std::size_t k = break_away; k < std::min(r.rows.size(), break_away + 1000); ++k) {
+    after_n = std::max(after_n, norm(r.rows[k].environment_force_n));
+  }
+  std::printf(
+      "break-away at %.3f s: max |f_e| %.1f N in the second after it, %.1f N in the "
+      "trial\n",
+      r.rows[break_away].time_s, after_n, safety.max_environment_force_n);
+  EXPECT_TRUE(r.finished) << "simulated " << r.simulated_s << " s";
+  EXPECT_EQ(r.counters.safe_stops, 0U) << "first stop: " << safety.causes;
+  EXPECT_LT(safety.max_environment_force_n,
+            kMaxContactForceShare * c.safety.max_environment_force_n);
 }
 
 INSTANTIATE_TEST_SUITE_P(CoupledStability, CornerPerLaw, ::testing::ValuesIn(per_law_cases()),

@@ -176,6 +176,15 @@ struct HardDriveRig {
     for (int i = 1; i <= n; ++i) at(t + i * kPeriod, a + (b - a) * (double(i) / n), v);
     return t + n * kPeriod;
   }
+  // Grasps the inserted drive and carries it 3 cm out in front of the slot's mouth at `speed`;
+  // returns the end time.
+  double carry_in_front_of_the_mouth(double speed) {
+    at(0.5, inserted);
+    return move(0.5, inserted, in_front_of_the_mouth(), speed);
+  }
+  [[nodiscard]] Vector3d in_front_of_the_mouth() const {
+    return inserted + axis * (c.simulation.hard_drive.slot.length_m + 0.03);
+  }
   config::Configuration c;
   Plant plant;
   Mover slave;
@@ -275,9 +284,8 @@ TEST(PlantHardDrive, SlidingAlongTheRailsIsCoulombPlusViscousAndStickierAtTheCon
 TEST(PlantHardDrive, AMisalignedDriveHitsTheRackFaceAnAlignedOneEnters) {
   HardDriveRig r;
   const auto& slot = r.c.simulation.hard_drive.slot;
-  r.at(0.5, r.inserted);
-  const Vector3d outside = r.inserted + r.axis * (slot.length_m + 0.03);
-  double t = r.move(0.5, r.inserted, outside, 0.05);
+  const Vector3d outside = r.in_front_of_the_mouth();
+  double t = r.carry_in_front_of_the_mouth(0.05);
   ASSERT_FALSE(r.out.in_slot);
   // 1 cm off the centre line sideways (entry tolerance 5 mm): pushing in meets the face.
   const Vector3d off = outside + r.lateral * 0.01;
@@ -293,6 +301,41 @@ TEST(PlantHardDrive, AMisalignedDriveHitsTheRackFaceAnAlignedOneEnters) {
   for (int i = 0; i < 20; ++i) r.at(t += kPeriod, outside - r.axis * 0.06);
   EXPECT_TRUE(r.out.in_slot);
   EXPECT_LT(std::abs(r.out.environment_force_n[2]), 1e-6);
+}
+
+// The rack face is a plate with edges: a drive that went past its edge (beside or below it,
+// already behind the face plane) and comes back across the edge meets the edge, pushed back
+// across it by how far it came in — not the face's spring for the whole depth behind the plane
+// as a step (that step, 5 kN/m × 2–3 cm in one sample, was the 217–238 N stops of
+// docs/control.md "Break-away").
+TEST(PlantHardDrive, ADriveComingBackAcrossTheFaceEdgeMeetsTheEdgeNotAStep) {
+  HardDriveRig r;
+  const auto& slot = r.c.simulation.hard_drive.slot;
+  const Vector3d outside = r.in_front_of_the_mouth();
+  double t = r.carry_in_front_of_the_mouth(0.2);
+  ASSERT_FALSE(r.out.in_slot);
+  const Vector3d up = Vector3d::UnitZ();
+  const Vector3d weight =
+      r.c.simulation.hard_drive.object_mass_kg * vec(r.c.devices.gravity_m_per_s2);
+  for (const Vector3d& across : {Vector3d(r.lateral), Vector3d(-r.lateral), Vector3d(-up)}) {
+    // Beside (below) the face, then 2 cm behind its plane: no contact.
+    const Vector3d beside = outside + across * (slot.face_half_extent_m + 0.003);
+    t = r.move(t, outside, beside, 0.2);
+    const Vector3d behind = beside - r.axis * 0.05;
+    t = r.move(t, beside, behind, 0.2);
+    EXPECT_LT(vec(r.out.environment_force_n).norm(), 15.0);  // the weight only
+    // 2 mm back across the edge: the edge pushes back with k · 2 mm across it, nothing along.
+    const Vector3d over = behind - across * 0.005;
+    t = r.move(t, behind, over, 0.01);
+    for (int i = 0; i < 20; ++i) r.at(t += kPeriod, over);
+    const Vector3d contact = vec(r.out.environment_force_n) - weight;
+    ASSERT_TRUE(r.out.grasped);
+    EXPECT_NEAR(contact.dot(across), slot.wall_stiffness_n_per_m * 0.002, 1e-3);
+    EXPECT_NEAR(contact.dot(r.axis), 0.0, 1e-6);
+    t = r.move(t, over, behind, 0.01);
+    t = r.move(t, behind, beside, 0.2);
+    t = r.move(t, beside, outside, 0.2);
+  }
 }
 
 TEST(PlantHardDrive, TheExchangeSurfaceCarriesADriveThatIsPutDown) {

@@ -359,6 +359,121 @@ TEST(AdmittanceBilateral, ContactShapingStopsTheApproachBeforeTheHardForceLimit)
   EXPECT_GT(b.shaped_cycles(), 0U);
 }
 
+// Break-away detection (docs/control.md "Break-away") with the shipped derivation's numbers:
+// 30 N released faster than a 50 ms low-pass follows, 0.1 m/s for 0.2 s, a 0.2 s ramp to 0.3.
+CommandShaping break_away_shaping() {
+  CommandShaping s{0.3, 3.0};
+  s.release_force_n = 30.0;
+  s.release_time_constant_s = 0.05;
+  s.release_speed_m_per_s = 0.1;
+  s.release_hold_s = 0.2;
+  s.release_ramp_s = 0.2;
+  return s;
+}
+
+TEST(BreakAwayHold, AQuickUnloadingHoldsAlongTheReleasedForceThenRampsBack) {
+  BreakAwayHold off(CommandShaping{0.3, 3.0}, kH);  // no release configured: never holds
+  for (int k = 0; k < 100; ++k) {
+    EXPECT_EQ(off.step(Eigen::Vector3d(k < 50 ? 100.0 : 0.0, 0.0, 0.0)), 0.3);
+  }
+  EXPECT_FALSE(off.holding());
+
+  BreakAwayHold hold(break_away_shaping(), kH);
+  // A drive pressed with 50 N in +x while carrying its 14.7 N weight (−z): nothing held.
+  const Eigen::Vector3d pressed(50.0, 0.0, -14.7);
+  const Eigen::Vector3d carried(0.0, 0.0, -14.7);
+  for (int k = 0; k < 500; ++k) EXPECT_EQ(hold.step(pressed), 0.3);
+  EXPECT_FALSE(hold.holding());
+  // The edge gives way within 3 ms: the hold latches along +x (the released force, not f_e).
+  int cycles = 0;
+  for (int k = 1; k <= 3; ++k) {
+    (void)hold.step(carried + (1.0 - k / 3.0) * (pressed - carried));
+    ++cycles;
+  }
+  ASSERT_TRUE(hold.holding());
+  EXPECT_EQ(hold.releases(), 1U);
+  EXPECT_NEAR(hold.direction().x(), 1.0, 1e-12);
+  // While the low-pass still sees ≥ 30 N released (≈ 26 ms for a 50 N drop at τ = 50 ms) the
+  // hold restarts; then it lasts 0.2 s, ramps over 0.2 s without a step and ends.
+  double allowed = 0.1;
+  int held = 0;
+  while (hold.holding() && cycles < 1000) {
+    const double before = allowed;
+    allowed = hold.step(carried);
+    ++cycles;
+    if (allowed == 0.1) ++held;
+    EXPECT_GE(allowed, before - 1e-15);
+    EXPECT_LE(allowed - before, 0.5 * std::numbers::pi * 0.2 * kH / 0.2 + 1e-12);
+  }
+  EXPECT_EQ(allowed, 0.3);
+  EXPECT_GT(held, 200);  // the restarts plus the 0.2 s hold
+  EXPECT_LT(held, 240);
+  EXPECT_EQ(hold.releases(), 1U);
+  // A non-finite force is ignored; reset forgets the contact (no release from the old value).
+  (void)hold.step(Eigen::Vector3d::Constant(std::nan("")));
+  EXPECT_FALSE(hold.holding());
+  for (int k = 0; k < 500; ++k) (void)hold.step(pressed);
+  hold.reset();
+  EXPECT_EQ(hold.step(carried), 0.3);
+  EXPECT_FALSE(hold.holding());
+}
+
+TEST(BreakAwayHold, AnImpactOrASlowUnloadingIsNoBreakAway) {
+  BreakAwayHold hold(break_away_shaping(), kH);
+  // An impact: the force rises by 150 N within 3 ms (released force points away from the
+  // contact, |f_e| grows): the contact shaping's business, not a release.
+  for (int k = 0; k < 100; ++k) (void)hold.step(Eigen::Vector3d::Zero());
+  for (int k = 1; k <= 3; ++k) (void)hold.step(Eigen::Vector3d(50.0 * k, 0.0, 0.0));
+  EXPECT_FALSE(hold.holding());
+  // The same contact unloading over 1 s (150 N/s: the low-pass lags 7.5 N): no release.
+  for (int k = 0; k < 200; ++k) (void)hold.step(Eigen::Vector3d(150.0, 0.0, 0.0));
+  for (int k = 1; k <= 1000; ++k) {
+    (void)hold.step(Eigen::Vector3d(150.0 * (1.0 - k / 1000.0), 0.0, 0.0));
+  }
+  EXPECT_FALSE(hold.holding());
+  EXPECT_EQ(hold.releases(), 0U);
+  // A rebound after the impact (150 N falling to 60 N within 5 ms) is one: the speed back into
+  // the face is held.
+  for (int k = 0; k < 200; ++k) (void)hold.step(Eigen::Vector3d(150.0, 0.0, 0.0));
+  for (int k = 1; k <= 5; ++k) (void)hold.step(Eigen::Vector3d(150.0 - 18.0 * k, 0.0, 0.0));
+  EXPECT_TRUE(hold.holding());
+  EXPECT_NEAR(hold.direction().x(), 1.0, 1e-12);
+}
+
+// In the bilateral admittance the hold removes only the velocity along the released force — on
+// master, slave (with CA's scaling) and nominal alike, the positions following the held
+// velocities — and the sideways motion is untouched.
+TEST(AdmittanceBilateral, ABreakAwayHoldsOnlyTheSpeedAlongTheReleasedForce) {
+  BilateralAdmittance b(config::AdmittanceParameters{}, kH, break_away_shaping());
+  b.reset(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  AssistanceTerms t;
+  t.slave_velocity_scale.setConstant(1.5);
+  const Eigen::Vector3d push(50.0, 0.0, 8.0);
+  const Eigen::Vector3d edge(50.0, 0.0, 0.0);
+  for (int k = 0; k < 2000; ++k) ASSERT_TRUE(b.step(push, edge, t));
+  const double sideways = b.slave_command_velocity().z();
+  ASSERT_GT(sideways, 0.1);  // 1.5 · 8 N / 70 Ns/m, below the 0.3 m/s limit
+  ASSERT_LT(std::abs(b.slave_command_velocity().x()), 1e-9);
+  const std::uint64_t shaped_before = b.shaped_cycles();
+  for (int k = 0; k < 150; ++k) {
+    const Eigen::Vector3d x0 = b.slave_command_position();
+    const Eigen::Vector3d contact =
+        k < 2 ? Eigen::Vector3d((0.5 - 0.5 * k) * edge) : Eigen::Vector3d::Zero();
+    ASSERT_TRUE(b.step(push, contact, t));
+    EXPECT_LE(b.slave_command_velocity().x(), 0.1 + 1e-12) << "cycle " << k;
+    EXPECT_LE(b.master().velocity().x(), 0.1 + 1e-12) << "cycle " << k;
+    EXPECT_LE(b.nominal().velocity().x(), 0.1 + 1e-12) << "cycle " << k;
+    EXPECT_GT(b.slave_command_velocity().z(), 0.95 * sideways) << "cycle " << k;
+    // The commanded position follows the held velocity: at most 0.1 m/s · h per cycle.
+    EXPECT_LE((b.slave_command_position() - x0).x(), 0.1 * kH + 1e-12);
+  }
+  EXPECT_NEAR(b.slave_command_velocity().x(), 0.1, 1e-9);  // the push is still there
+  EXPECT_GT(b.shaped_cycles(), shaped_before + 100);
+  EXPECT_TRUE(b.break_away().holding());
+  b.reset(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  EXPECT_FALSE(b.break_away().holding());
+}
+
 TEST(PassivityObserver, SumsThePowerIntoTheMasterAndOutOfTheSlave) {
   PassivityObserver o(kH);
   EXPECT_EQ(o.master_port_energy_j(), 0.0);
@@ -443,7 +558,7 @@ TEST(PassivityObserver, TheAdmittanceDrivenByAnOperatorSpringIsPassive) {
 TEST(AdmittanceRealTime, EveryStepIsAllocationFree) {
   TranslationalAdmittance a(kH);
   RotationalAdmittance r(thms_rotation(), kH);
-  BilateralAdmittance b(config::AdmittanceParameters{}, kH, CommandShaping{0.6, 3.0});
+  BilateralAdmittance b(config::AdmittanceParameters{}, kH, break_away_shaping());
   AssistanceTerms t;
   t.slave_velocity_scale.setConstant(1.5);
   Eigen::internal::set_is_malloc_allowed(false);
@@ -457,6 +572,9 @@ TEST(AdmittanceRealTime, EveryStepIsAllocationFree) {
       (void)r.step(Eigen::Vector3d(0.1, 0.0, 0.0));
       (void)b.step(Eigen::Vector3d::Constant(1.0), Eigen::Vector3d::Zero(), t);
       (void)b.step(Eigen::Vector3d::Constant(300.0), Eigen::Vector3d::Zero(), t);  // shaped
+      // A contact that comes and goes: contact shaping, then a break-away hold.
+      (void)b.step(Eigen::Vector3d::Constant(90.0),
+                   Eigen::Vector3d::Constant(k % 20 < 10 ? 90.0 : 0.0), t);
       (void)b.assistance_velocity();
       (void)b.slave_command_position();
       (void)b.slave_assistance_velocity();
@@ -470,6 +588,7 @@ TEST(AdmittanceRealTime, EveryStepIsAllocationFree) {
   }
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_EQ(count, 0u);
+  EXPECT_GT(b.break_away().releases(), 0u);  // the hold was exercised
 }
 
 }  // namespace

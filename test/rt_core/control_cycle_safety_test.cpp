@@ -179,6 +179,36 @@ TEST(ControlCycleSafetyDirect, ShapingKeepsAHardPushRunningButDoesNotMaskARunawa
   EXPECT_EQ(plant.out.first_cause, SafetyCause::velocity);
 }
 
+// The break-away hold (docs/control.md "Break-away") shapes the command only: while it holds
+// the speed along a released contact, a contact force above the supervisor's limit (the next
+// face hit hard) and a runaway drive still stop the robot with their own causes.
+TEST(ControlCycleSafetyDirect, TheBreakAwayHoldDoesNotMaskAHardContactOrARunawayDrive) {
+  const config::Configuration c = test_support::hard_drive_config();
+  enum class Fault { contact, runaway };
+  for (const Fault fault : {Fault::contact, Fault::runaway}) {
+    TrivialPlant plant(c);
+    ControlCycle cycle(c);
+    plant.human_force = {50.0, 0.0, 0.0};
+    plant.environment_force_on_tool = {-50.0, 0.0, 0.0};
+    plant.run(cycle, 1000);
+    plant.environment_force_on_tool.setZero();  // the edge gives way
+    plant.run(cycle, 20);
+    ASSERT_EQ(plant.out.safety_state, SafetyState::running);
+    ASSERT_TRUE(cycle.admittance().break_away().holding());
+    if (fault == Fault::contact) {
+      plant.environment_force_on_tool = {-1.2 * c.safety.max_environment_force_n, 0.0, 0.0};
+      (void)plant.cycle(cycle);
+    } else {
+      plant.fill();
+      plant.in.devices[kSlaveDevice].drives[0].velocity = 5.0;
+      cycle.step(plant.in, plant.out);
+    }
+    EXPECT_NE(plant.out.safety_state, SafetyState::running);
+    EXPECT_EQ(plant.out.first_cause,
+              fault == Fault::contact ? SafetyCause::environment_force : SafetyCause::velocity);
+  }
+}
+
 // Non-finite IK output is caught by check_joint_targets: stop at once, targets not sent.
 TEST(ControlCycleSafetyDirect, NonFiniteForceStopsWithoutSendingNewTargets) {
   const auto c = test_support::hard_drive_config();

@@ -119,6 +119,68 @@ TEST(ControlCycle, EnvironmentForceOpposesTheHuman) {
   EXPECT_NEAR(plant.out.signal_sample[1], 4.0, 1e-6);  // |f_e|
 }
 
+// Break-away shaping (docs/control.md "Break-away"): the operator presses the slave against an
+// edge with 50 N for 2 s (the edge holds it: f_h = f_e, nothing moves); the edge gives way
+// within 5 ms while the push is still held. Without the hold the push drives the commanded
+// speed along the released force up at the growth limit to the recommended 0.3 m/s within
+// 0.1 s, into whatever face comes next. With it, that speed stays at 10 % of
+// safety.max_velocity_m_per_s for one reaction time (0.2 s) and then rises smoothly to the
+// recommended limit; motion across the released force is not held, and a contact that unloads
+// slowly (the operator easing off, a drive lowered along a face) is no break-away.
+TEST(ControlCycle, ABreakAwayHoldsTheSpeedAlongTheReleasedContactForAReactionTime) {
+  const auto c = hard_drive();
+  const double hold_speed = 0.1 * c.safety.max_velocity_m_per_s;
+  const double recommended = 0.3 * c.safety.max_velocity_m_per_s;
+  const auto commanded = [](const TrivialPlant& p, std::size_t d) {
+    return vec(p.out.devices[d].desired_velocity_m_per_s);
+  };
+  {
+    ControlCycle cycle(c);
+    TrivialPlant plant(c);
+    plant.human_force = {50.0, 0.0, 5.0};
+    plant.environment_force_on_tool = {-50.0, 0.0, 0.0};
+    plant.run(cycle, 2000);
+    ASSERT_LT(std::abs(commanded(plant, kSlaveDevice).x()), 1e-6);
+    const double across = commanded(plant, kSlaveDevice).z();
+    ASSERT_GT(across, 0.06);  // 5 N / 70 Ns/m
+    double fastest_held = 0.0;
+    for (int k = 0; k < 200; ++k) {  // the edge gives way over 5 cycles, then one reaction time
+      plant.environment_force_on_tool.x() = -50.0 * std::max(0.0, 1.0 - (k + 1) / 5.0);
+      (void)plant.cycle(cycle);
+      ASSERT_EQ(plant.out.safety_state, SafetyState::running);
+      for (std::size_t d = 0; d < kCycleDevices; ++d) {
+        fastest_held = std::max(fastest_held, commanded(plant, d).x());
+      }
+      EXPECT_GT(commanded(plant, kSlaveDevice).z(), 0.9 * across) << "cycle " << k;
+    }
+    EXPECT_LE(fastest_held, hold_speed + 1e-9);
+    // Then the hold is released smoothly: the speed rises without a step and reaches the
+    // recommended limit.
+    double before = commanded(plant, kSlaveDevice).x();
+    for (int k = 0; k < 400; ++k) {
+      (void)plant.cycle(cycle);
+      const double now = commanded(plant, kSlaveDevice).x();
+      EXPECT_GE(now, before - 1e-9) << "cycle " << k;
+      EXPECT_LE(now - before, 3.0 * c.scenario.sample_period_s() + 1e-9) << "cycle " << k;
+      before = now;
+    }
+    EXPECT_GT(commanded(plant, kSlaveDevice).norm(), 0.99 * recommended);
+  }
+  {
+    // The same contact unloading over 2 s: nothing is held, the speed follows the push.
+    ControlCycle cycle(c);
+    TrivialPlant plant(c);
+    plant.human_force = {50.0, 0.0, 0.0};
+    plant.environment_force_on_tool = {-50.0, 0.0, 0.0};
+    plant.run(cycle, 2000);
+    for (int k = 0; k < 2000; ++k) {
+      plant.environment_force_on_tool.x() = -50.0 * (1.0 - (k + 1) / 2000.0);
+      (void)plant.cycle(cycle);
+    }
+    EXPECT_GT(commanded(plant, kSlaveDevice).x(), 0.99 * recommended);
+  }
+}
+
 TEST(ControlCycle, ResetRefusesNonFiniteJointsAndAlignsOtherwise) {
   const auto c = hard_drive();
   ControlCycle cycle(c);

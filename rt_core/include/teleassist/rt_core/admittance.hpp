@@ -116,8 +116,50 @@ struct CommandShaping {
   // f_e, the force the slave exerts) falls linearly from max_speed to 0 at the firm one.
   double contact_soft_force_n = std::numeric_limits<double>::infinity();
   double contact_firm_force_n = std::numeric_limits<double>::infinity();
+  // Break-away (docs/control.md "Break-away"): a contact force that falls by at least
+  // release_force_n below its low-passed value (time constant release_time_constant_s) has
+  // released a push the operator still holds. For release_hold_s after that the speed commanded
+  // along the released force is at most release_speed_m_per_s, then its bound rises to
+  // max_speed over release_ramp_s (½(1 − cos πu), like the assistance blend).
+  double release_force_n = std::numeric_limits<double>::infinity();
+  double release_time_constant_s = 0.05;
+  double release_speed_m_per_s = std::numeric_limits<double>::infinity();
+  double release_hold_s = 0.0;
+  double release_ramp_s = 0.0;
   // The speed allowed into a contact pressed with |f_e| (max_speed when not above the soft force).
   [[nodiscard]] double max_approach_speed(double contact_force_n) const noexcept;
+};
+
+// Break-away detection (docs/control.md "Break-away"): low-passes the contact force f_e (the
+// force the slave exerts) and latches a release when f_e unloads by at least
+// CommandShaping::release_force_n faster than the low-pass follows; the released force
+// f_low − f_e gives the direction along which the command is held slow. Every cycle in which
+// the release condition holds restarts the hold, so it lasts one hold time after the contact
+// force stopped vanishing. RT-safe.
+class BreakAwayHold {
+ public:
+  BreakAwayHold(const CommandShaping& shaping, double period_s) noexcept;
+  void reset() noexcept;
+  // One cycle with this cycle's f_e (non-finite: ignored). Returns the speed allowed along
+  // direction() this cycle: release_speed during the hold, the ramp after it, max_speed when
+  // nothing is held.
+  double step(const Eigen::Vector3d& environment_force_n) noexcept;
+  [[nodiscard]] bool holding() const noexcept { return holding_; }
+  // Unit vector along the last released force (where the released push drives the slave).
+  [[nodiscard]] const Eigen::Vector3d& direction() const noexcept { return direction_; }
+  [[nodiscard]] std::uint64_t releases() const noexcept { return releases_; }
+
+ private:
+  CommandShaping shaping_;
+  double period_s_;
+  double smoothing_;  // α = 1 − e^{−h/τ} of the low-pass
+  bool started_ = false;
+  bool holding_ = false;
+  bool releasing_ = false;  // the release condition held in the last cycle
+  double since_release_s_ = 0.0;
+  Eigen::Vector3d low_passed_force_n_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d direction_ = Eigen::Vector3d::UnitX();
+  std::uint64_t releases_ = 0;  // rising edges of the release condition
 };
 
 // Time-domain passivity observer (Hannaford & Ryu 2002, IEEE T-RA 18(1), eq. 7; for the
@@ -211,6 +253,8 @@ class BilateralAdmittance {
   }
   // Cycles in which the shaping held the master's or the slave's command back (telemetry).
   [[nodiscard]] std::uint64_t shaped_cycles() const noexcept { return shaped_cycles_; }
+  // The break-away detector (docs/control.md "Break-away").
+  [[nodiscard]] const BreakAwayHold& break_away() const noexcept { return break_away_; }
 
  private:
   Eigen::Vector3d nominal_mass_;
@@ -219,6 +263,7 @@ class BilateralAdmittance {
   TranslationalAdmittance master_;
   TranslationalAdmittance slave_;
   TranslationalAdmittance nominal_;
+  BreakAwayHold break_away_;
   Eigen::Vector3d slave_offset_ = Eigen::Vector3d::Zero();  // ∫ ẋ_sa dt
   Eigen::Vector3d slave_command_velocity_ = Eigen::Vector3d::Zero();
   std::uint64_t shaped_cycles_ = 0;
