@@ -412,6 +412,8 @@ TrialSafety trial_safety(const std::vector<ipc::RecordingRow>& rows, bool finish
     t.max_commanded_speed_m_per_s =
         std::max({t.max_commanded_speed_m_per_s, norm(r.master_command_velocity_m_per_s),
                   norm(r.slave_command_velocity_m_per_s)});
+    t.min_scaled_network_energy_j =
+        std::min(t.min_scaled_network_energy_j, r.scaled_network_energy_j);
     t.min_network_energy_j = std::min(t.min_network_energy_j, r.network_energy_j);
     t.min_master_port_energy_j = std::min(t.min_master_port_energy_j, r.master_port_energy_j);
     if (r.safe_stop && !stopped) {

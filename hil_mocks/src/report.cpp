@@ -336,6 +336,7 @@ Json jsafety(const std::vector<GroupSafety>& groups) {
                                    {"max_environment_force_n", {t.max_environment_force_n}},
                                    {"max_slave_speed_m_per_s", {t.max_slave_speed_m_per_s}},
                                    {"max_commanded_speed_m_per_s", {t.max_commanded_speed_m_per_s}},
+                                   {"min_scaled_network_energy_j", {t.min_scaled_network_energy_j}},
                                    {"min_network_energy_j", {t.min_network_energy_j}},
                                    {"min_master_port_energy_j", {t.min_master_port_energy_j}},
                                    {"safe_stops", {static_cast<std::size_t>(t.safe_stops)}},
@@ -353,10 +354,12 @@ std::string safety_markdown(const std::vector<GroupSafety>& groups) {
   if (groups.empty()) return {};
   std::string md =
       "\n## Safety per trial\n\nThe largest contact force, measured slave speed and commanded "
-      "speed of each trial, the passivity observer's minimum energy (network; ≥ 0 is passive) "
+      "speed of each trial, the passivity observer's minimum energy (min E_obs: the scale-aware "
+      "network energy, which maps the slave port back through the assistance's force and "
+      "velocity scales; ≥ 0 is passive, docs/control.md \"Passivity observer\") "
       "and the safe stops it reached (the supervisor's limits are the last line of defence: "
       "normal operation never reaches them).\n\n| Group | trial | finished | max \\|f_e\\| [N] | "
-      "max \\|v_s\\| [m/s] | max \\|v_cmd\\| [m/s] | min E_obs [J] | safe stops | causes | "
+      "max \\|v_s\\| [m/s] | max \\|v_cmd\\| [m/s] | min E_obs scaled [J] | safe stops | causes | "
       "operator |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const GroupSafety& g : groups) {
     for (std::size_t i = 0; i < g.trials.size(); ++i) {
@@ -364,8 +367,8 @@ std::string safety_markdown(const std::vector<GroupSafety>& groups) {
       md += fmt::format("| {} | {} | {} | {:.1f} | {:.3f} | {:.3f} | {:.3f} | {} | {} | {} |\n",
                         g.group, i, t.finished ? "yes" : "no", t.max_environment_force_n,
                         t.max_slave_speed_m_per_s, t.max_commanded_speed_m_per_s,
-                        t.min_network_energy_j, t.safe_stops, t.causes.empty() ? "—" : t.causes,
-                        t.operator_header);
+                        t.min_scaled_network_energy_j, t.safe_stops,
+                        t.causes.empty() ? "—" : t.causes, t.operator_header);
     }
   }
   return md;

@@ -51,6 +51,7 @@ std::vector<std::string> make_columns() {
   add_vec3(c, "v_s_cmd", "m_per_s");
   c.emplace_back("e_master_port_j");
   c.emplace_back("e_network_j");
+  c.emplace_back("e_scaled_network_j");  // kScaledEnergyColumns
   return c;
 }
 
@@ -250,7 +251,8 @@ void RecordingWriter::write(const RecordingRow& r) {
   vec(r.master_command_velocity_m_per_s);
   vec(r.slave_command_velocity_m_per_s);
   num(r.master_port_energy_j);
-  append_number(l, r.network_energy_j);
+  num(r.network_energy_j);
+  append_number(l, r.scaled_network_energy_j);
   l.push_back('\n');
   out_ << l;
   ++rows_;
@@ -278,12 +280,13 @@ std::vector<RecordingRow> read_recording(std::istream& in, const std::string& so
     throw config::ConfigError(source, "", "the header row", "the end of the file",
                               config::SourceLocation{2, 1});
   }
-  // Older recordings stop before the optional trailing columns; every row then has as many
-  // fields as its header.
+  // Older recordings stop before the optional trailing columns, or before the scaled network
+  // energy; every row then has as many fields as its header.
   std::size_t expected_fields = columns.size();
   {
     const auto header = split(line);
-    if (header.size() == columns.size() - kOptionalRecordingColumns) {
+    if (header.size() == columns.size() - kOptionalRecordingColumns ||
+        header.size() == columns.size() - kScaledEnergyColumns) {
       expected_fields = header.size();
     }
     for (std::size_t i = 0; i < std::max(header.size(), expected_fields); ++i) {
@@ -330,7 +333,7 @@ std::vector<RecordingRow> read_recording(std::istream& in, const std::string& so
     r.symbol_count = p.symbols(i++, r.symbols);
     r.safe_stop = p.flag(i++);
     r.safety_causes = static_cast<std::uint32_t>(p.unsigned_value(i++, UINT32_MAX));
-    if (expected_fields == columns.size()) {
+    if (expected_fields > columns.size() - kOptionalRecordingColumns) {
       r.master_command_velocity_m_per_s = p.vec3(i);
       i += 3;
       r.slave_command_velocity_m_per_s = p.vec3(i);
@@ -338,6 +341,7 @@ std::vector<RecordingRow> read_recording(std::istream& in, const std::string& so
       r.master_port_energy_j = p.number(i++);
       r.network_energy_j = p.number(i++);
     }
+    if (expected_fields == columns.size()) r.scaled_network_energy_j = p.number(i++);
     rows.push_back(r);
   }
   return rows;

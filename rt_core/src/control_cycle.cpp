@@ -622,6 +622,7 @@ void ControlCycle::write_outputs(const CycleInputs& in, CycleOutputs& out) noexc
   t.slave_command_velocity_m_per_s = to_array(devices_[kSlaveDevice].desired_velocity);
   t.master_port_energy_j = passivity_.master_port_energy_j();
   t.network_energy_j = passivity_.network_energy_j();
+  t.scaled_network_energy_j = passivity_.scaled_network_energy_j();
   t.interactive_force_n = out.interactive_force_n;
   t.interactive_acceleration_m_per_s2 = out.interactive_acceleration_m_per_s2;
   t.grasp = grasp_;

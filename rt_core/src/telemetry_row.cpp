@@ -34,6 +34,7 @@ ipc::RecordingRow to_recording_row(const TelemetryRecord& t, std::int64_t start_
   r.slave_command_velocity_m_per_s = t.slave_command_velocity_m_per_s;
   r.master_port_energy_j = t.master_port_energy_j;
   r.network_energy_j = t.network_energy_j;
+  r.scaled_network_energy_j = t.scaled_network_energy_j;
   const std::size_t d = t.signal_count < 0 ? 0 : static_cast<std::size_t>(t.signal_count);
   r.signal_count = static_cast<std::uint8_t>(d > ipc::kMaxSignals ? ipc::kMaxSignals : d);
   // The recorded signals: as many as both the record and the cycle carry.

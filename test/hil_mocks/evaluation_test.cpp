@@ -423,6 +423,8 @@ TEST(TrialSafety, TakesTheMaximaCountsTheStopsAndNamesTheFirstCauses) {
   rows[1].network_energy_j = 2.0;
   rows[2].network_energy_j = -0.25;  // the minimum
   rows[2].master_port_energy_j = -1.5;
+  rows[1].scaled_network_energy_j = -0.5;  // the scaled minimum, elsewhere than the plain one
+  rows[2].scaled_network_energy_j = 0.25;
   rows[3].safe_stop = true;
   rows[3].safety_causes = (1U << 2) | (1U << 3);  // environment_force | velocity
   rows[4].safe_stop = true;                       // the same stop
@@ -435,6 +437,7 @@ TEST(TrialSafety, TakesTheMaximaCountsTheStopsAndNamesTheFirstCauses) {
   EXPECT_DOUBLE_EQ(t.max_slave_speed_m_per_s, 1.0);
   EXPECT_DOUBLE_EQ(t.max_commanded_speed_m_per_s, 0.7);
   EXPECT_DOUBLE_EQ(t.min_network_energy_j, -0.25);
+  EXPECT_DOUBLE_EQ(t.min_scaled_network_energy_j, -0.5);
   EXPECT_DOUBLE_EQ(t.min_master_port_energy_j, -1.5);
   EXPECT_EQ(t.safe_stops, 1U);
   EXPECT_EQ(t.causes, "environment_force|velocity");

@@ -47,7 +47,7 @@ TEST_F(SimulateCli, WritesOneReadableRecordingPerTrialAndASummary) {
   EXPECT_EQ(lines[0],
             "trial,seed,file,finished,simulated_s,wall_s,labels_accepted,labels_rejected,events,"
             "safe_stops,first_cause,max_environment_force_n,max_slave_speed_m_per_s,max_commanded_"
-            "speed_m_per_s,min_network_energy_j,operator");
+            "speed_m_per_s,min_network_energy_j,min_scaled_network_energy_j,operator");
   EXPECT_THAT(lines[1], ::testing::StartsWith("0,9,trial_000.csv,no,2.000,"));
   EXPECT_THAT(lines[2], ::testing::StartsWith("1,10,trial_001.csv,no,2.000,"));
   EXPECT_THAT(lines[3], HasSubstr("# 2 trials (0 finished), 4.0 s simulated"));
@@ -111,7 +111,8 @@ TEST_F(SimulateCli, PopulationRunsOneDrawnOperatorPerTrial) {
   ASSERT_EQ(lines.size(), 4U) << r.out;
   EXPECT_THAT(lines[0],
               ::testing::EndsWith(",first_cause,max_environment_force_n,max_slave_speed_m_per_s,"
-                                  "max_commanded_speed_m_per_s,min_network_energy_j,operator"));
+                                  "max_commanded_speed_m_per_s,min_network_energy_j,"
+                                  "min_scaled_network_energy_j,operator"));
   EXPECT_THAT(lines[1], ::testing::EndsWith(",population-0"));
   EXPECT_THAT(lines[2], ::testing::EndsWith(",population-1"));
   const auto header = ipc::read_recording_header_lines(dir_ / "out" / "trial_001.csv");

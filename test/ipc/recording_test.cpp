@@ -44,6 +44,7 @@ RecordingRow sample_row() {
   r.slave_command_velocity_m_per_s = {0.0, 0.015, -0.045};
   r.master_port_energy_j = 3.25;
   r.network_energy_j = -0.125;
+  r.scaled_network_energy_j = 0.0625;
   return r;
 }
 
@@ -119,7 +120,8 @@ std::string without_trailing_fields(const std::string& text, std::size_t n) {
 
 TEST(Recording, AnOlderRecordingWithoutTheOptionalColumnsStillReads) {
   // Before the commanded velocities and the passivity observer were recorded.
-  const std::string old = without_trailing_fields(write_rows({sample_row()}), 8);
+  const std::string old =
+      without_trailing_fields(write_rows({sample_row()}), kOptionalRecordingColumns);
   std::istringstream in(old);
   const auto rows = read_recording(in, "old.csv");
   ASSERT_EQ(rows.size(), 1U);
@@ -128,12 +130,22 @@ TEST(Recording, AnOlderRecordingWithoutTheOptionalColumnsStillReads) {
   expected.slave_command_velocity_m_per_s = {};
   expected.master_port_energy_j = 0.0;
   expected.network_energy_j = 0.0;
+  expected.scaled_network_energy_j = 0.0;
   EXPECT_EQ(rows[0], expected);
+  // Recorded before the scaled network energy (the last column): everything else reads.
+  std::istringstream before_scaled(
+      without_trailing_fields(write_rows({sample_row()}), kScaledEnergyColumns));
+  const auto unscaled = read_recording(before_scaled, "unscaled.csv");
+  ASSERT_EQ(unscaled.size(), 1U);
+  expected = sample_row();
+  expected.scaled_network_energy_j = 0.0;
+  EXPECT_EQ(unscaled[0], expected);
+  EXPECT_EQ(recording_columns().back(), "e_scaled_network_j");
   // Only a part of the optional columns is a wrong header, naming the first missing column.
-  const std::string e = error_of(without_trailing_fields(write_rows({sample_row()}), 3));
+  const std::string e = error_of(without_trailing_fields(write_rows({sample_row()}), 4));
   EXPECT_NE(e.find("'v_s_cmd_z_m_per_s', got 'no column'"), std::string::npos) << e;
   // An old header with a new row: the row has the wrong field count.
-  std::string mixed = without_trailing_fields(write_rows({}), 8) +
+  std::string mixed = without_trailing_fields(write_rows({}), kOptionalRecordingColumns) +
                       write_rows({sample_row()}).substr(write_rows({}).size());
   EXPECT_NE(error_of(mixed).find(
                 "expected " +

@@ -108,9 +108,10 @@ int run_simulate(const SimulateArgs& a) {
   double wall = 0.0;
   std::size_t finished = 0;
   hil_mocks::TrialCounters total;
-  std::cout << "trial,seed,file,finished,simulated_s,wall_s,labels_accepted,labels_rejected,"
-               "events,safe_stops,first_cause,max_environment_force_n,max_slave_speed_m_per_s,"
-               "max_commanded_speed_m_per_s,min_network_energy_j,operator\n";
+  std::cout
+      << "trial,seed,file,finished,simulated_s,wall_s,labels_accepted,labels_rejected,"
+         "events,safe_stops,first_cause,max_environment_force_n,max_slave_speed_m_per_s,"
+         "max_commanded_speed_m_per_s,min_network_energy_j,min_scaled_network_energy_j,operator\n";
   for (std::size_t i = 0; i < results.size(); ++i) {
     const auto& r = results[i];
     const auto& k = r.counters;
@@ -122,14 +123,15 @@ int run_simulate(const SimulateArgs& a) {
     total.events += k.events;
     total.safe_stops += k.safe_stops;
     std::cout << fmt::format(
-        "{},{},{},{},{:.3f},{:.3f},{},{},{},{},{},{:.1f},{:.3f},{:.3f},{:.4f},{}\n", i, r.seed,
-        r.recording.filename().string(), r.finished ? "yes" : "no", r.simulated_s, r.wall_s,
+        "{},{},{},{},{:.3f},{:.3f},{},{},{},{},{},{:.1f},{:.3f},{:.3f},{:.4f},{:.4f},{}\n", i,
+        r.seed, r.recording.filename().string(), r.finished ? "yes" : "no", r.simulated_s, r.wall_s,
         k.labels_accepted, k.labels_rejected, k.events, k.safe_stops,
         k.safe_stops > 0
             ? std::string(rt_core::to_string(static_cast<rt_core::SafetyCause>(k.first_cause)))
             : std::string("none"),
         r.safety.max_environment_force_n, r.safety.max_slave_speed_m_per_s,
         r.safety.max_commanded_speed_m_per_s, r.safety.min_network_energy_j,
+        r.safety.min_scaled_network_energy_j,
         r.operator_profile.name.empty() ? std::string("none") : r.operator_profile.name);
   }
   std::cout << fmt::format(

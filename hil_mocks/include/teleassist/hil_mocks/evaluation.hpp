@@ -170,7 +170,10 @@ struct TrialSafety {
   double max_slave_speed_m_per_s = 0.0;  // max |ẋ_s| (measured) over the trial
   // max of |ẋ_m| and |ẋ_s| commanded (the shaped admittance output) over the trial
   double max_commanded_speed_m_per_s = 0.0;
-  // The passivity observer's minimum over the trial (≤ 0: it starts at 0): network and master port
+  // The passivity observer's minimum over the trial (≤ 0: it starts at 0): the scale-aware
+  // network (the passivity verdict, docs/control.md "Passivity observer"), the plain network and
+  // the master port
+  double min_scaled_network_energy_j = 0.0;
   double min_network_energy_j = 0.0;
   double min_master_port_energy_j = 0.0;
   std::uint64_t safe_stops = 0;  // rising edges of safe_stop

@@ -63,13 +63,18 @@ struct RecordingRow {
   RecordedVec3 slave_command_velocity_m_per_s{};
   double master_port_energy_j = 0.0;  // passivity observer: ΔT Σ f_h·ẋ_m
   double network_energy_j = 0.0;      // ΔT Σ (f_h·ẋ_m − f_e·ẋ_s)
+  // Added after them: the scale-aware network energy, ΔT Σ (f_h·ẋ_m − Σ_i f_e,i ẋ_s,i/(κ_f κ_v)_i)
+  double scaled_network_energy_j = 0.0;
   friend bool operator==(const RecordingRow&, const RecordingRow&) = default;
 };
 
-// The header row, in order. The last kOptionalRecordingColumns (commanded velocities and the
-// passivity observer) came later: a recording whose header stops before them still reads.
+// The header row, in order. The last kOptionalRecordingColumns came later, in two steps: the
+// commanded velocities and the passivity observer (8), then the scaled network energy
+// (kScaledEnergyColumns, the very last). A recording whose header stops before either step
+// still reads; what it lacks reads as 0.
 [[nodiscard]] const std::vector<std::string>& recording_columns();
-inline constexpr std::size_t kOptionalRecordingColumns = 8;
+inline constexpr std::size_t kOptionalRecordingColumns = 9;
+inline constexpr std::size_t kScaledEnergyColumns = 1;
 
 // "idle" … "carrying", or "unknown" for kNoLabel / out of range.
 [[nodiscard]] std::string_view task_name(std::uint8_t task_id) noexcept;

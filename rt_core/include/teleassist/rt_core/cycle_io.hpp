@@ -105,7 +105,8 @@ struct TelemetryRecord {
   Vec3 slave_command_velocity_m_per_s{};
   double master_port_energy_j = 0.0;  // passivity observer (PassivityObserver)
   double network_energy_j = 0.0;
-  Vec3 interactive_force_n{};                // f_i (AGR eq. 1)
+  double scaled_network_energy_j = 0.0;  // scale-aware (PassivityObserver::scaled_network_energy_j)
+  Vec3 interactive_force_n{};            // f_i (AGR eq. 1)
   Vec3 interactive_acceleration_m_per_s2{};  // CA criterion input, low-passed
   bool grasp = false;
   std::uint8_t ground_truth_task = 0xFF;  // OperatorInput::ground_truth_task of this cycle
