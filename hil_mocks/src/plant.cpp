@@ -541,9 +541,24 @@ Vector3d Plant::Impl::hard_drive_environment(bool gripper_closed) noexcept {
       in_slot = true;  // the chamfer guides it in
       slot_friction.reset({along});
     } else {
-      // Misaligned: the rack face pushes back along the pull direction.
-      force += slot_axis * wall_force(slot.length_m - along, -along_rate,
-                                      slot.wall_stiffness_n_per_m, slot.wall_damping_ns_per_m);
+      // Misaligned: the rack face pushes back along the pull direction. The face is a plate
+      // with edges — its two sides and its top; it has no lower edge, it continues down to the
+      // rack's base. A drive deeper behind its plane than inside the nearest edge came back
+      // across that edge (it had slipped past it) and is pushed out across it, not by the
+      // face's spring for the whole depth at once (docs/hil.md, hard-drive physics).
+      const double behind = slot.length_m - along;
+      const double inside_side = slot.face_half_extent_m - std::abs(lateral);
+      const double inside_top = slot.face_half_extent_m - vertical;
+      const bool sideways = inside_side <= inside_top;
+      const double inside_edge = std::min(inside_side, inside_top);
+      if (behind <= inside_edge) {
+        force += slot_axis * wall_force(behind, -along_rate, slot.wall_stiffness_n_per_m,
+                                        slot.wall_damping_ns_per_m);
+      } else {
+        const Vector3d out = sideways ? (lateral < 0.0 ? -slot_lateral : slot_lateral) : up;
+        force += out * wall_force(inside_edge, -v.dot(out), slot.wall_stiffness_n_per_m,
+                                  slot.wall_damping_ns_per_m);
+      }
     }
   }
   if (in_slot) {
