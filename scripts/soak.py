@@ -156,20 +156,28 @@ EXPECTED_CAUSES = {"drive": {"drive_fault", "drive_emcy"}, "jr3": {"stale_sensor
                    "bus-off": {"bus_off"}}
 
 
+def order(entry):
+    """Stops and recoveries in the order teleassist-rt decided them: by time, then by cycle
+    (entries may carry it third). Lines read in one go share a time, and teleassist-rt may
+    print a stop before the recovery of an earlier cycle."""
+    return (entry[0], entry[2] if len(entry) > 2 else 0)
+
+
 def stop_fault_check(t0, kind, stops, causes, recoveries):
-    """stops: [(t, first cause)] latched; causes: [(t, {cause})] from the latch and the "causes
-    seen since" lines; recoveries: [(t, result)]. The fault's cause shows within DETECT_S of
-    t0 with the robot stopped (a new latch, or one already in force), and an `accepted`
-    recovery follows before any later stop."""
+    """stops: [(t, first cause[, cycle])] latched; causes: [(t, {cause})] from the latch, the
+    "causes seen since" and the "refused (still present: …)" lines; recoveries: [(t, result[,
+    cycle])]. The fault's cause shows within DETECT_S of t0 with the robot stopped (a new
+    latch, or one already in force — a refusal naming the cause shows it too), and an
+    `accepted` recovery follows before any later stop."""
     want = EXPECTED_CAUSES[kind]
     seen = [t for t, cs in causes if t0 <= t < t0 + DETECT_S and cs & want]
     if not seen:
         return False, f"no stop with {'/'.join(sorted(want))} within {DETECT_S:.0f} s"
-    latched = [t for t, _ in stops if t <= seen[0]]
+    latched = [s[0] for s in stops if s[0] <= seen[0]]
     stop_t = latched[-1] if latched else seen[0]
-    later = [t for t, _ in stops if t > seen[0]]
+    later = [s[0] for s in stops if s[0] > seen[0]]
     horizon = later[0] if later else math.inf
-    ok = [t for t, r in recoveries if seen[0] <= t < horizon and r == "accepted"]
+    ok = [r[0] for r in recoveries if seen[0] <= r[0] < horizon and r[1] == "accepted"]
     if not ok:
         return False, (f"{'/'.join(sorted(want))} seen at +{seen[0] - t0:.2f} s, never recovered")
     return True, (f"{'/'.join(sorted(want))} at +{seen[0] - t0:.2f} s (stop latched at "
@@ -181,12 +189,13 @@ def every_stop_recovered(stops, recoveries, end_s):
     """Stops with no `accepted` recovery before the next stop (or the end). A stop in the last
     END_GRACE_S of the run has no request left to answer it and is not judged."""
     out = []
-    for i, (t, c) in enumerate(stops):
-        if t >= end_s - END_GRACE_S:
+    stops = sorted(stops, key=order)
+    for i, stop in enumerate(stops):
+        if stop[0] >= end_s - END_GRACE_S:
             continue
-        nxt = stops[i + 1][0] if i + 1 < len(stops) else math.inf
-        if not any(t <= tr < nxt and r == "accepted" for tr, r in recoveries):
-            out.append((t, c))
+        nxt = order(stops[i + 1]) if i + 1 < len(stops) else (math.inf, 0)
+        if not any(order(stop) <= order(r) < nxt and r[1] == "accepted" for r in recoveries):
+            out.append(stop[:2])
     return out
 
 
@@ -205,8 +214,30 @@ def classifier_fault_check(t0, t1, restart_t, accepted_series):
 
 def unexplained_stops(stops, windows):
     """Stops not latched within DETECT_S of a drive/jr3/bus-off injection (reported)."""
-    return [(t, c) for t, c in stops
-            if not any(t0 <= t < t0 + DETECT_S and k in STOP_KINDS for t0, _, k in windows)]
+    return [s[:2] for s in stops
+            if not any(t0 <= s[0] < t0 + DETECT_S and k in STOP_KINDS for t0, _, k in windows)]
+
+
+def parse_rt_log(lines):
+    """teleassist-rt's stop and recovery lines [(t, text)] → stops [(t, first cause, cycle)],
+    causes [(t, {cause})] (at the latch, seen since, and still present at a refused recovery)
+    and recoveries [(t, result, cycle)]."""
+    stops, causes, recoveries = [], [], []
+    for t, line in lines:
+        m = re.search(r"safe stop latched at cycle (\d+): first cause (\S+) .*causes at the latch (\S+)", line)
+        if m:
+            stops.append((t, m.group(2), int(m.group(1))))
+            causes.append((t, set(m.group(3).split("|"))))
+        m = re.search(r"causes seen since the stop at cycle \d+: (\S+)", line)
+        if m:
+            causes.append((t, set(m.group(1).split("|"))))
+        m = re.search(r"recovery request at cycle (\d+): (\w+)", line)
+        if m:
+            recoveries.append((t, m.group(2), int(m.group(1))))
+        m = re.search(r"refused \(still present: (\S+)\)", line)
+        if m:
+            causes.append((t, set(m.group(1).split("|"))))
+    return stops, causes, recoveries
 
 
 def self_test():
@@ -234,6 +265,21 @@ def self_test():
                             [(9.5, "refused"), (13.1, "accepted")])[0]
     assert every_stop_recovered(stops + [(20.0, "velocity")], ok, 60) == [(20.0, "velocity")]
     assert every_stop_recovered(stops + [(58.0, "velocity")], ok, 60) == []
+    # Read in one go (one time): the stop of cycle 900 printed before the recovery of cycle 850.
+    assert every_stop_recovered([(20.0, "x", 100), (21.0, "y", 900)],
+                                [(21.0, "accepted", 850), (22.0, "accepted", 950)], 60) == []
+    assert every_stop_recovered([(20.0, "x", 100), (21.0, "y", 900)],
+                                [(21.0, "accepted", 950)], 60) == [(20.0, "x")]
+    # Stopped with the fault's own cause just before it came (a stall): the refusal naming it
+    # within the window shows it, then the recovery.
+    log = [(9.8, "teleassist-rt: safe stop latched at cycle 9800: first cause stale_sensor "
+                 "(index 0), causes at the latch stale_sensor"),
+           (11.5, "teleassist-rt: recovery request at cycle 11500: refused (still present: "
+                  "stale_sensor)"),
+           (13.8, "teleassist-rt: recovery request at cycle 13800: accepted")]
+    assert stop_fault_check(10, "jr3", *parse_rt_log(log))[0], "a refusal naming it not seen"
+    assert not stop_fault_check(10, "jr3", *parse_rt_log([log[0], log[2]]))[0], \
+        "an unseen fault passed"
     assert classifier_fault_check(0, 10, 3, [(2, 5), (3, 5), (6, 9)])[0]
     assert not classifier_fault_check(0, 10, 3, [(2, 5), (3, 5), (6, 5)])[0]
     assert unexplained_stops([(5.0, "x"), (12.0, "y"), (15.0, "z")],
@@ -255,10 +301,12 @@ def write_config(root, out, tag, domain, rt_cpu):
         ("name: /teleassist-events", f"name: /{tag}-events"),
         ("domain_id: 0", f"domain_id: {domain}"),
         # A shared non-RT machine: a scheduling hiccup of teleassist-hil must not read as a dead
-        # sensor or drive, nor a preempted RT thread as an overrun stop. Not longer for the
-        # sensor: while it is silent the admittance integrates the last force, and 0.5 s of that
-        # took the master out of the workspace (a stop no recovery clears) in the first hour run.
-        ("stale_sensor_cycles: 10", "stale_sensor_cycles: 50"),
+        # sensor or drive, nor a preempted RT thread as an overrun stop. The sensor's 0.2 s: the
+        # second hour run had about 340 stale_sensor stops from stalls at 50 cycles, and three
+        # JR3 silences came while one was in force. (The first hour run's reason for 50 — a
+        # silent sensor let the admittance integrate the last force out of the workspace — is
+        # gone: the admittance now holds on stale feedback.)
+        ("stale_sensor_cycles: 10", "stale_sensor_cycles: 200"),
         ("stale_drive_cycles: 10", "stale_drive_cycles: 500"),
         ("max_consecutive_overruns: 10", "max_consecutive_overruns: 1000"),
         ("timeout_s: 0.5", "timeout_s: 1.0"),
@@ -525,18 +573,7 @@ def main():
         check("overruns", ok, detail + f"; skipped periods {rt_json.get('skipped_periods')}, "
               f"longest run {rt_json.get('max_consecutive_overruns')}", rt_json["overruns"])
 
-    stops, causes, recoveries = [], [], []
-    for t, line in rt_log.lines:
-        m = re.search(r"safe stop latched at cycle \d+: first cause (\S+) .*causes at the latch (\S+)", line)
-        if m:
-            stops.append((t, m.group(1)))
-            causes.append((t, set(m.group(2).split("|"))))
-        m = re.search(r"causes seen since the stop at cycle \d+: (\S+)", line)
-        if m:
-            causes.append((t, set(m.group(1).split("|"))))
-        m = re.search(r"recovery request at cycle \d+: (\w+)", line)
-        if m:
-            recoveries.append((t, m.group(1)))
+    stops, causes, recoveries = parse_rt_log(rt_log.lines)
     windows = fault_windows(faults, end_s)
     fault_rows = []
     for i, (w0, w1, kind) in enumerate(windows):
@@ -561,7 +598,7 @@ def main():
         "seconds": seconds, "privileged": privileged, "load_average_at_end": load,
         "faults_injected": len(faults), "stops": len(stops),
         "other_stops": [{"t_s": t, "first_cause": c} for t, c in odd],
-        "recoveries_accepted": sum(r == "accepted" for _, r in recoveries),
+        "recoveries_accepted": sum(r[1] == "accepted" for r in recoveries),
         "classifier_instances": len(classifiers),
         "cyclictest": {"samples": ct_samples, "late_share": share, "max_us": ct_max, "cpu": rt_cpu},
         "rt": {k: rt_json.get(k) for k in (
