@@ -346,7 +346,10 @@ void RtLoop::run_cycles() noexcept {
     CycleSample sample;
     sample.wake_latency_ns = timing.wake_latency_ns;
     sample.overrun = overrun;
-    sample.skipped_periods = static_cast<std::uint64_t>(slots - 1);
+    // Skipped slots of the run only: a stall across the end of a timed run leaves slots past
+    // end_ns, which were never planned (cycles + skipped_periods = the run's slots).
+    sample.skipped_periods =
+        std::min(missed, static_cast<std::uint64_t>((end_ns - planned) / period));
     sample.consecutive_overruns = consecutive;
     sample.overrun_limit_reached =
         !limit_before && consecutive >= options_.max_consecutive_overruns;

@@ -245,6 +245,33 @@ TEST(RuntimeLoop, OneLongStallReachesTheOverrunLimit) {
   EXPECT_GE(cycle.timings[6].consecutive_overruns, 10U);
 }
 
+// A stall across the end of a timed run: cycle 30 of a 40-period run takes 30 periods. The
+// slots after the run's end were never planned, so they are not skipped periods: cycles +
+// skipped_periods stays the run's 40 slots. (CI: a 99 ms stall at the end of the 2 s run
+// above counted 2013 slots.)
+struct StallAtTheEndCycle {
+  void operator()(const CycleTiming& t) noexcept {
+    if (t.cycle == 30) std::this_thread::sleep_for(std::chrono::nanoseconds(30 * 1'000'000));
+  }
+};
+
+TEST(RuntimeLoop, AStallAcrossTheEndSkipsOnlyTheRunsOwnSlots) {
+  CycleStatistics stats(1'000'000);
+  RtLoopOptions options;
+  options.period_ns = 1'000'000;
+  options.duration_s = 0.04;
+  options.max_consecutive_overruns = 1000;
+  options.runtime = small_runtime();
+  StallAtTheEndCycle cycle;
+  RtLoop loop(options, stats);
+  (void)loop.start(cycle);
+  loop.wait();
+  const StatisticsSnapshot s = stats.snapshot();
+  EXPECT_LE(s.cycles, 31U);  // the stall ended the run
+  EXPECT_LE(s.cycles + s.skipped_periods, 40U);
+  EXPECT_GE(s.cycles + s.skipped_periods, 38U);
+}
+
 TEST(RuntimeLoop, StopRequestEndsAnUnlimitedLoop) {
   CycleStatistics stats(1'000'000);
   RtLoopOptions options;
