@@ -271,19 +271,16 @@ TEST(IpcDds, AThrowingSubscriptionCallbackIsCountedAndTheThreadCarriesOn) {
   EXPECT_NE(subscription.faults().first_message().find("injected"), std::string::npos);
 }
 
-// Delivery::receive_thread (what teleassist-rt uses for labels, docs/timing.md): the sink runs
-// on Cyclone's own receive thread (named "recv…"/"dq.…" by Cyclone), not on a thread of the
-// Subscription; labels arrive in order, and a throwing sink is counted as on its own thread.
-// Two processes (within one, Cyclone delivers on the writer's thread).
-TEST(IpcDds, AReceiveThreadSubscriptionRunsTheSinkOnCyclonesThread) {
-  constexpr std::uint64_t kLabels = 30;
-  const std::uint32_t domain_id = test_domain();
-  const pid_t child = test::fork_child([&] {
+// A forked classifier: publishes labels 1..count 2 ms apart once a reader matched, then stays
+// until the reader has seen the last one (it disappears then), at most 30 s. The child forks
+// before it touches DDS (Cyclone's threads do not survive fork()).
+pid_t fork_label_writer(std::uint32_t domain_id, std::uint64_t count) {
+  return test::fork_child([&] {
     Domain domain(domain_id, default_profile());
     Participant participant(domain);
     Writer<TaskLabel> writer(participant);
     if (!writer.wait_for_readers(1, 30s)) return 2;
-    for (std::uint64_t i = 1; i <= kLabels; ++i) {
+    for (std::uint64_t i = 1; i <= count; ++i) {
       writer.write(label(i));
       std::this_thread::sleep_for(2ms);
     }
@@ -293,6 +290,16 @@ TEST(IpcDds, AReceiveThreadSubscriptionRunsTheSinkOnCyclonesThread) {
     }
     return 0;
   });
+}
+
+// Delivery::receive_thread (what teleassist-rt uses for labels, docs/timing.md): the sink runs
+// on Cyclone's own receive thread (named "recv…"/"dq.…" by Cyclone), not on a thread of the
+// Subscription; labels arrive in order, and a throwing sink is counted as on its own thread.
+// Two processes (within one, Cyclone delivers on the writer's thread).
+TEST(IpcDds, AReceiveThreadSubscriptionRunsTheSinkOnCyclonesThread) {
+  constexpr std::uint64_t kLabels = 30;
+  const std::uint32_t domain_id = test_domain();
+  const pid_t child = fork_label_writer(domain_id, kLabels);
   {
     Domain domain(domain_id, default_profile());
     Participant participant(domain);
@@ -542,22 +549,7 @@ TEST(IpcDds, MalformedLabelsAreStoppedByTheLabelGate) {
 TEST(IpcDds, LabelsBetweenTwoProcesses) {
   constexpr std::uint64_t kLabels = 20;
   const std::uint32_t domain_id = test_domain();
-  const pid_t child = test::fork_child([&] {
-    Domain domain(domain_id, default_profile());
-    Participant participant(domain);
-    Writer<TaskLabel> writer(participant);
-    if (!writer.wait_for_readers(1, 30s)) return 2;
-    for (std::uint64_t i = 1; i <= kLabels; ++i) {
-      writer.write(label(i));
-      std::this_thread::sleep_for(2ms);
-    }
-    // Stay until the reader has seen the last one (it disappears then), at most 30 s.
-    const auto deadline = std::chrono::steady_clock::now() + 30s;
-    while (writer.matched_readers() > 0 && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(5ms);
-    }
-    return 0;
-  });
+  const pid_t child = fork_label_writer(domain_id, kLabels);
   {
     Domain domain(domain_id, default_profile());
     Participant participant(domain);
